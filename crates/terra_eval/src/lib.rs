@@ -1,0 +1,1 @@
+//! `terra_eval` — see ARCHITECTURE.md. Not built yet.

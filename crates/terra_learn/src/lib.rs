@@ -1,0 +1,1 @@
+//! `terra_learn` — see ARCHITECTURE.md. Not built yet.

@@ -1,0 +1,1 @@
+//! `terra_log` — see ARCHITECTURE.md. Not built yet.

@@ -1,0 +1,1 @@
+//! `terra_map` — see ARCHITECTURE.md. Not built yet.

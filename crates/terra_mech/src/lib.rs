@@ -1,0 +1,1 @@
+//! `terra_mech` — see ARCHITECTURE.md. Not built yet.

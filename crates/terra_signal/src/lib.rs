@@ -1,0 +1,1 @@
+//! `terra_signal` — see ARCHITECTURE.md. Not built yet.

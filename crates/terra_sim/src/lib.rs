@@ -1,0 +1,1 @@
+//! `terra_sim` — see ARCHITECTURE.md. Not built yet.

@@ -1,0 +1,1 @@
+//! `terra_system` — see ARCHITECTURE.md. Not built yet.

@@ -1,0 +1,1 @@
+//! `terra_vision` — see ARCHITECTURE.md. Not built yet.

@@ -1,0 +1,5 @@
+//! One module per subcommand.
+
+pub mod log;
+pub mod simulate;
+pub mod svm;

@@ -1,0 +1,47 @@
+//! `terralearn` — the command-line program.
+//!
+//! A thin layer: each subcommand lives in `cmd/<name>.rs`, parses its flags
+//! with clap, calls the library crates and reports with `anyhow` errors that
+//! name the input and the problem. See README.md for the commands.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+/// Self-supervised terrain learning for planetary rovers (Brooks 2009).
+#[derive(Debug, Parser)]
+#[command(name = "terralearn", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write a simulated sensor log (and its truth) from a scenario.
+    Simulate(cmd::simulate::Args),
+    /// Inspect sensor logs.
+    #[command(subcommand)]
+    Log(cmd::log::LogCommand),
+    /// LIBSVM-compatible SVM training and prediction.
+    #[command(subcommand)]
+    Svm(cmd::svm::SvmCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => cmd::simulate::run(args),
+        Command::Log(command) => cmd::log::run(command),
+        Command::Svm(command) => cmd::svm::run(command),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
