@@ -1,1 +1,80 @@
-//! `terra_log` — see ARCHITECTURE.md. Not built yet.
+//! # terra_log — the terralearn sensor-log format (v1)
+//!
+//! Brief overview: a log is a folder of standard files (JSON manifest, WAV,
+//! NumPy `.npy`, CSV) that any robotics or Python user can open; the full
+//! specification with every field, unit and frame is `docs/log-format.md`.
+//! This crate is the only one that reads or writes logs (layer 1 of
+//! ARCHITECTURE.md; depends on `terra_core` only). `terra_sim` writes logs
+//! through it, `terra_system` replays the sensor part, `terra_eval` also
+//! reads the truth part.
+//!
+//! **Boundary:** the sensor part and the truth part (`truth/`) are separate.
+//! [`read_sensor_log`] never opens `truth/`; [`read_ground_truth`] is for
+//! `terra_eval` only.
+//!
+//! Main types:
+//! * [`SensorLog`] — [`Manifest`] plus the sensor streams (typed samples
+//!   such as [`TorqueSample`], [`PoseSample`], the [`VibrationStream`]).
+//! * [`GroundTruth`] — true poses, height field, class raster, per-patch
+//!   soil and DP/W, true wheel state, testbed run truth.
+//! * [`write_log`], [`read_sensor_log`], [`read_ground_truth`],
+//!   [`validate_sensor_log`]; errors are [`LogError`], naming the file.
+//!
+//! Writing is deterministic: the same log written twice gives identical bytes.
+//!
+//! ## Example
+//! ```
+//! use terra_core::{frames::Pose, Timestamp};
+//! use terra_log::*;
+//!
+//! let dir = tempfile::tempdir()?;
+//! let rover = RoverGeometry::tortoise();
+//! let span = TimeSpan { start: Timestamp::ZERO, end: Timestamp::from_secs_f64(1.0) };
+//! let mut manifest = Manifest::new(Platform::Rover, "doc", 7, rover, span);
+//! manifest.sensors.push(SensorInfo::new(StreamKind::Torque, Some(PROPRIO_RATE_HZ)));
+//! let mut log = SensorLog::new(manifest);
+//! log.torque = Some(
+//!     (0..27)
+//!         .map(|k| TorqueSample { t: Timestamp::from_secs_f64(k as f64 / PROPRIO_RATE_HZ), torque_nm: 1.0 })
+//!         .collect(),
+//! );
+//! write_log(dir.path(), &log, None)?;
+//! let back = read_sensor_log(dir.path())?;
+//! assert_eq!(back, log);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
+
+mod error;
+mod manifest;
+mod npy;
+mod read;
+mod secs;
+mod streams;
+pub mod truth;
+mod validate;
+mod write;
+
+pub use error::{LogError, Result};
+pub use manifest::{
+    BELLY_CAMERA_RATE_HZ, CameraInfo, FORMAT_NAME, FORMAT_VERSION, Frames, Manifest,
+    PROPRIO_RATE_HZ, Platform, RigidTransform, RoverGeometry, SensorInfo, StreamKind, TestbedRun,
+    TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER,
+};
+pub use read::{read_ground_truth, read_manifest, read_sensor_log};
+pub use streams::{
+    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample,
+    EncoderSample, PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample,
+    VibrationStream,
+};
+pub use truth::{
+    ClassRaster, GridGeometry, GroundTruth, HeightField, PatchTruth, SoilParameters,
+    TestbedRunTruth, WheelStateSample,
+};
+pub use validate::{RATE_TOLERANCE, validate_ground_truth, validate_sensor_log};
+pub use write::{write_ground_truth, write_log, write_sensor_log};
+
+/// Name of the truth sub-folder of a log.
+pub const TRUTH_DIR: &str = "truth";
+/// Name of the manifest file.
+pub const MANIFEST_FILE: &str = "manifest.json";

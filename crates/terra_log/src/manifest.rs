@@ -1,0 +1,425 @@
+//! `manifest.json`: what a log is, who wrote it, which streams it holds.
+//!
+//! Every struct here rejects unknown JSON keys (`deny_unknown_fields`): a key
+//! this reader does not know is either a typo or comes from a newer format
+//! version, and both deserve an error rather than silent data loss. Optional
+//! fields (reserved for later issues, e.g. [`Manifest::cameras`]) may be
+//! absent. See docs/log-format.md.
+
+use serde::{Deserialize, Serialize};
+use terra_core::{TerrainClass, Timestamp};
+
+use crate::secs;
+
+/// The `format` string of a sensor-log manifest.
+pub const FORMAT_NAME: &str = "terralearn-log";
+/// The newest sensor-log format version this crate reads and the one it writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Wheel order used by every per-wheel array: front-left, front-right,
+/// rear-left, rear-right.
+pub const WHEEL_ORDER: [&str; 4] = ["FL", "FR", "RL", "RR"];
+
+/// The nominal rate of the 26.7 Hz TORTOISE control-computer streams
+/// (torque, encoders, tilt, relative sinkage, odometry; thesis 2.2.2.2, 5.1.3).
+pub const PROPRIO_RATE_HZ: f64 = 26.7;
+/// Nominal contact-microphone sample rate (thesis 2.1.3).
+pub const VIBRATION_RATE_HZ: u32 = 44_100;
+/// Nominal belly-camera rate, hence of absolute sinkage (thesis 5.1.3, footnote 28).
+pub const BELLY_CAMERA_RATE_HZ: f64 = 2.0;
+
+/// Contents of `manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// Always [`FORMAT_NAME`].
+    pub format: String,
+    /// Format version; this crate reads versions `<=` [`FORMAT_VERSION`].
+    pub version: u32,
+    /// What recorded the log.
+    pub platform: Platform,
+    /// Scenario name (built-in name or scenario file stem).
+    pub scenario: String,
+    /// Seed of the simulation run (0 for real data).
+    pub seed: u64,
+    /// Rover (or testbed wheel) geometry.
+    pub rover: RoverGeometry,
+    /// Streams present in the sensor part, in [`StreamKind`] order.
+    pub sensors: Vec<SensorInfo>,
+    /// Frame conventions (fixed in v1; recorded for readers outside Rust).
+    #[serde(default)]
+    pub frames: Frames,
+    /// Units (fixed SI in v1; recorded for readers outside Rust).
+    #[serde(default)]
+    pub units: Units,
+    /// Time span covered by the streams; every sample lies inside it.
+    pub time_span: TimeSpan,
+    /// Free-form notes (simulator version, difficulty settings, ...).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+    /// Lab testbed only: the runs of the experiment, in time order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runs: Vec<TestbedRun>,
+    /// Reserved for the camera issue: camera models and mounting. Empty in v1
+    /// logs written by this crate; accepted when present.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cameras: Vec<CameraInfo>,
+}
+
+impl Manifest {
+    /// A manifest with the format fields, SI units and frames filled in and
+    /// no sensors; the caller adds sensors, runs and notes.
+    pub fn new(
+        platform: Platform,
+        scenario: impl Into<String>,
+        seed: u64,
+        rover: RoverGeometry,
+        time_span: TimeSpan,
+    ) -> Self {
+        Manifest {
+            format: FORMAT_NAME.to_owned(),
+            version: FORMAT_VERSION,
+            platform,
+            scenario: scenario.into(),
+            seed,
+            rover,
+            sensors: Vec::new(),
+            frames: Frames::default(),
+            units: Units::default(),
+            time_span,
+            notes: Vec::new(),
+            runs: Vec::new(),
+            cameras: Vec::new(),
+        }
+    }
+
+    /// The sensor entry of `kind`, if the log has that stream.
+    pub fn sensor(&self, kind: StreamKind) -> Option<&SensorInfo> {
+        self.sensors.iter().find(|s| s.stream == kind)
+    }
+}
+
+/// What recorded a log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Platform {
+    /// A four-wheeled rover (TORTOISE, App. A) driving over terrain.
+    Rover,
+    /// The single-wheel terramechanics testbed (App. C, 4.3.1).
+    Testbed,
+}
+
+/// Rover geometry (thesis Appendix A). Lengths in metres, mass in kg, loads
+/// in newtons. For the testbed only the wheel fields are meaningful and the
+/// vehicle fields are `None`; per-run loads live in [`Manifest::runs`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoverGeometry {
+    /// Vehicle name, e.g. `"TORTOISE"`.
+    pub name: String,
+    /// Wheel radius to the rim (without grousers), m.
+    pub wheel_radius_m: f64,
+    /// Wheel width, m.
+    pub wheel_width_m: f64,
+    /// Grousers per wheel.
+    pub grouser_count: u32,
+    /// Grouser height above the rim, m.
+    pub grouser_height_m: f64,
+    /// Front-to-rear axle distance, m.
+    pub wheelbase_m: Option<f64>,
+    /// Left-to-right wheel centre distance, m.
+    pub track_m: Option<f64>,
+    /// Total vehicle mass, kg.
+    pub mass_kg: Option<f64>,
+    /// Static vertical load per wheel on level ground, N, in [`WHEEL_ORDER`].
+    pub static_wheel_load_n: Option<[f64; 4]>,
+}
+
+impl RoverGeometry {
+    /// TORTOISE's wheel and body dimensions (Table A-1): 20 cm diameter,
+    /// 5.1 cm wide wheels with 20 grousers of 1.0 cm; 80 cm long and 50 cm
+    /// wide overall, hence a wheelbase of 0.60 m and a track of 0.449 m
+    /// (wheel centres). The thesis gives no mass: `mass_kg` and
+    /// `static_wheel_load_n` are `None` here and filled in by the simulator.
+    pub fn tortoise() -> Self {
+        RoverGeometry {
+            name: "TORTOISE".to_owned(),
+            wheel_radius_m: 0.10,
+            wheel_width_m: 0.051,
+            grouser_count: 20,
+            grouser_height_m: 0.010,
+            wheelbase_m: Some(0.60),
+            track_m: Some(0.449),
+            mass_kg: None,
+            static_wheel_load_n: None,
+        }
+    }
+}
+
+/// The streams a log can hold. The enum order is the order of
+/// [`Manifest::sensors`] and of `terralearn log info`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum StreamKind {
+    /// Contact microphone, right-front suspension strut (`vibration.wav`).
+    Vibration,
+    /// Right-front wheel torque (`torque.npy`).
+    Torque,
+    /// Wheel angles, all four wheels (`wheel_encoders.npy`).
+    WheelEncoders,
+    /// Commanded behavior states (`behavior.csv`).
+    Behavior,
+    /// Absolute right-front sinkage from the belly camera (`sinkage_abs.npy`).
+    SinkageAbs,
+    /// Relative right-front sinkage from suspension geometry (`sinkage_rel.npy`).
+    SinkageRel,
+    /// Body pitch and roll from the two-axis tilt sensor (`tilt.npy`).
+    Tilt,
+    /// The rover's own pose estimate (`odometry.npy`).
+    Odometry,
+    /// Testbed drawbar-pull force sensor (`drawbar_pull.npy`).
+    DrawbarPull,
+}
+
+impl StreamKind {
+    /// Every stream kind, in manifest order.
+    pub const ALL: [StreamKind; 9] = [
+        StreamKind::Vibration,
+        StreamKind::Torque,
+        StreamKind::WheelEncoders,
+        StreamKind::Behavior,
+        StreamKind::SinkageAbs,
+        StreamKind::SinkageRel,
+        StreamKind::Tilt,
+        StreamKind::Odometry,
+        StreamKind::DrawbarPull,
+    ];
+
+    /// File name of the stream inside the log folder.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            StreamKind::Vibration => "vibration.wav",
+            StreamKind::Torque => "torque.npy",
+            StreamKind::WheelEncoders => "wheel_encoders.npy",
+            StreamKind::Behavior => "behavior.csv",
+            StreamKind::SinkageAbs => "sinkage_abs.npy",
+            StreamKind::SinkageRel => "sinkage_rel.npy",
+            StreamKind::Tilt => "tilt.npy",
+            StreamKind::Odometry => "odometry.npy",
+            StreamKind::DrawbarPull => "drawbar_pull.npy",
+        }
+    }
+
+    /// The snake_case name used in the manifest.
+    pub fn name(self) -> &'static str {
+        match self {
+            StreamKind::Vibration => "vibration",
+            StreamKind::Torque => "torque",
+            StreamKind::WheelEncoders => "wheel_encoders",
+            StreamKind::Behavior => "behavior",
+            StreamKind::SinkageAbs => "sinkage_abs",
+            StreamKind::SinkageRel => "sinkage_rel",
+            StreamKind::Tilt => "tilt",
+            StreamKind::Odometry => "odometry",
+            StreamKind::DrawbarPull => "drawbar_pull",
+        }
+    }
+
+    /// Column names of the `.npy` stream (`None` for WAV and CSV streams).
+    pub fn npy_columns(self) -> Option<&'static [&'static str]> {
+        match self {
+            StreamKind::Vibration | StreamKind::Behavior => None,
+            StreamKind::Torque => Some(&["t_s", "torque_nm"]),
+            StreamKind::WheelEncoders => {
+                Some(&["t_s", "angle_fl_rad", "angle_fr_rad", "angle_rl_rad", "angle_rr_rad"])
+            }
+            StreamKind::SinkageAbs | StreamKind::SinkageRel => Some(&["t_s", "sinkage_m"]),
+            StreamKind::Tilt => Some(&["t_s", "pitch_rad", "roll_rad"]),
+            StreamKind::Odometry => {
+                Some(&["t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"])
+            }
+            StreamKind::DrawbarPull => Some(&["t_s", "force_n"]),
+        }
+    }
+}
+
+impl std::fmt::Display for StreamKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One entry of [`Manifest::sensors`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorInfo {
+    /// Which stream.
+    pub stream: StreamKind,
+    /// File inside the log folder; must equal [`StreamKind::file_name`].
+    pub file: String,
+    /// Nominal sample rate, Hz; `None` for event streams (behavior).
+    /// Measured rates must agree within [`crate::RATE_TOLERANCE`].
+    pub rate_hz: Option<f64>,
+    /// Vibration only: the physical value of full scale (i16 = 32767), in
+    /// [`SensorInfo::full_scale_unit`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub full_scale: Option<f64>,
+    /// Vibration only: unit of [`SensorInfo::full_scale`] (e.g. `"m/s^2"` or `"V"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub full_scale_unit: Option<String>,
+    /// Free-form description (mounting, noise, range).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+}
+
+impl SensorInfo {
+    /// An entry with the standard file name for `kind`.
+    pub fn new(kind: StreamKind, rate_hz: Option<f64>) -> Self {
+        SensorInfo {
+            stream: kind,
+            file: kind.file_name().to_owned(),
+            rate_hz,
+            full_scale: None,
+            full_scale_unit: None,
+            description: String::new(),
+        }
+    }
+}
+
+/// Frame conventions (fixed by terra_core::frames in v1).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Frames {
+    /// The world (inertial) frame.
+    pub world: String,
+    /// The rover body frame.
+    pub body: String,
+    /// Euler-angle convention of poses.
+    pub angles: String,
+}
+
+impl Default for Frames {
+    fn default() -> Self {
+        Frames {
+            world: "inertial frame of thesis 3.1.2.1.3: origin at the rover start position, \
+                    x forward (initial heading), y right, z down; metres"
+                .to_owned(),
+            body: "rover body: origin at the centre of the wheelbase at axle height, \
+                   x forward, y right, z down"
+                .to_owned(),
+            angles: "Z-Y-X Tait-Bryan (yaw, then pitch, then roll), radians; \
+                     positive pitch raises the nose, positive roll lowers the right side"
+                .to_owned(),
+        }
+    }
+}
+
+/// Units of every stream (SI, fixed in v1).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Units {
+    /// Time unit in files.
+    pub time: String,
+    /// Length unit.
+    pub length: String,
+    /// Angle unit.
+    pub angle: String,
+    /// Force unit.
+    pub force: String,
+    /// Torque unit.
+    pub torque: String,
+    /// Mass unit.
+    pub mass: String,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units {
+            time: "s".to_owned(),
+            length: "m".to_owned(),
+            angle: "rad".to_owned(),
+            force: "N".to_owned(),
+            torque: "N m".to_owned(),
+            mass: "kg".to_owned(),
+        }
+    }
+}
+
+/// A closed time interval. Stored in JSON as seconds (`start_s`, `end_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpan {
+    /// First instant covered.
+    #[serde(rename = "start_s", with = "secs")]
+    pub start: Timestamp,
+    /// Last instant covered.
+    #[serde(rename = "end_s", with = "secs")]
+    pub end: Timestamp,
+}
+
+impl TimeSpan {
+    /// Duration in seconds.
+    pub fn duration_s(&self) -> f64 {
+        (self.end.0 - self.start.0) as f64 * 1e-9
+    }
+}
+
+/// One run of the lab testbed (App. C, 4.3.1), as the experimenter knows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestbedRun {
+    /// Run id, unique in the log.
+    pub run_id: u32,
+    /// Terrain in the bin, as the experimenter prepared it.
+    pub terrain: TerrainClass,
+    /// Vertical load on the wheel, N.
+    pub vertical_load_n: f64,
+    /// Commanded slip ratio (0..1).
+    pub commanded_slip: f64,
+    /// Start of the run.
+    #[serde(rename = "start_s", with = "secs")]
+    pub start: Timestamp,
+    /// End of the run.
+    #[serde(rename = "end_s", with = "secs")]
+    pub end: Timestamp,
+}
+
+/// Reserved for the camera issue (not written in v1 by this crate): a
+/// camera's model and mounting. Image files would be
+/// `stereo/NNNNNN_left.png`, `stereo/NNNNNN_range.npy`, `belly/NNNNNN.png`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraInfo {
+    /// Camera name, e.g. `"stereo_left"` or `"belly"`.
+    pub name: String,
+    /// Folder of the frames inside the log, e.g. `"stereo"`.
+    pub folder: String,
+    /// Nominal frame rate, Hz.
+    pub rate_hz: f64,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+    /// Pinhole focal length along x, pixels.
+    pub fx_px: f64,
+    /// Pinhole focal length along y, pixels.
+    pub fy_px: f64,
+    /// Principal point x, pixels.
+    pub cx_px: f64,
+    /// Principal point y, pixels.
+    pub cy_px: f64,
+    /// Camera pose in the body frame (`body_from_camera`).
+    pub body_from_camera: RigidTransform,
+}
+
+/// A rigid transform `b_from_a` stored as translation and unit quaternion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigidTransform {
+    /// Translation, m.
+    pub translation_m: [f64; 3],
+    /// Rotation as a unit quaternion `[w, x, y, z]`.
+    pub rotation_wxyz: [f64; 4],
+}

@@ -1,0 +1,1 @@
+//! `.npy` reading and writing with errors that name the file.
