@@ -48,6 +48,7 @@
 mod error;
 mod manifest;
 mod npy;
+pub mod sample;
 mod read;
 mod secs;
 mod streams;

@@ -1,1 +1,192 @@
 //! `.npy` reading and writing with errors that name the file.
+//!
+//! Reading first loads the whole file and checks the header's shape against
+//! the bytes actually present, so a corrupt header claiming a huge shape is
+//! an error, not an attempted huge allocation.
+
+use std::path::Path;
+
+use ndarray::{Array2, ArrayBase, Data, Ix2};
+use ndarray_npy::npy::header::Header;
+use ndarray_npy::{ReadNpyExt, ReadableElement, WritableElement, WriteNpyExt};
+
+use crate::{LogError, Result};
+
+const MAGIC: &[u8] = b"\x93NUMPY";
+
+/// Element types we read, with their byte size and a name for messages.
+pub(crate) trait NpyElement: ReadableElement + WritableElement + Clone {
+    const SIZE: usize;
+    const DTYPE: &'static str;
+}
+
+impl NpyElement for f64 {
+    const SIZE: usize = 8;
+    const DTYPE: &'static str = "float64";
+}
+
+impl NpyElement for f32 {
+    const SIZE: usize = 4;
+    const DTYPE: &'static str = "float32";
+}
+
+impl NpyElement for u8 {
+    const SIZE: usize = 1;
+    const DTYPE: &'static str = "uint8";
+}
+
+/// Read a 2-D array; `columns` = `Some(c)` requires shape `(N, c)`.
+pub(crate) fn read_array2<A: NpyElement>(path: &Path, columns: Option<usize>) -> Result<Array2<A>> {
+    let expected = match columns {
+        Some(c) => format!("{} array of shape (N, {c})", A::DTYPE),
+        None => format!("2-D {} array", A::DTYPE),
+    };
+    let npy_err = |message: String| LogError::Npy {
+        path: path.to_owned(),
+        expected: expected.clone(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => LogError::Missing {
+            path: path.to_owned(),
+            what: "file listed in the manifest".to_owned(),
+        },
+        _ => LogError::io(path, e),
+    })?;
+    let data_offset = check_preamble(&bytes).map_err(npy_err)?;
+    let header = Header::from_reader(&mut &bytes[..]).map_err(|e| npy_err(e.to_string()))?;
+    if header.shape.len() != 2 {
+        return Err(LogError::Shape {
+            path: path.to_owned(),
+            found: header.shape.clone(),
+            expected: columns.map_or("(rows, cols)".to_owned(), |c| format!("(N, {c})")),
+        });
+    }
+    if let Some(c) = columns
+        && header.shape[1] != c
+    {
+        return Err(LogError::Shape {
+            path: path.to_owned(),
+            found: header.shape.clone(),
+            expected: format!("(N, {c})"),
+        });
+    }
+    let data_len = header
+        .shape
+        .iter()
+        .try_fold(A::SIZE, |acc, &d| acc.checked_mul(d))
+        .ok_or_else(|| npy_err(format!("shape {:?} overflows", header.shape)))?;
+    let present = bytes.len() - data_offset;
+    if present < data_len {
+        return Err(npy_err(format!(
+            "truncated: shape {:?} needs {data_len} data bytes, file has {present}",
+            header.shape
+        )));
+    }
+    if present > data_len {
+        return Err(npy_err(format!(
+            "{} extra bytes after the data of shape {:?}",
+            present - data_len,
+            header.shape
+        )));
+    }
+    let array = Array2::<A>::read_npy(&bytes[..]).map_err(|e| npy_err(e.to_string()))?;
+    // Normalize Fortran-ordered input to standard layout.
+    Ok(if array.is_standard_layout() { array } else { array.as_standard_layout().into_owned() })
+}
+
+/// Validate magic, version and header length; returns the offset of the data.
+fn check_preamble(bytes: &[u8]) -> std::result::Result<usize, String> {
+    if bytes.len() < 10 || &bytes[..6] != MAGIC {
+        return Err("not a NumPy .npy file (bad magic string or too short)".to_owned());
+    }
+    let major = bytes[6];
+    let (header_len, prefix) = match major {
+        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        2 | 3 => {
+            if bytes.len() < 12 {
+                return Err("truncated header".to_owned());
+            }
+            let n = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+            (usize::try_from(n).map_err(|_| "header too long".to_owned())?, 12)
+        }
+        v => return Err(format!("unsupported .npy format version {v}")),
+    };
+    let offset = prefix + header_len;
+    if offset > bytes.len() {
+        return Err(format!(
+            "truncated header: {header_len} header bytes announced, {} present",
+            bytes.len() - prefix
+        ));
+    }
+    Ok(offset)
+}
+
+/// Write a 2-D array to `path` (NumPy format 1.0, little-endian, C order).
+pub(crate) fn write_array2<A, S>(path: &Path, array: &ArrayBase<S, Ix2>) -> Result<()>
+where
+    A: NpyElement,
+    S: Data<Elem = A>,
+{
+    let mut buf = Vec::new();
+    array.write_npy(&mut buf).map_err(|e| LogError::Npy {
+        path: path.to_owned(),
+        expected: format!("2-D {} array", A::DTYPE),
+        message: format!("cannot encode: {e}"),
+    })?;
+    std::fs::write(path, buf).map_err(|e| LogError::io(path, e))
+}
+
+/// Rows of `width` f64 values as an `(N, width)` array.
+pub(crate) fn rows_to_array(rows: impl ExactSizeIterator<Item = Vec<f64>>, width: usize) -> Array2<f64> {
+    let n = rows.len();
+    let mut flat = Vec::with_capacity(n * width);
+    for row in rows {
+        debug_assert_eq!(row.len(), width);
+        flat.extend(row);
+    }
+    // Invariant: every row has `width` values, so the length is n * width.
+    Array2::from_shape_vec((n, width), flat).expect("row widths checked above")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_corruptions() -> Result<()> {
+        let dir = tempfile::tempdir().map_err(|e| LogError::io("tmp", e))?;
+        let p = dir.path().join("a.npy");
+        let a = rows_to_array([vec![1.0, 2.0], vec![3.0, 4.0]].into_iter(), 2);
+        write_array2(&p, &a)?;
+        assert_eq!(read_array2::<f64>(&p, Some(2))?, a);
+        assert!(matches!(read_array2::<f64>(&p, Some(3)), Err(LogError::Shape { .. })));
+        assert!(matches!(read_array2::<f32>(&p, Some(2)), Err(LogError::Npy { .. })));
+        let bytes = std::fs::read(&p).map_err(|e| LogError::io(&p, e))?;
+        for cut in [0, 5, 9, 20, bytes.len() - 1] {
+            std::fs::write(&p, &bytes[..cut]).map_err(|e| LogError::io(&p, e))?;
+            assert!(matches!(read_array2::<f64>(&p, Some(2)), Err(LogError::Npy { .. })), "cut {cut}");
+        }
+        // A header claiming an absurd shape must not allocate.
+        let huge = replace_in_header(&bytes, b"(2, 2)", b"(999999999999, 2)");
+        std::fs::write(&p, huge).map_err(|e| LogError::io(&p, e))?;
+        assert!(read_array2::<f64>(&p, Some(2)).is_err());
+        Ok(())
+    }
+
+    /// Replace `from` by `to` in the header, keeping the header length by
+    /// eating padding spaces.
+    pub(crate) fn replace_in_header(bytes: &[u8], from: &[u8], to: &[u8]) -> Vec<u8> {
+        let at = bytes.windows(from.len()).position(|w| w == from).expect("pattern in header");
+        let mut out = bytes[..at].to_vec();
+        out.extend_from_slice(to);
+        let rest = &bytes[at + from.len()..];
+        let grow = to.len() - from.len();
+        // Drop `grow` padding spaces just before the header's final newline.
+        let newline = rest.iter().position(|&b| b == b'\n').expect("header newline");
+        assert!(rest[newline - grow..newline].iter().all(|&b| b == b' '), "not enough padding");
+        out.extend_from_slice(&rest[..newline - grow]);
+        out.extend_from_slice(&rest[newline..]);
+        out
+    }
+}

@@ -1,33 +1,403 @@
-//! Reading logs.
+//! Reading logs. Every problem with an input file becomes a [`LogError`]
+//! naming that file; nothing here panics on file contents.
 
 use std::path::Path;
 
-use crate::{GroundTruth, LogError, Manifest, Result, SensorLog};
+use ndarray::Array2;
+use serde::de::DeserializeOwned;
+use terra_core::{TerrainClass, Timestamp, frames::Pose};
 
-/// Read and validate `manifest.json` of the log folder `dir`.
+use crate::manifest::{FORMAT_NAME, FORMAT_VERSION, Manifest, StreamKind};
+use crate::npy::read_array2;
+use crate::streams::{
+    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
+    PoseSample, SensorLog, SinkageSample, TiltSample, TorqueSample, VibrationStream,
+};
+use crate::truth::{
+    ClassRaster, GroundTruth, HeightField, NO_CLASS_CODE, PatchTruth, TRUTH_FORMAT_NAME,
+    TRUTH_FORMAT_VERSION, TestbedRunTruth, TruthManifest, WheelStateSample, files,
+};
+use crate::write::BEHAVIOR_HEADER;
+use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log};
+
+/// Read and check `manifest.json` of the log folder `dir` (format name,
+/// version, keys); does not open any other file.
 ///
 /// # Errors
-/// [`LogError`] naming the file: missing, bad JSON (with the key), wrong
-/// format name, newer version.
+/// [`LogError`] naming the file: missing, bad JSON (with the key and
+/// position), wrong format name, newer version (with what to do).
 pub fn read_manifest(dir: &Path) -> Result<Manifest> {
-    Err(LogError::invalid(dir, "not implemented yet"))
+    if !dir.is_dir() {
+        return Err(LogError::Missing {
+            path: dir.to_owned(),
+            what: "log folder".to_owned(),
+        });
+    }
+    read_versioned_json(&dir.join(MANIFEST_FILE), FORMAT_NAME, FORMAT_VERSION)
 }
 
-/// Read the sensor part of the log folder `dir` and validate it.
-/// Never opens `truth/`.
+/// Read the sensor part of the log folder `dir` and validate it
+/// (see [`crate::validate_sensor_log`]). Never opens `truth/`.
 ///
 /// # Errors
-/// [`LogError`] naming the file and the problem.
+/// [`LogError`] naming the file and the problem: missing, truncated `.npy`,
+/// wrong dtype or shape, bad WAV or CSV, a rule of the format broken.
+///
+/// # Example
+/// ```
+/// let err = terra_log::read_sensor_log(std::path::Path::new("no/such/log")).unwrap_err();
+/// assert!(err.to_string().contains("no/such/log"));
+/// ```
 pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
-    Err(LogError::invalid(dir, "not implemented yet"))
+    let manifest = read_manifest(dir)?;
+    let mut log = SensorLog::new(manifest);
+    // Check the sensor list before opening files, so a bad entry is reported as such.
+    for info in &log.manifest.sensors {
+        if info.file != info.stream.file_name() {
+            return Err(LogError::invalid(
+                dir.join(MANIFEST_FILE),
+                format!(
+                    "sensors: stream {} must be in file {:?}, not {:?}",
+                    info.stream,
+                    info.stream.file_name(),
+                    info.file
+                ),
+            ));
+        }
+    }
+    let kinds: Vec<StreamKind> = log.manifest.sensors.iter().map(|s| s.stream).collect();
+    for kind in kinds {
+        let path = dir.join(kind.file_name());
+        if !path.is_file() {
+            return Err(LogError::Missing {
+                path,
+                what: format!("stream {kind} listed in manifest.json"),
+            });
+        }
+        let cols = kind.npy_columns().map_or(0, <[&str]>::len);
+        match kind {
+            StreamKind::Vibration => log.vibration = Some(read_wav(&path, &log.manifest)?),
+            StreamKind::Behavior => log.behavior = Some(read_behavior(&path)?),
+            StreamKind::Torque => {
+                log.torque = Some(rows(&path, cols, |r| TorqueSample { t: ts(r[0]), torque_nm: r[1] })?)
+            }
+            StreamKind::WheelEncoders => {
+                log.wheel_encoders = Some(rows(&path, cols, |r| EncoderSample {
+                    t: ts(r[0]),
+                    angle_rad: [r[1], r[2], r[3], r[4]],
+                })?)
+            }
+            StreamKind::SinkageAbs => {
+                log.sinkage_abs = Some(rows(&path, cols, |r| AbsSinkageSample {
+                    t: ts(r[0]),
+                    sinkage_m: (!r[1].is_nan()).then_some(r[1]),
+                })?)
+            }
+            StreamKind::SinkageRel => {
+                log.sinkage_rel =
+                    Some(rows(&path, cols, |r| SinkageSample { t: ts(r[0]), sinkage_m: r[1] })?)
+            }
+            StreamKind::Tilt => {
+                log.tilt = Some(rows(&path, cols, |r| TiltSample {
+                    t: ts(r[0]),
+                    pitch_rad: r[1],
+                    roll_rad: r[2],
+                })?)
+            }
+            StreamKind::Odometry => log.odometry = Some(rows(&path, cols, pose_from_row)?),
+            StreamKind::DrawbarPull => {
+                log.drawbar_pull =
+                    Some(rows(&path, cols, |r| DrawbarPullSample { t: ts(r[0]), force_n: r[1] })?)
+            }
+        }
+    }
+    validate_sensor_log(dir, &log)?;
+    Ok(log)
 }
 
-/// Read the truth part (`dir/truth/`). **For `terra_eval` only**: the
-/// learning pipeline must never call this. `Ok(None)` when the log has no
-/// `truth/` folder.
+/// Read the truth part (`dir/truth/`) and validate it. **For `terra_eval`
+/// only**: the learning pipeline must never call this. `Ok(None)` when the
+/// log has no `truth/` folder.
 ///
 /// # Errors
 /// [`LogError`] naming the file and the problem.
 pub fn read_ground_truth(dir: &Path) -> Result<Option<GroundTruth>> {
-    Err(LogError::invalid(dir, "not implemented yet"))
+    let tdir = dir.join(TRUTH_DIR);
+    if !tdir.is_dir() {
+        return Ok(None);
+    }
+    let mpath = tdir.join(files::MANIFEST);
+    let manifest: TruthManifest =
+        read_versioned_json(&mpath, TRUTH_FORMAT_NAME, TRUTH_FORMAT_VERSION)?;
+    let mut truth = GroundTruth { notes: manifest.notes.clone(), ..GroundTruth::default() };
+    for name in &manifest.files {
+        let path = tdir.join(name);
+        if !path.is_file() {
+            return Err(LogError::Missing {
+                path,
+                what: "file listed in truth/manifest.json".to_owned(),
+            });
+        }
+        match name.as_str() {
+            files::POSES => truth.poses = Some(rows(&path, 7, pose_from_row)?),
+            files::HEIGHT_FIELD => {
+                let geometry = manifest.height_field.ok_or_else(|| {
+                    LogError::invalid(&mpath, "height_field.npy listed but key height_field missing")
+                })?;
+                truth.height_field =
+                    Some(HeightField { geometry, height_m: read_array2::<f32>(&path, None)? });
+            }
+            files::CLASS_RASTER => {
+                let geometry = manifest.class_raster.ok_or_else(|| {
+                    LogError::invalid(&mpath, "class_raster.npy listed but key class_raster missing")
+                })?;
+                truth.class_raster =
+                    Some(ClassRaster { geometry, codes: read_array2::<u8>(&path, None)? });
+            }
+            files::PATCHES => truth.patches = Some(read_json::<Vec<PatchTruth>>(&path)?),
+            files::RUNS => truth.runs = Some(read_json::<Vec<TestbedRunTruth>>(&path)?),
+            files::WHEEL_STATE => {
+                let a = read_array2::<f64>(&path, Some(7))?;
+                let mut out = Vec::with_capacity(a.nrows());
+                for (k, r) in a.rows().into_iter().enumerate() {
+                    let class = class_from_float_code(r[6]).ok_or_else(|| {
+                        LogError::invalid(
+                            &path,
+                            format!("row {k}: class_code {} is not a known class code or 255", r[6]),
+                        )
+                    })?;
+                    out.push(WheelStateSample {
+                        t: ts(r[0]),
+                        slip: r[1],
+                        load_n: r[2],
+                        sinkage_m: r[3],
+                        drawbar_pull_n: r[4],
+                        torque_nm: r[5],
+                        class,
+                    });
+                }
+                truth.wheel_state = Some(out);
+            }
+            other => {
+                return Err(LogError::invalid(
+                    &mpath,
+                    format!("files: unknown truth file {other:?} (newer format? upgrade terralearn)"),
+                ));
+            }
+        }
+    }
+    validate_ground_truth(dir, &truth)?;
+    Ok(Some(truth))
+}
+
+/// `Some(None)` for 255, `Some(Some(class))` for a known code, `None` otherwise.
+fn class_from_float_code(v: f64) -> Option<Option<TerrainClass>> {
+    if !(0.0..=255.0).contains(&v) || v.fract() != 0.0 {
+        return None;
+    }
+    // In 0..=255 and integral, so the cast is exact.
+    let code = v as u8;
+    if code == NO_CLASS_CODE { Some(None) } else { TerrainClass::from_code(code).map(Some) }
+}
+
+/// Seconds to a time stamp. Non-finite input gives `i64::MIN`, which the
+/// validator rejects as "not finite / not increasing"; callers check
+/// finiteness in [`rows`] before this anyway.
+fn ts(secs: f64) -> Timestamp {
+    Timestamp::from_secs_f64(secs)
+}
+
+fn pose_from_row(r: &[f64]) -> PoseSample {
+    PoseSample { t: ts(r[0]), pose: Pose::from_xyz_rpy([r[1], r[2], r[3]], [r[4], r[5], r[6]]) }
+}
+
+/// Read an `(N, cols)` float64 stream and map rows; time stamps must be finite
+/// and within ±10^9 s (so the nanosecond conversion cannot saturate).
+fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> {
+    const MAX_ABS_TIME_S: f64 = 1e9;
+    let a: Array2<f64> = read_array2(path, Some(cols))?;
+    let mut out = Vec::with_capacity(a.nrows());
+    for (k, row) in a.rows().into_iter().enumerate() {
+        // Invariant: read_array2 returns standard layout, so each row is contiguous.
+        let r = row.as_slice().ok_or_else(|| LogError::invalid(path, "non-contiguous row"))?;
+        if !r[0].is_finite() || r[0].abs() > MAX_ABS_TIME_S {
+            return Err(LogError::invalid(
+                path,
+                format!("row {k}: time stamp t_s = {} is not a finite time within ±1e9 s", r[0]),
+            ));
+        }
+        out.push(f(r));
+    }
+    Ok(out)
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => {
+            LogError::Missing { path: path.to_owned(), what: "required file".to_owned() }
+        }
+        _ => LogError::io(path, e),
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        LogError::invalid(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+    })
+}
+
+fn json_error(path: &Path, e: &serde_json::Error) -> LogError {
+    LogError::Json {
+        path: path.to_owned(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    }
+}
+
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = read_text(path)?;
+    serde_json::from_str(&text).map_err(|e| json_error(path, &e))
+}
+
+/// Parse a manifest: check `format` and `version` first (so a newer file
+/// is reported as newer, not as having unknown keys), then the full schema.
+fn read_versioned_json<T: DeserializeOwned>(
+    path: &Path,
+    format: &'static str,
+    supported: u32,
+) -> Result<T> {
+    let text = read_text(path)?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| json_error(path, &e))?;
+    let found = value.get("format").and_then(|v| v.as_str());
+    if found != Some(format) {
+        return Err(LogError::WrongFormat {
+            path: path.to_owned(),
+            found: found.map_or_else(|| "(no \"format\" key)".to_owned(), str::to_owned),
+            expected: format,
+        });
+    }
+    match value.get("version").and_then(serde_json::Value::as_u64) {
+        Some(v) if v > u64::from(supported) => {
+            return Err(LogError::NewerVersion {
+                path: path.to_owned(),
+                found: u32::try_from(v).unwrap_or(u32::MAX),
+                supported,
+            });
+        }
+        Some(0) | None => {
+            return Err(LogError::invalid(
+                path,
+                "key \"version\" must be a positive integer (format version)",
+            ));
+        }
+        Some(_) => {}
+    }
+    serde_json::from_str(&text).map_err(|e| json_error(path, &e))
+}
+
+fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
+    let text = read_text(path)?;
+    let csv_err = |line: usize, message: String| LogError::Csv { path: path.to_owned(), line, message };
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim_end_matches('\r') == BEHAVIOR_HEADER => {}
+        Some((_, h)) => {
+            return Err(csv_err(1, format!("header is {h:?}, expected {BEHAVIOR_HEADER:?}")));
+        }
+        None => return Err(csv_err(1, format!("empty file, expected header {BEHAVIOR_HEADER:?}"))),
+    }
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        let line_no = i + 1;
+        let line = line.trim_end_matches('\r');
+        if line.is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 5 {
+            return Err(csv_err(line_no, format!("{} fields, expected 5 ({BEHAVIOR_HEADER})", f.len())));
+        }
+        let num = |k: usize, name: &str| -> Result<f64> {
+            let v: f64 = f[k]
+                .trim()
+                .parse()
+                .map_err(|_| csv_err(line_no, format!("{name} {:?} is not a number", f[k])))?;
+            if !v.is_finite() {
+                return Err(csv_err(line_no, format!("{name} must be finite, got {}", f[k])));
+            }
+            Ok(v)
+        };
+        let (t0, t1) = (num(0, "t_start_s")?, num(1, "t_end_s")?);
+        for (v, name) in [(t0, "t_start_s"), (t1, "t_end_s")] {
+            if v.abs() > 1e9 {
+                return Err(csv_err(line_no, format!("{name} {v} is beyond ±1e9 s")));
+            }
+        }
+        let behavior = Behavior::from_name(f[2].trim()).ok_or_else(|| {
+            csv_err(line_no, format!("unknown behavior {:?} (normal, incremental_slip, stop_and_spin, testbed)", f[2]))
+        })?;
+        let state = BehaviorState::from_name(f[3].trim()).ok_or_else(|| {
+            csv_err(line_no, format!("unknown state {:?} (drive, slip_33, slip_50, slip_67, stop, spin, run)", f[3]))
+        })?;
+        out.push(BehaviorInterval {
+            start: ts(t0),
+            end: ts(t1),
+            behavior,
+            state,
+            commanded_slip: num(4, "commanded_slip")?,
+        });
+    }
+    Ok(out)
+}
+
+fn read_wav(path: &Path, manifest: &Manifest) -> Result<VibrationStream> {
+    let wav_err = |e: hound::Error| match e {
+        hound::Error::IoError(e) if e.kind() != std::io::ErrorKind::UnexpectedEof => {
+            LogError::io(path, e)
+        }
+        hound::Error::IoError(_) => {
+            LogError::Wav { path: path.to_owned(), message: "truncated (unexpected end of file)".to_owned() }
+        }
+        e => LogError::Wav { path: path.to_owned(), message: e.to_string() },
+    };
+    let file_len = std::fs::metadata(path).map_err(|e| LogError::io(path, e))?.len();
+    let reader = hound::WavReader::open(path).map_err(wav_err)?;
+    let spec = reader.spec();
+    if spec.channels != 1 || spec.bits_per_sample != 16 || spec.sample_format != hound::SampleFormat::Int {
+        return Err(LogError::Wav {
+            path: path.to_owned(),
+            message: format!(
+                "{} channel(s), {}-bit {:?}; expected 16-bit integer PCM mono",
+                spec.channels, spec.bits_per_sample, spec.sample_format
+            ),
+        });
+    }
+    let announced = u64::from(reader.len());
+    if announced * 2 > file_len {
+        return Err(LogError::Wav {
+            path: path.to_owned(),
+            message: format!(
+                "truncated: header announces {announced} samples ({} bytes), file has {file_len} bytes",
+                announced * 2
+            ),
+        });
+    }
+    // Bounded by the file size checked above.
+    let mut samples = Vec::with_capacity(usize::try_from(announced).unwrap_or(0));
+    for s in reader.into_samples::<i16>() {
+        samples.push(s.map_err(wav_err)?);
+    }
+    let info = manifest.sensor(StreamKind::Vibration);
+    let mpath = path.with_file_name(MANIFEST_FILE);
+    let missing_key = |key: &str| {
+        LogError::invalid(&mpath, format!("sensors: vibration entry needs key {key:?}"))
+    };
+    Ok(VibrationStream {
+        sample_rate_hz: spec.sample_rate,
+        start: manifest.time_span.start,
+        full_scale: info.and_then(|i| i.full_scale).ok_or_else(|| missing_key("full_scale"))?,
+        full_scale_unit: info
+            .and_then(|i| i.full_scale_unit.clone())
+            .ok_or_else(|| missing_key("full_scale_unit"))?,
+        samples,
+    })
 }

@@ -1,17 +1,37 @@
-//! Writing logs (deterministic bytes).
+//! Writing logs. The bytes written depend only on the log's contents: JSON
+//! comes from structs and `BTreeMap`s (fixed key order), floats are printed
+//! in shortest round-trip form, and no wall-clock time is recorded.
 
 use std::path::Path;
 
-use crate::{GroundTruth, LogError, Result, SensorLog};
+use ndarray::Array2;
+use serde::Serialize;
+use terra_core::{TerrainClass, Timestamp, frames::Pose};
+
+use crate::manifest::{FORMAT_NAME, FORMAT_VERSION, StreamKind};
+use crate::npy::{rows_to_array, write_array2};
+use crate::streams::{PoseSample, SensorLog, VibrationStream};
+use crate::truth::{
+    GroundTruth, NO_CLASS_CODE, TRUTH_FORMAT_NAME, TRUTH_FORMAT_VERSION, TruthManifest, files,
+};
+use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log};
+
+/// The header line of `behavior.csv`.
+pub(crate) const BEHAVIOR_HEADER: &str = "t_start_s,t_end_s,behavior,state,commanded_slip";
 
 /// Write a complete log: the sensor part into `dir` and, if given, the truth
-/// part into `dir/truth/`. Creates `dir` if needed; validates first and
-/// writes nothing if the log is invalid.
+/// part into `dir/truth/`. Creates `dir` if needed. Validates first and
+/// writes nothing if the log is invalid. Files of streams the log does not
+/// have are not removed: write into a fresh folder.
 ///
 /// # Errors
 /// [`LogError::Invalid`] if the log breaks a rule of the format (see
 /// [`crate::validate_sensor_log`]); [`LogError::Io`] naming the file.
 pub fn write_log(dir: &Path, log: &SensorLog, truth: Option<&GroundTruth>) -> Result<()> {
+    validate_sensor_log(dir, log)?;
+    if let Some(truth) = truth {
+        validate_ground_truth(dir, truth)?;
+    }
     write_sensor_log(dir, log)?;
     if let Some(truth) = truth {
         write_ground_truth(dir, truth)?;
@@ -19,18 +39,173 @@ pub fn write_log(dir: &Path, log: &SensorLog, truth: Option<&GroundTruth>) -> Re
     Ok(())
 }
 
-/// Write only the sensor part into `dir`.
+/// Write only the sensor part into `dir` (validated first).
 ///
 /// # Errors
 /// As [`write_log`].
-pub fn write_sensor_log(dir: &Path, _log: &SensorLog) -> Result<()> {
-    Err(LogError::invalid(dir, "not implemented yet"))
+pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
+    validate_sensor_log(dir, log)?;
+    if log.manifest.format != FORMAT_NAME || log.manifest.version != FORMAT_VERSION {
+        return Err(LogError::invalid(
+            dir.join(MANIFEST_FILE),
+            format!("this crate writes only {FORMAT_NAME} version {FORMAT_VERSION}"),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| LogError::io(dir, e))?;
+    write_json(&dir.join(MANIFEST_FILE), &log.manifest)?;
+    let path = |kind: StreamKind| dir.join(kind.file_name());
+    let t = |t: Timestamp| t.as_secs_f64();
+
+    if let Some(v) = &log.vibration {
+        write_wav(&path(StreamKind::Vibration), v)?;
+    }
+    if let Some(s) = &log.torque {
+        let rows = s.iter().map(|s| vec![t(s.t), s.torque_nm]);
+        write_array2(&path(StreamKind::Torque), &rows_to_array(rows, 2))?;
+    }
+    if let Some(s) = &log.wheel_encoders {
+        let rows = s.iter().map(|s| {
+            let a = s.angle_rad;
+            vec![t(s.t), a[0], a[1], a[2], a[3]]
+        });
+        write_array2(&path(StreamKind::WheelEncoders), &rows_to_array(rows, 5))?;
+    }
+    if let Some(b) = &log.behavior {
+        let mut text = String::with_capacity(64 * (b.len() + 1));
+        text.push_str(BEHAVIOR_HEADER);
+        text.push('\n');
+        for r in b {
+            text.push_str(&format!(
+                "{},{},{},{},{}\n",
+                t(r.start),
+                t(r.end),
+                r.behavior.name(),
+                r.state.name(),
+                r.commanded_slip
+            ));
+        }
+        let p = path(StreamKind::Behavior);
+        std::fs::write(&p, text).map_err(|e| LogError::io(&p, e))?;
+    }
+    if let Some(s) = &log.sinkage_abs {
+        let rows = s.iter().map(|s| vec![t(s.t), s.sinkage_m.unwrap_or(f64::NAN)]);
+        write_array2(&path(StreamKind::SinkageAbs), &rows_to_array(rows, 2))?;
+    }
+    if let Some(s) = &log.sinkage_rel {
+        let rows = s.iter().map(|s| vec![t(s.t), s.sinkage_m]);
+        write_array2(&path(StreamKind::SinkageRel), &rows_to_array(rows, 2))?;
+    }
+    if let Some(s) = &log.tilt {
+        let rows = s.iter().map(|s| vec![t(s.t), s.pitch_rad, s.roll_rad]);
+        write_array2(&path(StreamKind::Tilt), &rows_to_array(rows, 3))?;
+    }
+    if let Some(s) = &log.odometry {
+        write_array2(&path(StreamKind::Odometry), &poses_to_array(s))?;
+    }
+    if let Some(s) = &log.drawbar_pull {
+        let rows = s.iter().map(|s| vec![t(s.t), s.force_n]);
+        write_array2(&path(StreamKind::DrawbarPull), &rows_to_array(rows, 2))?;
+    }
+    Ok(())
 }
 
-/// Write only the truth part into `dir/truth/`.
+/// Write only the truth part into `dir/truth/` (validated first).
 ///
 /// # Errors
 /// As [`write_log`].
-pub fn write_ground_truth(dir: &Path, _truth: &GroundTruth) -> Result<()> {
-    Err(LogError::invalid(dir, "not implemented yet"))
+pub fn write_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
+    validate_ground_truth(dir, truth)?;
+    let tdir = dir.join(TRUTH_DIR);
+    std::fs::create_dir_all(&tdir).map_err(|e| LogError::io(&tdir, e))?;
+    let mut listed = Vec::new();
+    if let Some(p) = &truth.poses {
+        write_array2(&tdir.join(files::POSES), &poses_to_array(p))?;
+        listed.push(files::POSES);
+    }
+    if let Some(h) = &truth.height_field {
+        write_array2(&tdir.join(files::HEIGHT_FIELD), &h.height_m)?;
+        listed.push(files::HEIGHT_FIELD);
+    }
+    if let Some(c) = &truth.class_raster {
+        write_array2(&tdir.join(files::CLASS_RASTER), &c.codes)?;
+        listed.push(files::CLASS_RASTER);
+    }
+    if let Some(p) = &truth.patches {
+        write_json(&tdir.join(files::PATCHES), p)?;
+        listed.push(files::PATCHES);
+    }
+    if let Some(w) = &truth.wheel_state {
+        let rows = w.iter().map(|s| {
+            let code = s.class.map_or(NO_CLASS_CODE, TerrainClass::code);
+            vec![
+                s.t.as_secs_f64(),
+                s.slip,
+                s.load_n,
+                s.sinkage_m,
+                s.drawbar_pull_n,
+                s.torque_nm,
+                f64::from(code),
+            ]
+        });
+        write_array2(&tdir.join(files::WHEEL_STATE), &rows_to_array(rows, 7))?;
+        listed.push(files::WHEEL_STATE);
+    }
+    if let Some(r) = &truth.runs {
+        write_json(&tdir.join(files::RUNS), r)?;
+        listed.push(files::RUNS);
+    }
+    listed.sort_unstable();
+    let manifest = TruthManifest {
+        format: TRUTH_FORMAT_NAME.to_owned(),
+        version: TRUTH_FORMAT_VERSION,
+        files: listed.into_iter().map(str::to_owned).collect(),
+        height_field: truth.height_field.as_ref().map(|h| h.geometry),
+        class_raster: truth.class_raster.as_ref().map(|c| c.geometry),
+        class_codes: TerrainClass::ALL.iter().map(|c| (c.code(), c.name().to_owned())).collect(),
+        notes: truth.notes.clone(),
+    };
+    write_json(&tdir.join(files::MANIFEST), &manifest)
+}
+
+/// Poses as `(N, 7)` rows `[t_s, x, y, z, roll, pitch, yaw]`.
+fn poses_to_array(poses: &[PoseSample]) -> Array2<f64> {
+    let rows = poses.iter().map(|s| {
+        let Pose { position_m: p, roll_rad, pitch_rad, yaw_rad } = s.pose;
+        vec![s.t.as_secs_f64(), p[0], p[1], p[2], roll_rad, pitch_rad, yaw_rad]
+    });
+    rows_to_array(rows, 7)
+}
+
+/// Pretty JSON (two-space indent) with a trailing newline.
+fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| {
+        LogError::invalid(path, format!("cannot encode as JSON: {e} (NaN or infinite value?)"))
+    })?;
+    text.push('\n');
+    std::fs::write(path, text).map_err(|e| LogError::io(path, e))
+}
+
+fn write_wav(path: &Path, v: &VibrationStream) -> Result<()> {
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: v.sample_rate_hz,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let wav_err = |e: hound::Error| match e {
+        hound::Error::IoError(e) => LogError::io(path, e),
+        e => LogError::Wav { path: path.to_owned(), message: e.to_string() },
+    };
+    let mut w = hound::WavWriter::create(path, spec).map_err(wav_err)?;
+    let n = u32::try_from(v.samples.len()).map_err(|_| {
+        LogError::invalid(path, "more than 2^32 samples do not fit a WAV file; shorten the log")
+    })?;
+    {
+        let mut iw = w.get_i16_writer(n);
+        for &s in &v.samples {
+            iw.write_sample(s);
+        }
+        iw.flush().map_err(wav_err)?;
+    }
+    w.finalize().map_err(wav_err)
 }

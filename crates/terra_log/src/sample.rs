@@ -1,0 +1,185 @@
+//! Small synthetic logs for tests, examples and downstream crates' unit
+//! tests. They obey every rule of the format but carry **no physics**: use
+//! `terra_sim` for realistic data.
+
+use ndarray::Array2;
+use terra_core::{TerrainClass, Timestamp, frames::Pose, grid::PatchIndex};
+
+use crate::manifest::{
+    BELLY_CAMERA_RATE_HZ, Manifest, PROPRIO_RATE_HZ, Platform, RoverGeometry, SensorInfo,
+    StreamKind, TimeSpan,
+};
+use crate::streams::*;
+use crate::truth::*;
+
+/// Rover speed of the synthetic drive, m/s (thesis: 3 cm/s).
+pub const SAMPLE_SPEED_M_S: f64 = 0.03;
+/// Sample rate of the synthetic vibration; low to keep tests fast.
+pub const SAMPLE_VIBRATION_RATE_HZ: u32 = 8_000;
+
+fn times(rate_hz: f64, duration_s: f64) -> impl Iterator<Item = Timestamp> {
+    let n = (duration_s * rate_hz).floor() as usize + 1;
+    (0..n).map(move |k| Timestamp::from_secs_f64(k as f64 / rate_hz))
+}
+
+/// A rover log of `duration_s` seconds with every rover stream: a straight
+/// drive at 3 cm/s along world x, Stop-and-Spin behavior (10 s drive, 1 s
+/// stop, 4 s spin), sinkage gaps every fifth camera frame, and its truth
+/// (poses, a sand/rock class raster, height field, patches, wheel state).
+///
+/// # Example
+/// ```
+/// let (log, truth) = terra_log::sample::rover_log(20.0);
+/// assert!(log.torque.as_ref().is_some_and(|t| t.len() > 500));
+/// assert!(truth.class_raster.is_some());
+/// ```
+pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
+    let duration_s = duration_s.max(1.0);
+    let span = TimeSpan { start: Timestamp::ZERO, end: Timestamp::from_secs_f64(duration_s) };
+    let mut rover = RoverGeometry::tortoise();
+    rover.mass_kg = Some(12.0);
+    rover.static_wheel_load_n = Some([29.4; 4]);
+    let mut manifest = Manifest::new(Platform::Rover, "sample", 1, rover, span);
+    let proprio = Some(PROPRIO_RATE_HZ);
+    for kind in StreamKind::ALL {
+        let rate = match kind {
+            StreamKind::Vibration => Some(f64::from(SAMPLE_VIBRATION_RATE_HZ)),
+            StreamKind::Behavior => None,
+            StreamKind::SinkageAbs => Some(BELLY_CAMERA_RATE_HZ),
+            StreamKind::DrawbarPull => continue,
+            _ => proprio,
+        };
+        let mut info = SensorInfo::new(kind, rate);
+        if kind == StreamKind::Vibration {
+            info.full_scale = Some(50.0);
+            info.full_scale_unit = Some("m/s^2".to_owned());
+        }
+        manifest.sensors.push(info);
+    }
+    manifest.notes.push("synthetic sample log (terra_log::sample), no physics".to_owned());
+
+    // Stop and Spin: 10 s drive, 1 s stop, 4 s spin (thesis Behavior 2).
+    let mut behavior = Vec::new();
+    let mut t0 = 0.0;
+    'outer: loop {
+        for (len_s, state, slip) in
+            [(10.0, BehaviorState::Drive, 0.0), (1.0, BehaviorState::Stop, 0.0), (4.0, BehaviorState::Spin, 1.0)]
+        {
+            let t1 = f64::min(t0 + len_s, duration_s);
+            if t1 <= t0 {
+                break 'outer;
+            }
+            behavior.push(BehaviorInterval {
+                start: Timestamp::from_secs_f64(t0),
+                end: Timestamp::from_secs_f64(t1),
+                behavior: Behavior::StopAndSpin,
+                state,
+                commanded_slip: slip,
+            });
+            t0 = t1;
+        }
+    }
+    let moving = |t: Timestamp| {
+        behavior
+            .iter()
+            .find(|b| b.start <= t && t < b.end)
+            .is_none_or(|b| b.state == BehaviorState::Drive)
+    };
+    // Distance driven by time t: integrate the speed over driving intervals.
+    let x_at = |t: Timestamp| -> f64 {
+        behavior
+            .iter()
+            .filter(|b| b.state == BehaviorState::Drive && b.start < t)
+            .map(|b| (b.end.min(t).0 - b.start.0) as f64 * 1e-9 * SAMPLE_SPEED_M_S)
+            .sum()
+    };
+    let wheel_r = 0.1;
+
+    let mut log = SensorLog::new(manifest);
+    let n_vib = (duration_s * f64::from(SAMPLE_VIBRATION_RATE_HZ)) as usize;
+    log.vibration = Some(VibrationStream {
+        sample_rate_hz: SAMPLE_VIBRATION_RATE_HZ,
+        start: Timestamp::ZERO,
+        full_scale: 50.0,
+        full_scale_unit: "m/s^2".to_owned(),
+        samples: (0..n_vib).map(|k| ((k as f64 * 0.37).sin() * 8000.0) as i16).collect(),
+    });
+    let ts: Vec<Timestamp> = times(PROPRIO_RATE_HZ, duration_s).collect();
+    log.torque = Some(
+        ts.iter().map(|&t| TorqueSample { t, torque_nm: if moving(t) { 0.4 } else { 1.2 } }).collect(),
+    );
+    log.wheel_encoders = Some(
+        ts.iter()
+            .map(|&t| {
+                let a = x_at(t) / wheel_r;
+                EncoderSample { t, angle_rad: [a, a * 1.02, a, a] }
+            })
+            .collect(),
+    );
+    log.behavior = Some(behavior.clone());
+    log.sinkage_abs = Some(
+        times(BELLY_CAMERA_RATE_HZ, duration_s)
+            .enumerate()
+            .map(|(k, t)| AbsSinkageSample { t, sinkage_m: (k % 5 != 4).then_some(0.01) })
+            .collect(),
+    );
+    log.sinkage_rel = Some(ts.iter().map(|&t| SinkageSample { t, sinkage_m: 0.002 }).collect());
+    log.tilt = Some(ts.iter().map(|&t| TiltSample { t, pitch_rad: 0.01, roll_rad: -0.005 }).collect());
+    log.odometry = Some(
+        ts.iter()
+            .map(|&t| PoseSample { t, pose: Pose::from_xyz_rpy([x_at(t) * 1.02, 0.0, 0.0], [0.0; 3]) })
+            .collect(),
+    );
+
+    // Truth: a 2 m x 1 m world at 5 cm, sand with rock beyond x = 0.3 m.
+    let geometry = GridGeometry { origin_m: [-0.5, -0.5], resolution_m: 0.05, rows: 40, cols: 20 };
+    let codes = Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, _)| {
+        let x = geometry.origin_m[0] + (i as f64 + 0.5) * geometry.resolution_m;
+        if x < 0.3 { TerrainClass::Sand.code() } else { TerrainClass::Rock.code() }
+    });
+    let soil = SoilParameters {
+        cohesion_pa: 1000.0,
+        friction_angle_rad: 0.55,
+        sinkage_exponent: 1.1,
+        k_c: 900.0,
+        k_phi: 1.5e6,
+        shear_modulus_m: 0.025,
+        density_kg_m3: Some(1600.0),
+        extra: Default::default(),
+    };
+    let truth = GroundTruth {
+        poses: Some(ts.iter().map(|&t| PoseSample { t, pose: Pose::from_xyz_rpy([x_at(t), 0.0, 0.0], [0.0; 3]) }).collect()),
+        height_field: Some(HeightField {
+            geometry,
+            height_m: Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, j)| (i + j) as f32 * 1e-3),
+        }),
+        class_raster: Some(ClassRaster { geometry, codes }),
+        patches: Some(
+            (-2..10)
+                .flat_map(|f| (-2..2).map(move |r| PatchIndex { forward: f, right: r }))
+                .map(|patch| PatchTruth {
+                    patch,
+                    class: Some(if patch.forward < 2 { TerrainClass::Sand } else { TerrainClass::Rock }),
+                    soil: soil.clone(),
+                    dpw_at_slip: [0.1, 0.2, 0.3],
+                })
+                .collect(),
+        ),
+        wheel_state: Some(
+            ts.iter()
+                .map(|&t| WheelStateSample {
+                    t,
+                    slip: if moving(t) { 0.0 } else { 1.0 },
+                    load_n: 29.4,
+                    sinkage_m: 0.01,
+                    drawbar_pull_n: 3.0,
+                    torque_nm: 0.4,
+                    class: Some(if x_at(t) < 0.3 { TerrainClass::Sand } else { TerrainClass::Rock }),
+                })
+                .collect(),
+        ),
+        runs: None,
+        notes: vec!["synthetic".to_owned()],
+    };
+    (log, truth)
+}
