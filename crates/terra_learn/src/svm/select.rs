@@ -1,0 +1,170 @@
+//! Model selection: k-fold cross-validation and a parallel `(C, gamma)`
+//! grid search, as the thesis tuned its SVMs (e.g. C = 10 in 3.1.2.2).
+//!
+//! Folds are stratified by class for C-SVC (as LIBSVM's
+//! `svm_cross_validation`) and shuffled with a seeded `ChaCha8Rng`. Fold
+//! models are trained without probability estimates (accuracy uses the
+//! one-vs-one labels), in parallel.
+
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::error::{Result, SvmError};
+use super::params::{SvmKind, SvmParams};
+use super::train::train;
+use crate::data::Dataset;
+
+/// Outcome of a cross-validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossValidation {
+    /// Held-out prediction for every sample, in data order.
+    pub predicted: Vec<i32>,
+    /// Fraction of samples predicted correctly, in [0, 1].
+    pub accuracy: f64,
+}
+
+/// Fold index of each sample: stratified by label, shuffled with `seed`.
+///
+/// # Errors
+/// [`SvmError::InvalidParameter`] for `k < 2` or `k > n_samples`.
+pub fn stratified_folds(labels: &[i32], k: usize, seed: u64) -> Result<Vec<usize>> {
+    if k < 2 || k > labels.len() {
+        return Err(SvmError::InvalidParameter(format!(
+            "cross-validation needs 2 <= folds <= samples ({}), got {k}",
+            labels.len()
+        )));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut classes: Vec<i32> = Vec::new();
+    for &l in labels {
+        if !classes.contains(&l) {
+            classes.push(l);
+        }
+    }
+    let mut fold = vec![0; labels.len()];
+    // Deal each class's shuffled members round-robin, continuing the deal
+    // across classes so fold sizes differ by at most one.
+    let mut next = 0;
+    for c in classes {
+        let mut members: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == c).collect();
+        members.shuffle(&mut rng);
+        for i in members {
+            fold[i] = next % k;
+            next += 1;
+        }
+    }
+    Ok(fold)
+}
+
+/// k-fold cross-validation of `params` on `data` (LIBSVM `-v k`).
+///
+/// # Errors
+/// Bad `k`, or any training error of a fold (e.g. a fold with one class).
+pub fn cross_validate(params: &SvmParams, data: &Dataset, k: usize, seed: u64) -> Result<CrossValidation> {
+    params.check()?;
+    let labels = data.labels();
+    let folds = match params.kind {
+        SvmKind::CSvc => stratified_folds(labels, k, seed)?,
+        SvmKind::OneClass => stratified_folds(&vec![0; labels.len()], k, seed)?,
+    };
+    let fold_params = params.clone().probability(false);
+    let results: Vec<Result<Vec<(usize, i32)>>> = (0..k)
+        .into_par_iter()
+        .map(|f| {
+            let train_idx: Vec<usize> = (0..labels.len()).filter(|&i| folds[i] != f).collect();
+            let test_idx: Vec<usize> = (0..labels.len()).filter(|&i| folds[i] == f).collect();
+            let model = train(&fold_params, &data.select(&train_idx), false)?;
+            let test = data.select(&test_idx);
+            let predicted = model.predict_labels(test.features())?;
+            Ok(test_idx.into_iter().zip(predicted).collect())
+        })
+        .collect();
+    let mut predicted = vec![0; labels.len()];
+    for r in results {
+        for (i, p) in r? {
+            predicted[i] = p;
+        }
+    }
+    let correct = predicted.iter().zip(labels).filter(|(p, y)| p == y).count();
+    Ok(CrossValidation { accuracy: correct as f64 / labels.len() as f64, predicted })
+}
+
+/// One cell of a grid search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridCell {
+    /// Cost `C`.
+    pub c: f64,
+    /// Kernel `gamma`.
+    pub gamma: f64,
+    /// Cross-validated accuracy in [0, 1].
+    pub accuracy: f64,
+}
+
+/// Result of [`grid_search`]: every cell, and the best one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridSearch {
+    /// Cells in `(C outer, gamma inner)` order.
+    pub cells: Vec<GridCell>,
+    /// Highest accuracy; ties go to the earlier cell (smaller C, then
+    /// smaller gamma when the value lists are ascending).
+    pub best: GridCell,
+}
+
+/// Cross-validate every `(C, gamma)` combination in parallel, with the same
+/// folds (same `seed`) for every cell so they compare fairly.
+///
+/// # Errors
+/// Empty value lists, non-positive values, or any cross-validation error.
+pub fn grid_search(
+    params: &SvmParams,
+    data: &Dataset,
+    c_values: &[f64],
+    gamma_values: &[f64],
+    k: usize,
+    seed: u64,
+) -> Result<GridSearch> {
+    if c_values.is_empty() || gamma_values.is_empty() {
+        return Err(SvmError::InvalidParameter("grid search needs at least one C and one gamma".into()));
+    }
+    let grid: Vec<(f64, f64)> =
+        c_values.iter().flat_map(|&c| gamma_values.iter().map(move |&g| (c, g))).collect();
+    let cells: Vec<Result<GridCell>> = grid
+        .par_iter()
+        .map(|&(c, gamma)| {
+            let p = params.clone().c(c).kernel(params.kernel.with_gamma(gamma));
+            let cv = cross_validate(&p, data, k, seed)?;
+            Ok(GridCell { c, gamma, accuracy: cv.accuracy })
+        })
+        .collect();
+    let cells: Vec<GridCell> = cells.into_iter().collect::<Result<_>>()?;
+    let mut best = cells[0];
+    for cell in &cells[1..] {
+        if cell.accuracy > best.accuracy {
+            best = *cell;
+        }
+    }
+    Ok(GridSearch { cells, best })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_are_stratified_and_balanced() -> Result<()> {
+        let labels: Vec<i32> = (0..30).map(|i| if i < 20 { 1 } else { 2 }).collect();
+        let folds = stratified_folds(&labels, 5, 3)?;
+        for f in 0..5 {
+            let ones = (0..30).filter(|&i| folds[i] == f && labels[i] == 1).count();
+            let twos = (0..30).filter(|&i| folds[i] == f && labels[i] == 2).count();
+            assert_eq!(ones, 4);
+            assert_eq!(twos, 2);
+        }
+        assert_eq!(folds, stratified_folds(&labels, 5, 3)?);
+        assert_ne!(folds, stratified_folds(&labels, 5, 4)?);
+        assert!(stratified_folds(&labels, 1, 0).is_err());
+        Ok(())
+    }
+}
