@@ -48,8 +48,8 @@
 mod error;
 mod manifest;
 mod npy;
-pub mod sample;
 mod read;
+pub mod sample;
 mod secs;
 mod streams;
 pub mod truth;
@@ -64,9 +64,8 @@ pub use manifest::{
 };
 pub use read::{read_ground_truth, read_manifest, read_sensor_log};
 pub use streams::{
-    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample,
-    EncoderSample, PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample,
-    VibrationStream,
+    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
+    PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample, VibrationStream,
 };
 pub use truth::{
     ClassRaster, GridGeometry, GroundTruth, HeightField, PatchTruth, SoilParameters,

@@ -232,14 +232,24 @@ impl StreamKind {
         match self {
             StreamKind::Vibration | StreamKind::Behavior => None,
             StreamKind::Torque => Some(&["t_s", "torque_nm"]),
-            StreamKind::WheelEncoders => {
-                Some(&["t_s", "angle_fl_rad", "angle_fr_rad", "angle_rl_rad", "angle_rr_rad"])
-            }
+            StreamKind::WheelEncoders => Some(&[
+                "t_s",
+                "angle_fl_rad",
+                "angle_fr_rad",
+                "angle_rl_rad",
+                "angle_rr_rad",
+            ]),
             StreamKind::SinkageAbs | StreamKind::SinkageRel => Some(&["t_s", "sinkage_m"]),
             StreamKind::Tilt => Some(&["t_s", "pitch_rad", "roll_rad"]),
-            StreamKind::Odometry => {
-                Some(&["t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"])
-            }
+            StreamKind::Odometry => Some(&[
+                "t_s",
+                "x_m",
+                "y_m",
+                "z_m",
+                "roll_rad",
+                "pitch_rad",
+                "yaw_rad",
+            ]),
             StreamKind::DrawbarPull => Some(&["t_s", "force_n"]),
         }
     }

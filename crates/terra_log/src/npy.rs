@@ -92,7 +92,11 @@ pub(crate) fn read_array2<A: NpyElement>(path: &Path, columns: Option<usize>) ->
     }
     let array = Array2::<A>::read_npy(&bytes[..]).map_err(|e| npy_err(e.to_string()))?;
     // Normalize Fortran-ordered input to standard layout.
-    Ok(if array.is_standard_layout() { array } else { array.as_standard_layout().into_owned() })
+    Ok(if array.is_standard_layout() {
+        array
+    } else {
+        array.as_standard_layout().into_owned()
+    })
 }
 
 /// Validate magic, version and header length; returns the offset of the data.
@@ -108,7 +112,10 @@ fn check_preamble(bytes: &[u8]) -> std::result::Result<usize, String> {
                 return Err("truncated header".to_owned());
             }
             let n = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-            (usize::try_from(n).map_err(|_| "header too long".to_owned())?, 12)
+            (
+                usize::try_from(n).map_err(|_| "header too long".to_owned())?,
+                12,
+            )
         }
         v => return Err(format!("unsupported .npy format version {v}")),
     };
@@ -138,7 +145,10 @@ where
 }
 
 /// Rows of `width` f64 values as an `(N, width)` array.
-pub(crate) fn rows_to_array(rows: impl ExactSizeIterator<Item = Vec<f64>>, width: usize) -> Array2<f64> {
+pub(crate) fn rows_to_array(
+    rows: impl ExactSizeIterator<Item = Vec<f64>>,
+    width: usize,
+) -> Array2<f64> {
     let n = rows.len();
     let mut flat = Vec::with_capacity(n * width);
     for row in rows {
@@ -160,12 +170,21 @@ mod tests {
         let a = rows_to_array([vec![1.0, 2.0], vec![3.0, 4.0]].into_iter(), 2);
         write_array2(&p, &a)?;
         assert_eq!(read_array2::<f64>(&p, Some(2))?, a);
-        assert!(matches!(read_array2::<f64>(&p, Some(3)), Err(LogError::Shape { .. })));
-        assert!(matches!(read_array2::<f32>(&p, Some(2)), Err(LogError::Npy { .. })));
+        assert!(matches!(
+            read_array2::<f64>(&p, Some(3)),
+            Err(LogError::Shape { .. })
+        ));
+        assert!(matches!(
+            read_array2::<f32>(&p, Some(2)),
+            Err(LogError::Npy { .. })
+        ));
         let bytes = std::fs::read(&p).map_err(|e| LogError::io(&p, e))?;
         for cut in [0, 5, 9, 20, bytes.len() - 1] {
             std::fs::write(&p, &bytes[..cut]).map_err(|e| LogError::io(&p, e))?;
-            assert!(matches!(read_array2::<f64>(&p, Some(2)), Err(LogError::Npy { .. })), "cut {cut}");
+            assert!(
+                matches!(read_array2::<f64>(&p, Some(2)), Err(LogError::Npy { .. })),
+                "cut {cut}"
+            );
         }
         // A header claiming an absurd shape must not allocate.
         let huge = replace_in_header(&bytes, b"(2, 2)", b"(999999999999, 2)");
@@ -177,14 +196,23 @@ mod tests {
     /// Replace `from` by `to` in the header, keeping the header length by
     /// eating padding spaces.
     pub(crate) fn replace_in_header(bytes: &[u8], from: &[u8], to: &[u8]) -> Vec<u8> {
-        let at = bytes.windows(from.len()).position(|w| w == from).expect("pattern in header");
+        let at = bytes
+            .windows(from.len())
+            .position(|w| w == from)
+            .expect("pattern in header");
         let mut out = bytes[..at].to_vec();
         out.extend_from_slice(to);
         let rest = &bytes[at + from.len()..];
         let grow = to.len() - from.len();
         // Drop `grow` padding spaces just before the header's final newline.
-        let newline = rest.iter().position(|&b| b == b'\n').expect("header newline");
-        assert!(rest[newline - grow..newline].iter().all(|&b| b == b' '), "not enough padding");
+        let newline = rest
+            .iter()
+            .position(|&b| b == b'\n')
+            .expect("header newline");
+        assert!(
+            rest[newline - grow..newline].iter().all(|&b| b == b' '),
+            "not enough padding"
+        );
         out.extend_from_slice(&rest[..newline - grow]);
         out.extend_from_slice(&rest[newline..]);
         out

@@ -18,7 +18,9 @@ use crate::truth::{
     TRUTH_FORMAT_VERSION, TestbedRunTruth, TruthManifest, WheelStateSample, files,
 };
 use crate::write::BEHAVIOR_HEADER;
-use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log};
+use crate::{
+    LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log,
+};
 
 /// Read and check `manifest.json` of the log folder `dir` (format name,
 /// version, keys); does not open any other file.
@@ -79,7 +81,10 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
             StreamKind::Vibration => log.vibration = Some(read_wav(&path, &log.manifest)?),
             StreamKind::Behavior => log.behavior = Some(read_behavior(&path)?),
             StreamKind::Torque => {
-                log.torque = Some(rows(&path, cols, |r| TorqueSample { t: ts(r[0]), torque_nm: r[1] })?)
+                log.torque = Some(rows(&path, cols, |r| TorqueSample {
+                    t: ts(r[0]),
+                    torque_nm: r[1],
+                })?)
             }
             StreamKind::WheelEncoders => {
                 log.wheel_encoders = Some(rows(&path, cols, |r| EncoderSample {
@@ -94,8 +99,10 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
                 })?)
             }
             StreamKind::SinkageRel => {
-                log.sinkage_rel =
-                    Some(rows(&path, cols, |r| SinkageSample { t: ts(r[0]), sinkage_m: r[1] })?)
+                log.sinkage_rel = Some(rows(&path, cols, |r| SinkageSample {
+                    t: ts(r[0]),
+                    sinkage_m: r[1],
+                })?)
             }
             StreamKind::Tilt => {
                 log.tilt = Some(rows(&path, cols, |r| TiltSample {
@@ -106,8 +113,10 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
             }
             StreamKind::Odometry => log.odometry = Some(rows(&path, cols, pose_from_row)?),
             StreamKind::DrawbarPull => {
-                log.drawbar_pull =
-                    Some(rows(&path, cols, |r| DrawbarPullSample { t: ts(r[0]), force_n: r[1] })?)
+                log.drawbar_pull = Some(rows(&path, cols, |r| DrawbarPullSample {
+                    t: ts(r[0]),
+                    force_n: r[1],
+                })?)
             }
         }
     }
@@ -129,7 +138,10 @@ pub fn read_ground_truth(dir: &Path) -> Result<Option<GroundTruth>> {
     let mpath = tdir.join(files::MANIFEST);
     let manifest: TruthManifest =
         read_versioned_json(&mpath, TRUTH_FORMAT_NAME, TRUTH_FORMAT_VERSION)?;
-    let mut truth = GroundTruth { notes: manifest.notes.clone(), ..GroundTruth::default() };
+    let mut truth = GroundTruth {
+        notes: manifest.notes.clone(),
+        ..GroundTruth::default()
+    };
     for name in &manifest.files {
         let path = tdir.join(name);
         if !path.is_file() {
@@ -142,17 +154,27 @@ pub fn read_ground_truth(dir: &Path) -> Result<Option<GroundTruth>> {
             files::POSES => truth.poses = Some(rows(&path, 7, pose_from_row)?),
             files::HEIGHT_FIELD => {
                 let geometry = manifest.height_field.ok_or_else(|| {
-                    LogError::invalid(&mpath, "height_field.npy listed but key height_field missing")
+                    LogError::invalid(
+                        &mpath,
+                        "height_field.npy listed but key height_field missing",
+                    )
                 })?;
-                truth.height_field =
-                    Some(HeightField { geometry, height_m: read_array2::<f32>(&path, None)? });
+                truth.height_field = Some(HeightField {
+                    geometry,
+                    height_m: read_array2::<f32>(&path, None)?,
+                });
             }
             files::CLASS_RASTER => {
                 let geometry = manifest.class_raster.ok_or_else(|| {
-                    LogError::invalid(&mpath, "class_raster.npy listed but key class_raster missing")
+                    LogError::invalid(
+                        &mpath,
+                        "class_raster.npy listed but key class_raster missing",
+                    )
                 })?;
-                truth.class_raster =
-                    Some(ClassRaster { geometry, codes: read_array2::<u8>(&path, None)? });
+                truth.class_raster = Some(ClassRaster {
+                    geometry,
+                    codes: read_array2::<u8>(&path, None)?,
+                });
             }
             files::PATCHES => truth.patches = Some(read_json::<Vec<PatchTruth>>(&path)?),
             files::RUNS => truth.runs = Some(read_json::<Vec<TestbedRunTruth>>(&path)?),
@@ -163,7 +185,10 @@ pub fn read_ground_truth(dir: &Path) -> Result<Option<GroundTruth>> {
                     let class = class_from_float_code(r[6]).ok_or_else(|| {
                         LogError::invalid(
                             &path,
-                            format!("row {k}: class_code {} is not a known class code or 255", r[6]),
+                            format!(
+                                "row {k}: class_code {} is not a known class code or 255",
+                                r[6]
+                            ),
                         )
                     })?;
                     out.push(WheelStateSample {
@@ -181,7 +206,9 @@ pub fn read_ground_truth(dir: &Path) -> Result<Option<GroundTruth>> {
             other => {
                 return Err(LogError::invalid(
                     &mpath,
-                    format!("files: unknown truth file {other:?} (newer format? upgrade terralearn)"),
+                    format!(
+                        "files: unknown truth file {other:?} (newer format? upgrade terralearn)"
+                    ),
                 ));
             }
         }
@@ -197,7 +224,11 @@ fn class_from_float_code(v: f64) -> Option<Option<TerrainClass>> {
     }
     // In 0..=255 and integral, so the cast is exact.
     let code = v as u8;
-    if code == NO_CLASS_CODE { Some(None) } else { TerrainClass::from_code(code).map(Some) }
+    if code == NO_CLASS_CODE {
+        Some(None)
+    } else {
+        TerrainClass::from_code(code).map(Some)
+    }
 }
 
 /// Seconds to a time stamp. Non-finite input gives `i64::MIN`, which the
@@ -208,7 +239,10 @@ fn ts(secs: f64) -> Timestamp {
 }
 
 fn pose_from_row(r: &[f64]) -> PoseSample {
-    PoseSample { t: ts(r[0]), pose: Pose::from_xyz_rpy([r[1], r[2], r[3]], [r[4], r[5], r[6]]) }
+    PoseSample {
+        t: ts(r[0]),
+        pose: Pose::from_xyz_rpy([r[1], r[2], r[3]], [r[4], r[5], r[6]]),
+    }
 }
 
 /// Read an `(N, cols)` float64 stream and map rows; time stamps must be finite
@@ -219,11 +253,16 @@ fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> 
     let mut out = Vec::with_capacity(a.nrows());
     for (k, row) in a.rows().into_iter().enumerate() {
         // Invariant: read_array2 returns standard layout, so each row is contiguous.
-        let r = row.as_slice().ok_or_else(|| LogError::invalid(path, "non-contiguous row"))?;
+        let r = row
+            .as_slice()
+            .ok_or_else(|| LogError::invalid(path, "non-contiguous row"))?;
         if !r[0].is_finite() || r[0].abs() > MAX_ABS_TIME_S {
             return Err(LogError::invalid(
                 path,
-                format!("row {k}: time stamp t_s = {} is not a finite time within ±1e9 s", r[0]),
+                format!(
+                    "row {k}: time stamp t_s = {} is not a finite time within ±1e9 s",
+                    r[0]
+                ),
             ));
         }
         out.push(f(r));
@@ -233,13 +272,17 @@ fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> 
 
 fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => {
-            LogError::Missing { path: path.to_owned(), what: "required file".to_owned() }
-        }
+        std::io::ErrorKind::NotFound => LogError::Missing {
+            path: path.to_owned(),
+            what: "required file".to_owned(),
+        },
         _ => LogError::io(path, e),
     })?;
     String::from_utf8(bytes).map_err(|e| {
-        LogError::invalid(path, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()))
+        LogError::invalid(
+            path,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
     })
 }
 
@@ -265,8 +308,7 @@ fn read_versioned_json<T: DeserializeOwned>(
     supported: u32,
 ) -> Result<T> {
     let text = read_text(path)?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| json_error(path, &e))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| json_error(path, &e))?;
     let found = value.get("format").and_then(|v| v.as_str());
     if found != Some(format) {
         return Err(LogError::WrongFormat {
@@ -296,14 +338,26 @@ fn read_versioned_json<T: DeserializeOwned>(
 
 fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
     let text = read_text(path)?;
-    let csv_err = |line: usize, message: String| LogError::Csv { path: path.to_owned(), line, message };
+    let csv_err = |line: usize, message: String| LogError::Csv {
+        path: path.to_owned(),
+        line,
+        message,
+    };
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim_end_matches('\r') == BEHAVIOR_HEADER => {}
         Some((_, h)) => {
-            return Err(csv_err(1, format!("header is {h:?}, expected {BEHAVIOR_HEADER:?}")));
+            return Err(csv_err(
+                1,
+                format!("header is {h:?}, expected {BEHAVIOR_HEADER:?}"),
+            ));
         }
-        None => return Err(csv_err(1, format!("empty file, expected header {BEHAVIOR_HEADER:?}"))),
+        None => {
+            return Err(csv_err(
+                1,
+                format!("empty file, expected header {BEHAVIOR_HEADER:?}"),
+            ));
+        }
     }
     let mut out = Vec::new();
     for (i, line) in lines {
@@ -314,7 +368,10 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
         }
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 5 {
-            return Err(csv_err(line_no, format!("{} fields, expected 5 ({BEHAVIOR_HEADER})", f.len())));
+            return Err(csv_err(
+                line_no,
+                format!("{} fields, expected 5 ({BEHAVIOR_HEADER})", f.len()),
+            ));
         }
         let num = |k: usize, name: &str| -> Result<f64> {
             let v: f64 = f[k]
@@ -322,7 +379,10 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
                 .parse()
                 .map_err(|_| csv_err(line_no, format!("{name} {:?} is not a number", f[k])))?;
             if !v.is_finite() {
-                return Err(csv_err(line_no, format!("{name} must be finite, got {}", f[k])));
+                return Err(csv_err(
+                    line_no,
+                    format!("{name} must be finite, got {}", f[k]),
+                ));
             }
             Ok(v)
         };
@@ -333,10 +393,22 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
             }
         }
         let behavior = Behavior::from_name(f[2].trim()).ok_or_else(|| {
-            csv_err(line_no, format!("unknown behavior {:?} (normal, incremental_slip, stop_and_spin, testbed)", f[2]))
+            csv_err(
+                line_no,
+                format!(
+                    "unknown behavior {:?} (normal, incremental_slip, stop_and_spin, testbed)",
+                    f[2]
+                ),
+            )
         })?;
         let state = BehaviorState::from_name(f[3].trim()).ok_or_else(|| {
-            csv_err(line_no, format!("unknown state {:?} (drive, slip_33, slip_50, slip_67, stop, spin, run)", f[3]))
+            csv_err(
+                line_no,
+                format!(
+                    "unknown state {:?} (drive, slip_33, slip_50, slip_67, stop, spin, run)",
+                    f[3]
+                ),
+            )
         })?;
         out.push(BehaviorInterval {
             start: ts(t0),
@@ -351,18 +423,34 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
 
 fn read_wav(path: &Path, manifest: &Manifest) -> Result<VibrationStream> {
     let wav_err = |e: hound::Error| match e {
-        hound::Error::IoError(e) if e.kind() != std::io::ErrorKind::UnexpectedEof => {
-            LogError::io(path, e)
+        // hound reports short reads as `Other` ("Failed to read enough bytes").
+        hound::Error::IoError(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::UnexpectedEof | std::io::ErrorKind::Other
+            ) =>
+        {
+            LogError::Wav {
+                path: path.to_owned(),
+                message: format!("truncated: {e}"),
+            }
         }
-        hound::Error::IoError(_) => {
-            LogError::Wav { path: path.to_owned(), message: "truncated (unexpected end of file)".to_owned() }
-        }
-        e => LogError::Wav { path: path.to_owned(), message: e.to_string() },
+        hound::Error::IoError(e) => LogError::io(path, e),
+        e => LogError::Wav {
+            path: path.to_owned(),
+            message: e.to_string(),
+        },
     };
-    let file_len = std::fs::metadata(path).map_err(|e| LogError::io(path, e))?.len();
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| LogError::io(path, e))?
+        .len();
+    precheck_wav_fmt(path)?;
     let reader = hound::WavReader::open(path).map_err(wav_err)?;
     let spec = reader.spec();
-    if spec.channels != 1 || spec.bits_per_sample != 16 || spec.sample_format != hound::SampleFormat::Int {
+    if spec.channels != 1
+        || spec.bits_per_sample != 16
+        || spec.sample_format != hound::SampleFormat::Int
+    {
         return Err(LogError::Wav {
             path: path.to_owned(),
             message: format!(
@@ -389,15 +477,60 @@ fn read_wav(path: &Path, manifest: &Manifest) -> Result<VibrationStream> {
     let info = manifest.sensor(StreamKind::Vibration);
     let mpath = path.with_file_name(MANIFEST_FILE);
     let missing_key = |key: &str| {
-        LogError::invalid(&mpath, format!("sensors: vibration entry needs key {key:?}"))
+        LogError::invalid(
+            &mpath,
+            format!("sensors: vibration entry needs key {key:?}"),
+        )
     };
     Ok(VibrationStream {
         sample_rate_hz: spec.sample_rate,
         start: manifest.time_span.start,
-        full_scale: info.and_then(|i| i.full_scale).ok_or_else(|| missing_key("full_scale"))?,
+        full_scale: info
+            .and_then(|i| i.full_scale)
+            .ok_or_else(|| missing_key("full_scale"))?,
         full_scale_unit: info
             .and_then(|i| i.full_scale_unit.clone())
             .ok_or_else(|| missing_key("full_scale_unit"))?,
         samples,
     })
+}
+
+/// Walk the RIFF chunks up to `fmt ` and reject a format chunk that would
+/// make hound divide by zero (`block_align < channels`); hound checks the rest.
+fn precheck_wav_fmt(path: &Path) -> Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    const MAX_CHUNKS: usize = 64;
+    let bad = |message: &str| LogError::Wav {
+        path: path.to_owned(),
+        message: message.to_owned(),
+    };
+    let mut f = std::fs::File::open(path).map_err(|e| LogError::io(path, e))?;
+    let mut riff = [0u8; 12];
+    f.read_exact(&mut riff)
+        .map_err(|_| bad("truncated RIFF header"))?;
+    if &riff[..4] != b"RIFF" || &riff[8..] != b"WAVE" {
+        return Err(bad("not a RIFF WAVE file"));
+    }
+    for _ in 0..MAX_CHUNKS {
+        let mut head = [0u8; 8];
+        f.read_exact(&mut head)
+            .map_err(|_| bad("no fmt chunk before end of file"))?;
+        let len = u32::from_le_bytes([head[4], head[5], head[6], head[7]]);
+        if &head[..4] == b"fmt " {
+            let mut fmt = [0u8; 16];
+            f.read_exact(&mut fmt)
+                .map_err(|_| bad("truncated fmt chunk"))?;
+            let channels = u16::from_le_bytes([fmt[2], fmt[3]]);
+            let block_align = u16::from_le_bytes([fmt[12], fmt[13]]);
+            if channels == 0 || block_align < channels {
+                return Err(bad("inconsistent fmt chunk (channels / block_align)"));
+            }
+            return Ok(());
+        }
+        // Chunks are padded to an even length.
+        let skip = i64::from(len) + i64::from(len % 2);
+        f.seek(SeekFrom::Current(skip))
+            .map_err(|e| LogError::io(path, e))?;
+    }
+    Err(bad("no fmt chunk among the first chunks"))
 }

@@ -35,7 +35,10 @@ fn times(rate_hz: f64, duration_s: f64) -> impl Iterator<Item = Timestamp> {
 /// ```
 pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
     let duration_s = duration_s.max(1.0);
-    let span = TimeSpan { start: Timestamp::ZERO, end: Timestamp::from_secs_f64(duration_s) };
+    let span = TimeSpan {
+        start: Timestamp::ZERO,
+        end: Timestamp::from_secs_f64(duration_s),
+    };
     let mut rover = RoverGeometry::tortoise();
     rover.mass_kg = Some(12.0);
     rover.static_wheel_load_n = Some([29.4; 4]);
@@ -56,15 +59,19 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
         }
         manifest.sensors.push(info);
     }
-    manifest.notes.push("synthetic sample log (terra_log::sample), no physics".to_owned());
+    manifest
+        .notes
+        .push("synthetic sample log (terra_log::sample), no physics".to_owned());
 
     // Stop and Spin: 10 s drive, 1 s stop, 4 s spin (thesis Behavior 2).
     let mut behavior = Vec::new();
     let mut t0 = 0.0;
     'outer: loop {
-        for (len_s, state, slip) in
-            [(10.0, BehaviorState::Drive, 0.0), (1.0, BehaviorState::Stop, 0.0), (4.0, BehaviorState::Spin, 1.0)]
-        {
+        for (len_s, state, slip) in [
+            (10.0, BehaviorState::Drive, 0.0),
+            (1.0, BehaviorState::Stop, 0.0),
+            (4.0, BehaviorState::Spin, 1.0),
+        ] {
             let t1 = f64::min(t0 + len_s, duration_s);
             if t1 <= t0 {
                 break 'outer;
@@ -102,17 +109,27 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
         start: Timestamp::ZERO,
         full_scale: 50.0,
         full_scale_unit: "m/s^2".to_owned(),
-        samples: (0..n_vib).map(|k| ((k as f64 * 0.37).sin() * 8000.0) as i16).collect(),
+        samples: (0..n_vib)
+            .map(|k| ((k as f64 * 0.37).sin() * 8000.0) as i16)
+            .collect(),
     });
     let ts: Vec<Timestamp> = times(PROPRIO_RATE_HZ, duration_s).collect();
     log.torque = Some(
-        ts.iter().map(|&t| TorqueSample { t, torque_nm: if moving(t) { 0.4 } else { 1.2 } }).collect(),
+        ts.iter()
+            .map(|&t| TorqueSample {
+                t,
+                torque_nm: if moving(t) { 0.4 } else { 1.2 },
+            })
+            .collect(),
     );
     log.wheel_encoders = Some(
         ts.iter()
             .map(|&t| {
                 let a = x_at(t) / wheel_r;
-                EncoderSample { t, angle_rad: [a, a * 1.02, a, a] }
+                EncoderSample {
+                    t,
+                    angle_rad: [a, a * 1.02, a, a],
+                }
             })
             .collect(),
     );
@@ -120,22 +137,52 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
     log.sinkage_abs = Some(
         times(BELLY_CAMERA_RATE_HZ, duration_s)
             .enumerate()
-            .map(|(k, t)| AbsSinkageSample { t, sinkage_m: (k % 5 != 4).then_some(0.01) })
+            .map(|(k, t)| AbsSinkageSample {
+                t,
+                sinkage_m: (k % 5 != 4).then_some(0.01),
+            })
             .collect(),
     );
-    log.sinkage_rel = Some(ts.iter().map(|&t| SinkageSample { t, sinkage_m: 0.002 }).collect());
-    log.tilt = Some(ts.iter().map(|&t| TiltSample { t, pitch_rad: 0.01, roll_rad: -0.005 }).collect());
+    log.sinkage_rel = Some(
+        ts.iter()
+            .map(|&t| SinkageSample {
+                t,
+                sinkage_m: 0.002,
+            })
+            .collect(),
+    );
+    log.tilt = Some(
+        ts.iter()
+            .map(|&t| TiltSample {
+                t,
+                pitch_rad: 0.01,
+                roll_rad: -0.005,
+            })
+            .collect(),
+    );
     log.odometry = Some(
         ts.iter()
-            .map(|&t| PoseSample { t, pose: Pose::from_xyz_rpy([x_at(t) * 1.02, 0.0, 0.0], [0.0; 3]) })
+            .map(|&t| PoseSample {
+                t,
+                pose: Pose::from_xyz_rpy([x_at(t) * 1.02, 0.0, 0.0], [0.0; 3]),
+            })
             .collect(),
     );
 
     // Truth: a 2 m x 1 m world at 5 cm, sand with rock beyond x = 0.3 m.
-    let geometry = GridGeometry { origin_m: [-0.5, -0.5], resolution_m: 0.05, rows: 40, cols: 20 };
+    let geometry = GridGeometry {
+        origin_m: [-0.5, -0.5],
+        resolution_m: 0.05,
+        rows: 40,
+        cols: 20,
+    };
     let codes = Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, _)| {
         let x = geometry.origin_m[0] + (i as f64 + 0.5) * geometry.resolution_m;
-        if x < 0.3 { TerrainClass::Sand.code() } else { TerrainClass::Rock.code() }
+        if x < 0.3 {
+            TerrainClass::Sand.code()
+        } else {
+            TerrainClass::Rock.code()
+        }
     });
     let soil = SoilParameters {
         cohesion_pa: 1000.0,
@@ -148,18 +195,36 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
         extra: Default::default(),
     };
     let truth = GroundTruth {
-        poses: Some(ts.iter().map(|&t| PoseSample { t, pose: Pose::from_xyz_rpy([x_at(t), 0.0, 0.0], [0.0; 3]) }).collect()),
+        poses: Some(
+            ts.iter()
+                .map(|&t| PoseSample {
+                    t,
+                    pose: Pose::from_xyz_rpy([x_at(t), 0.0, 0.0], [0.0; 3]),
+                })
+                .collect(),
+        ),
         height_field: Some(HeightField {
             geometry,
-            height_m: Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, j)| (i + j) as f32 * 1e-3),
+            height_m: Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, j)| {
+                (i + j) as f32 * 1e-3
+            }),
         }),
         class_raster: Some(ClassRaster { geometry, codes }),
         patches: Some(
             (-2..10)
-                .flat_map(|f| (-2..2).map(move |r| PatchIndex { forward: f, right: r }))
+                .flat_map(|f| {
+                    (-2..2).map(move |r| PatchIndex {
+                        forward: f,
+                        right: r,
+                    })
+                })
                 .map(|patch| PatchTruth {
                     patch,
-                    class: Some(if patch.forward < 2 { TerrainClass::Sand } else { TerrainClass::Rock }),
+                    class: Some(if patch.forward < 2 {
+                        TerrainClass::Sand
+                    } else {
+                        TerrainClass::Rock
+                    }),
                     soil: soil.clone(),
                     dpw_at_slip: [0.1, 0.2, 0.3],
                 })
@@ -174,7 +239,11 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
                     sinkage_m: 0.01,
                     drawbar_pull_n: 3.0,
                     torque_nm: 0.4,
-                    class: Some(if x_at(t) < 0.3 { TerrainClass::Sand } else { TerrainClass::Rock }),
+                    class: Some(if x_at(t) < 0.3 {
+                        TerrainClass::Sand
+                    } else {
+                        TerrainClass::Rock
+                    }),
                 })
                 .collect(),
         ),

@@ -16,7 +16,9 @@ pub fn serialize<S: Serializer>(t: &Timestamp, s: S) -> Result<S::Ok, S::Error> 
 pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Timestamp, D::Error> {
     let secs = f64::deserialize(d)?;
     if !secs.is_finite() {
-        return Err(serde::de::Error::custom("time must be a finite number of seconds"));
+        return Err(serde::de::Error::custom(
+            "time must be a finite number of seconds",
+        ));
     }
     Ok(Timestamp::from_secs_f64(secs))
 }

@@ -97,8 +97,12 @@ pub enum Behavior {
 
 impl Behavior {
     /// Every behavior, in file order.
-    pub const ALL: [Behavior; 4] =
-        [Behavior::Normal, Behavior::IncrementalSlip, Behavior::StopAndSpin, Behavior::Testbed];
+    pub const ALL: [Behavior; 4] = [
+        Behavior::Normal,
+        Behavior::IncrementalSlip,
+        Behavior::StopAndSpin,
+        Behavior::Testbed,
+    ];
 
     /// The snake_case name used in `behavior.csv`.
     pub fn name(self) -> &'static str {
@@ -221,7 +225,9 @@ impl VibrationStream {
 
     /// Sample `k` in physical units.
     pub fn physical(&self, k: usize) -> Option<f64> {
-        self.samples.get(k).map(|&s| f64::from(s) / f64::from(i16::MAX) * self.full_scale)
+        self.samples
+            .get(k)
+            .map(|&s| f64::from(s) / f64::from(i16::MAX) * self.full_scale)
     }
 
     /// Time stamp of sample `k`.
@@ -229,7 +235,11 @@ impl VibrationStream {
         let rate = i128::from(self.sample_rate_hz.max(1));
         // i128: k * 1e9 overflows i64 only past ~9e9 samples, but be safe.
         let offset_ns = (k as i128 * 1_000_000_000) / rate;
-        Timestamp(self.start.0.saturating_add(offset_ns.min(i128::from(i64::MAX)) as i64))
+        Timestamp(
+            self.start
+                .0
+                .saturating_add(offset_ns.min(i128::from(i64::MAX)) as i64),
+        )
     }
 
     /// The index range of samples in `[from, to)`.

@@ -44,7 +44,7 @@ impl GridGeometry {
         let j = ((y_m - self.origin_m[1]) / self.resolution_m).floor();
         let inside = i >= 0.0 && j >= 0.0 && (i as usize) < self.rows && (j as usize) < self.cols;
         // `i`, `j` are finite and non-negative here, so the casts are exact floors.
-        inside.then(|| (i as usize, j as usize))
+        inside.then_some((i as usize, j as usize))
     }
 }
 
@@ -71,7 +71,10 @@ impl ClassRaster {
     /// The class at world `(x_m, y_m)`; `None` outside the grid or for code 255.
     pub fn class_at(&self, x_m: f64, y_m: f64) -> Option<TerrainClass> {
         let (i, j) = self.geometry.cell_of(x_m, y_m)?;
-        self.codes.get((i, j)).copied().and_then(TerrainClass::from_code)
+        self.codes
+            .get((i, j))
+            .copied()
+            .and_then(TerrainClass::from_code)
     }
 }
 

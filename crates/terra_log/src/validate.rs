@@ -13,7 +13,7 @@ use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR};
 
 /// Relative tolerance between a stream's measured rate and the manifest's
 /// nominal `rate_hz` (5 %). Checked for streams of at least
-/// [`MIN_SAMPLES_FOR_RATE_CHECK`] samples.
+/// 3 samples.
 pub const RATE_TOLERANCE: f64 = 0.05;
 
 /// Streams shorter than this are too short for a meaningful rate estimate.
@@ -44,7 +44,10 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
     }
     let span = m.time_span;
     if span.start > span.end {
-        return bad(format!("time_span: start_s {} is after end_s {}", span.start, span.end));
+        return bad(format!(
+            "time_span: start_s {} is after end_s {}",
+            span.start, span.end
+        ));
     }
     check_rover(&mpath, m)?;
 
@@ -69,7 +72,9 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
             }
             (kind, None) => return bad(format!("sensors: stream {kind} needs rate_hz")),
             (kind, Some(r)) if !(r.is_finite() && r > 0.0) => {
-                return bad(format!("sensors: stream {kind} has rate_hz {r}; must be positive"));
+                return bad(format!(
+                    "sensors: stream {kind} has rate_hz {r}; must be positive"
+                ));
             }
             _ => {}
         }
@@ -77,10 +82,14 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
     for kind in StreamKind::ALL {
         match (m.sensor(kind).is_some(), log.has_stream(kind)) {
             (true, false) => {
-                return bad(format!("sensors: stream {kind} is listed but the log has no data for it"));
+                return bad(format!(
+                    "sensors: stream {kind} is listed but the log has no data for it"
+                ));
             }
             (false, true) => {
-                return bad(format!("sensors: the log has stream {kind} but the manifest does not list it"));
+                return bad(format!(
+                    "sensors: the log has stream {kind} but the manifest does not list it"
+                ));
             }
             _ => {}
         }
@@ -88,40 +97,89 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
 
     // Per-stream content.
     let file = |kind: StreamKind| dir.join(kind.file_name());
-    let t = |v: &[Timestamp], kind: StreamKind| check_times(&file(kind), v, span, m.sensor(kind).and_then(|s| s.rate_hz));
+    let t = |v: &[Timestamp], kind: StreamKind| {
+        check_times(&file(kind), v, span, m.sensor(kind).and_then(|s| s.rate_hz))
+    };
     if let Some(s) = &log.torque {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::Torque)?;
-        check_finite(&file(StreamKind::Torque), s.iter().map(|s| s.torque_nm), "torque_nm")?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::Torque,
+        )?;
+        check_finite(
+            &file(StreamKind::Torque),
+            s.iter().map(|s| s.torque_nm),
+            "torque_nm",
+        )?;
     }
     if let Some(s) = &log.wheel_encoders {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::WheelEncoders)?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::WheelEncoders,
+        )?;
         // NaN marks an absent wheel (testbed); infinity is never valid.
-        if let Some((k, _)) =
-            s.iter().enumerate().find(|(_, s)| s.angle_rad.iter().any(|a| a.is_infinite()))
+        if let Some((k, _)) = s
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.angle_rad.iter().any(|a| a.is_infinite()))
         {
-            return Err(LogError::invalid(file(StreamKind::WheelEncoders), format!("row {k}: infinite angle")));
+            return Err(LogError::invalid(
+                file(StreamKind::WheelEncoders),
+                format!("row {k}: infinite angle"),
+            ));
         }
     }
     if let Some(s) = &log.sinkage_abs {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::SinkageAbs)?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::SinkageAbs,
+        )?;
         // Absent measurements are `None`; a present one must be finite.
-        check_finite(&file(StreamKind::SinkageAbs), s.iter().filter_map(|s| s.sinkage_m), "sinkage_m")?;
+        check_finite(
+            &file(StreamKind::SinkageAbs),
+            s.iter().filter_map(|s| s.sinkage_m),
+            "sinkage_m",
+        )?;
     }
     if let Some(s) = &log.sinkage_rel {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::SinkageRel)?;
-        check_finite(&file(StreamKind::SinkageRel), s.iter().map(|s| s.sinkage_m), "sinkage_m")?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::SinkageRel,
+        )?;
+        check_finite(
+            &file(StreamKind::SinkageRel),
+            s.iter().map(|s| s.sinkage_m),
+            "sinkage_m",
+        )?;
     }
     if let Some(s) = &log.tilt {
         t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::Tilt)?;
-        check_finite(&file(StreamKind::Tilt), s.iter().flat_map(|s| [s.pitch_rad, s.roll_rad]), "angle")?;
+        check_finite(
+            &file(StreamKind::Tilt),
+            s.iter().flat_map(|s| [s.pitch_rad, s.roll_rad]),
+            "angle",
+        )?;
     }
     if let Some(s) = &log.odometry {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::Odometry)?;
-        check_finite(&file(StreamKind::Odometry), pose_values(s.iter().map(|s| &s.pose)), "pose value")?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::Odometry,
+        )?;
+        check_finite(
+            &file(StreamKind::Odometry),
+            pose_values(s.iter().map(|s| &s.pose)),
+            "pose value",
+        )?;
     }
     if let Some(s) = &log.drawbar_pull {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::DrawbarPull)?;
-        check_finite(&file(StreamKind::DrawbarPull), s.iter().map(|s| s.force_n), "force_n")?;
+        t(
+            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
+            StreamKind::DrawbarPull,
+        )?;
+        check_finite(
+            &file(StreamKind::DrawbarPull),
+            s.iter().map(|s| s.force_n),
+            "force_n",
+        )?;
     }
     if let Some(b) = &log.behavior {
         let p = file(StreamKind::Behavior);
@@ -129,16 +187,31 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         for (k, r) in b.iter().enumerate() {
             let row = k + 2; // line number in the CSV (header is line 1)
             if r.start >= r.end {
-                return Err(LogError::invalid(&p, format!("line {row}: t_start_s must be before t_end_s")));
+                return Err(LogError::invalid(
+                    &p,
+                    format!("line {row}: t_start_s must be before t_end_s"),
+                ));
             }
             if prev_end.is_some_and(|e| r.start < e) {
-                return Err(LogError::invalid(&p, format!("line {row}: interval overlaps or precedes the previous one")));
+                return Err(LogError::invalid(
+                    &p,
+                    format!("line {row}: interval overlaps or precedes the previous one"),
+                ));
             }
             if r.start < span.start || r.end > span.end {
-                return Err(LogError::invalid(&p, format!("line {row}: interval outside the manifest time_span")));
+                return Err(LogError::invalid(
+                    &p,
+                    format!("line {row}: interval outside the manifest time_span"),
+                ));
             }
             if !(0.0..=1.0).contains(&r.commanded_slip) {
-                return Err(LogError::invalid(&p, format!("line {row}: commanded_slip {} outside [0, 1]", r.commanded_slip)));
+                return Err(LogError::invalid(
+                    &p,
+                    format!(
+                        "line {row}: commanded_slip {} outside [0, 1]",
+                        r.commanded_slip
+                    ),
+                ));
             }
             prev_end = Some(r.end);
         }
@@ -146,24 +219,47 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
     if let Some(v) = &log.vibration {
         let p = file(StreamKind::Vibration);
         // Invariant: listed (checked above), so the entry exists.
-        let info = m.sensor(StreamKind::Vibration).ok_or_else(|| LogError::invalid(&mpath, "vibration not listed"))?;
+        let info = m
+            .sensor(StreamKind::Vibration)
+            .ok_or_else(|| LogError::invalid(&mpath, "vibration not listed"))?;
         let rate = info.rate_hz.unwrap_or(0.0);
         if rate != f64::from(v.sample_rate_hz) {
-            return Err(LogError::invalid(&p, format!("sample rate {} Hz differs from manifest rate_hz {rate}", v.sample_rate_hz)));
+            return Err(LogError::invalid(
+                &p,
+                format!(
+                    "sample rate {} Hz differs from manifest rate_hz {rate}",
+                    v.sample_rate_hz
+                ),
+            ));
         }
         if v.start != span.start {
-            return Err(LogError::invalid(&p, "vibration must start at time_span.start_s"));
+            return Err(LogError::invalid(
+                &p,
+                "vibration must start at time_span.start_s",
+            ));
         }
-        if info.full_scale != Some(v.full_scale) || info.full_scale_unit.as_deref() != Some(v.full_scale_unit.as_str()) {
+        if info.full_scale != Some(v.full_scale)
+            || info.full_scale_unit.as_deref() != Some(v.full_scale_unit.as_str())
+        {
             return bad("sensors: vibration full_scale / full_scale_unit must be given and match the stream".into());
         }
         if !(v.full_scale.is_finite() && v.full_scale > 0.0) {
-            return bad(format!("sensors: vibration full_scale {} must be positive", v.full_scale));
+            return bad(format!(
+                "sensors: vibration full_scale {} must be positive",
+                v.full_scale
+            ));
         }
-        if let Some(last) = v.samples.len().checked_sub(1) {
-            if v.time_of(last) > span.end {
-                return Err(LogError::invalid(&p, format!("{} samples run past time_span.end_s {}", v.samples.len(), span.end)));
-            }
+        if let Some(last) = v.samples.len().checked_sub(1)
+            && v.time_of(last) > span.end
+        {
+            return Err(LogError::invalid(
+                &p,
+                format!(
+                    "{} samples run past time_span.end_s {}",
+                    v.samples.len(),
+                    span.end
+                ),
+            ));
         }
     }
 
@@ -174,11 +270,22 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         if !ids.insert(r.run_id) {
             return bad(format!("runs: run_id {} appears twice", r.run_id));
         }
-        if r.start >= r.end || r.start < span.start || r.end > span.end || prev_end.is_some_and(|e| r.start < e) {
-            return bad(format!("runs: run {} must have start_s < end_s, lie in time_span and follow the previous run", r.run_id));
+        if r.start >= r.end
+            || r.start < span.start
+            || r.end > span.end
+            || prev_end.is_some_and(|e| r.start < e)
+        {
+            return bad(format!(
+                "runs: run {} must have start_s < end_s, lie in time_span and follow the previous run",
+                r.run_id
+            ));
         }
-        if !(r.vertical_load_n.is_finite() && r.vertical_load_n >= 0.0) || !(0.0..=1.0).contains(&r.commanded_slip) {
-            return bad(format!("runs: run {} needs vertical_load_n >= 0 and commanded_slip in [0, 1]", r.run_id));
+        let load_ok = r.vertical_load_n.is_finite() && r.vertical_load_n >= 0.0;
+        if !(load_ok && (0.0..=1.0).contains(&r.commanded_slip)) {
+            return bad(format!(
+                "runs: run {} needs vertical_load_n >= 0 and commanded_slip in [0, 1]",
+                r.run_id
+            ));
         }
         prev_end = Some(r.end);
     }
@@ -198,32 +305,57 @@ fn check_rover(mpath: &Path, m: &crate::Manifest) -> Result<()> {
         if let Some(v) = v
             && !(v.is_finite() && v > 0.0)
         {
-            return Err(LogError::invalid(mpath, format!("rover: {name} = {v} must be positive")));
+            return Err(LogError::invalid(
+                mpath,
+                format!("rover: {name} = {v} must be positive"),
+            ));
         }
     }
-    let nonnegative = std::iter::once(("grouser_height_m", g.grouser_height_m))
-        .chain(g.static_wheel_load_n.iter().flatten().map(|&v| ("static_wheel_load_n", v)));
+    let nonnegative = std::iter::once(("grouser_height_m", g.grouser_height_m)).chain(
+        g.static_wheel_load_n
+            .iter()
+            .flatten()
+            .map(|&v| ("static_wheel_load_n", v)),
+    );
     for (name, v) in nonnegative {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(LogError::invalid(mpath, format!("rover: {name} = {v} must be >= 0")));
+            return Err(LogError::invalid(
+                mpath,
+                format!("rover: {name} = {v} must be >= 0"),
+            ));
         }
     }
     if m.platform == Platform::Rover && (g.wheelbase_m.is_none() || g.track_m.is_none()) {
-        return Err(LogError::invalid(mpath, "rover: a rover log needs wheelbase_m and track_m"));
+        return Err(LogError::invalid(
+            mpath,
+            "rover: a rover log needs wheelbase_m and track_m",
+        ));
     }
     Ok(())
 }
 
-fn pose_values<'a>(poses: impl Iterator<Item = &'a terra_core::frames::Pose>) -> impl Iterator<Item = f64> {
+fn pose_values<'a>(
+    poses: impl Iterator<Item = &'a terra_core::frames::Pose>,
+) -> impl Iterator<Item = f64> {
     poses.flat_map(|p| {
-        [p.position_m[0], p.position_m[1], p.position_m[2], p.roll_rad, p.pitch_rad, p.yaw_rad]
+        [
+            p.position_m[0],
+            p.position_m[1],
+            p.position_m[2],
+            p.roll_rad,
+            p.pitch_rad,
+            p.yaw_rad,
+        ]
     })
 }
 
 fn check_finite(path: &Path, values: impl Iterator<Item = f64>, name: &str) -> Result<()> {
     for (k, v) in values.enumerate() {
         if !v.is_finite() {
-            return Err(LogError::invalid(path, format!("value {k}: {name} = {v} is not finite")));
+            return Err(LogError::invalid(
+                path,
+                format!("value {k}: {name} = {v} is not finite"),
+            ));
         }
     }
     Ok(())
@@ -240,7 +372,12 @@ fn check_times(
         if w[1] <= w[0] {
             return Err(LogError::invalid(
                 path,
-                format!("row {}: time stamp {} is not after the previous one ({})", k + 1, w[1], w[0]),
+                format!(
+                    "row {}: time stamp {} is not after the previous one ({})",
+                    k + 1,
+                    w[1],
+                    w[0]
+                ),
             ));
         }
     }
@@ -281,22 +418,39 @@ pub fn validate_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
     let p = |name: &str| -> PathBuf { tdir.join(name) };
     if let Some(poses) = &truth.poses {
         let times: Vec<Timestamp> = poses.iter().map(|s| s.t).collect();
-        let span = crate::TimeSpan { start: Timestamp(i64::MIN), end: Timestamp(i64::MAX) };
+        let span = crate::TimeSpan {
+            start: Timestamp(i64::MIN),
+            end: Timestamp(i64::MAX),
+        };
         check_times(&p(files::POSES), &times, span, None)?;
-        check_finite(&p(files::POSES), pose_values(poses.iter().map(|s| &s.pose)), "pose value")?;
+        check_finite(
+            &p(files::POSES),
+            pose_values(poses.iter().map(|s| &s.pose)),
+            "pose value",
+        )?;
     }
     if let Some(h) = &truth.height_field {
         check_geometry(&p(files::HEIGHT_FIELD), &h.geometry, h.height_m.dim())?;
         if h.height_m.iter().any(|v| v.is_infinite()) {
-            return Err(LogError::invalid(p(files::HEIGHT_FIELD), "infinite height (use NaN for no terrain)"));
+            return Err(LogError::invalid(
+                p(files::HEIGHT_FIELD),
+                "infinite height (use NaN for no terrain)",
+            ));
         }
     }
     if let Some(c) = &truth.class_raster {
         check_geometry(&p(files::CLASS_RASTER), &c.geometry, c.codes.dim())?;
-        if let Some(bad) = c.codes.iter().find(|&&v| v != NO_CLASS_CODE && TerrainClass::from_code(v).is_none()) {
+        if let Some(bad) = c
+            .codes
+            .iter()
+            .find(|&&v| v != NO_CLASS_CODE && TerrainClass::from_code(v).is_none())
+        {
             return Err(LogError::invalid(
                 p(files::CLASS_RASTER),
-                format!("unknown class code {bad} (known: 0..={} and 255 = none)", TerrainClass::ALL.len() - 1),
+                format!(
+                    "unknown class code {bad} (known: 0..={} and 255 = none)",
+                    TerrainClass::ALL.len() - 1
+                ),
             ));
         }
     }
@@ -305,23 +459,34 @@ pub fn validate_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
             if w[1].patch <= w[0].patch {
                 return Err(LogError::invalid(
                     p(files::PATCHES),
-                    format!("element {}: patches must be sorted by (forward, right) and unique", k + 1),
+                    format!(
+                        "element {}: patches must be sorted by (forward, right) and unique",
+                        k + 1
+                    ),
                 ));
             }
         }
     }
     if let Some(w) = &truth.wheel_state {
         let times: Vec<Timestamp> = w.iter().map(|s| s.t).collect();
-        let span = crate::TimeSpan { start: Timestamp(i64::MIN), end: Timestamp(i64::MAX) };
+        let span = crate::TimeSpan {
+            start: Timestamp(i64::MIN),
+            end: Timestamp(i64::MAX),
+        };
         check_times(&p(files::WHEEL_STATE), &times, span, None)?;
-        let values = w.iter().flat_map(|s| [s.slip, s.load_n, s.sinkage_m, s.drawbar_pull_n, s.torque_nm]);
+        let values = w
+            .iter()
+            .flat_map(|s| [s.slip, s.load_n, s.sinkage_m, s.drawbar_pull_n, s.torque_nm]);
         check_finite(&p(files::WHEEL_STATE), values, "wheel state value")?;
     }
     if let Some(runs) = &truth.runs {
         let mut ids = BTreeSet::new();
         for r in runs {
             if !ids.insert(r.run_id) {
-                return Err(LogError::invalid(p(files::RUNS), format!("run_id {} appears twice", r.run_id)));
+                return Err(LogError::invalid(
+                    p(files::RUNS),
+                    format!("run_id {} appears twice", r.run_id),
+                ));
             }
         }
     }
@@ -329,14 +494,21 @@ pub fn validate_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
 }
 
 fn check_geometry(path: &Path, g: &GridGeometry, dim: (usize, usize)) -> Result<()> {
-    if !(g.resolution_m.is_finite() && g.resolution_m > 0.0) || !g.origin_m.iter().all(|v| v.is_finite()) {
-        return Err(LogError::invalid(path, "geometry needs a finite origin_m and positive resolution_m"));
+    let resolution_ok = g.resolution_m.is_finite() && g.resolution_m > 0.0;
+    if !(resolution_ok && g.origin_m.iter().all(|v| v.is_finite())) {
+        return Err(LogError::invalid(
+            path,
+            "geometry needs a finite origin_m and positive resolution_m",
+        ));
     }
     if (g.rows, g.cols) != dim {
         return Err(LogError::Shape {
             path: path.to_owned(),
             found: vec![dim.0, dim.1],
-            expected: format!("({}, {}) from the geometry in truth/manifest.json", g.rows, g.cols),
+            expected: format!(
+                "({}, {}) from the geometry in truth/manifest.json",
+                g.rows, g.cols
+            ),
         });
     }
     Ok(())

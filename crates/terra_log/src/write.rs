@@ -14,7 +14,9 @@ use crate::streams::{PoseSample, SensorLog, VibrationStream};
 use crate::truth::{
     GroundTruth, NO_CLASS_CODE, TRUTH_FORMAT_NAME, TRUTH_FORMAT_VERSION, TruthManifest, files,
 };
-use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log};
+use crate::{
+    LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log,
+};
 
 /// The header line of `behavior.csv`.
 pub(crate) const BEHAVIOR_HEADER: &str = "t_start_s,t_end_s,behavior,state,commanded_slip";
@@ -88,7 +90,9 @@ pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         std::fs::write(&p, text).map_err(|e| LogError::io(&p, e))?;
     }
     if let Some(s) = &log.sinkage_abs {
-        let rows = s.iter().map(|s| vec![t(s.t), s.sinkage_m.unwrap_or(f64::NAN)]);
+        let rows = s
+            .iter()
+            .map(|s| vec![t(s.t), s.sinkage_m.unwrap_or(f64::NAN)]);
         write_array2(&path(StreamKind::SinkageAbs), &rows_to_array(rows, 2))?;
     }
     if let Some(s) = &log.sinkage_rel {
@@ -161,7 +165,10 @@ pub fn write_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
         files: listed.into_iter().map(str::to_owned).collect(),
         height_field: truth.height_field.as_ref().map(|h| h.geometry),
         class_raster: truth.class_raster.as_ref().map(|c| c.geometry),
-        class_codes: TerrainClass::ALL.iter().map(|c| (c.code(), c.name().to_owned())).collect(),
+        class_codes: TerrainClass::ALL
+            .iter()
+            .map(|c| (c.code(), c.name().to_owned()))
+            .collect(),
         notes: truth.notes.clone(),
     };
     write_json(&tdir.join(files::MANIFEST), &manifest)
@@ -170,8 +177,21 @@ pub fn write_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
 /// Poses as `(N, 7)` rows `[t_s, x, y, z, roll, pitch, yaw]`.
 fn poses_to_array(poses: &[PoseSample]) -> Array2<f64> {
     let rows = poses.iter().map(|s| {
-        let Pose { position_m: p, roll_rad, pitch_rad, yaw_rad } = s.pose;
-        vec![s.t.as_secs_f64(), p[0], p[1], p[2], roll_rad, pitch_rad, yaw_rad]
+        let Pose {
+            position_m: p,
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        } = s.pose;
+        vec![
+            s.t.as_secs_f64(),
+            p[0],
+            p[1],
+            p[2],
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        ]
     });
     rows_to_array(rows, 7)
 }
@@ -179,7 +199,10 @@ fn poses_to_array(poses: &[PoseSample]) -> Array2<f64> {
 /// Pretty JSON (two-space indent) with a trailing newline.
 fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value).map_err(|e| {
-        LogError::invalid(path, format!("cannot encode as JSON: {e} (NaN or infinite value?)"))
+        LogError::invalid(
+            path,
+            format!("cannot encode as JSON: {e} (NaN or infinite value?)"),
+        )
     })?;
     text.push('\n');
     std::fs::write(path, text).map_err(|e| LogError::io(path, e))
@@ -194,11 +217,17 @@ fn write_wav(path: &Path, v: &VibrationStream) -> Result<()> {
     };
     let wav_err = |e: hound::Error| match e {
         hound::Error::IoError(e) => LogError::io(path, e),
-        e => LogError::Wav { path: path.to_owned(), message: e.to_string() },
+        e => LogError::Wav {
+            path: path.to_owned(),
+            message: e.to_string(),
+        },
     };
     let mut w = hound::WavWriter::create(path, spec).map_err(wav_err)?;
     let n = u32::try_from(v.samples.len()).map_err(|_| {
-        LogError::invalid(path, "more than 2^32 samples do not fit a WAV file; shorten the log")
+        LogError::invalid(
+            path,
+            "more than 2^32 samples do not fit a WAV file; shorten the log",
+        )
     })?;
     {
         let mut iw = w.get_i16_writer(n);

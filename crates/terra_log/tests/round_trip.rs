@@ -4,7 +4,8 @@ use std::path::Path;
 
 use terra_log::{
     GroundTruth, Manifest, Platform, RoverGeometry, SensorInfo, SensorLog, StreamKind, TestbedRun,
-    TestbedRunTruth, TimeSpan, read_ground_truth, read_manifest, read_sensor_log, sample, write_log,
+    TestbedRunTruth, TimeSpan, read_ground_truth, read_manifest, read_sensor_log, sample,
+    write_log,
 };
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
@@ -18,7 +19,11 @@ fn files_in(dir: &Path) -> Vec<(String, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                let rel = p.strip_prefix(dir).expect("inside dir").display().to_string();
+                let rel = p
+                    .strip_prefix(dir)
+                    .expect("inside dir")
+                    .display()
+                    .to_string();
                 out.push((rel, std::fs::read(&p).expect("readable file")));
             }
         }
@@ -61,7 +66,12 @@ fn writing_twice_gives_identical_bytes() -> TestResult {
     write_log(a.path(), &log, Some(&truth))?;
     write_log(b.path(), &log, Some(&truth))?;
     let (fa, fb) = (files_in(a.path()), files_in(b.path()));
-    assert_eq!(fa.len(), 9 + 6, "{:?}", fa.iter().map(|f| &f.0).collect::<Vec<_>>());
+    assert_eq!(
+        fa.len(),
+        9 + 6,
+        "{:?}",
+        fa.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
     assert_eq!(fa, fb);
     // Read back and write again: still the same bytes.
     let c = tempfile::tempdir()?;
@@ -75,13 +85,18 @@ fn writing_twice_gives_identical_bytes() -> TestResult {
 #[test]
 fn testbed_log_round_trips() -> TestResult {
     use terra_core::{TerrainClass, Timestamp};
-    let span = TimeSpan { start: Timestamp::ZERO, end: Timestamp::from_secs_f64(20.0) };
+    let span = TimeSpan {
+        start: Timestamp::ZERO,
+        end: Timestamp::from_secs_f64(20.0),
+    };
     let mut rover = RoverGeometry::tortoise();
     rover.wheelbase_m = None;
     rover.track_m = None;
     let mut m = Manifest::new(Platform::Testbed, "testbed", 3, rover, span);
-    m.sensors.push(SensorInfo::new(StreamKind::Torque, Some(26.7)));
-    m.sensors.push(SensorInfo::new(StreamKind::DrawbarPull, Some(100.0)));
+    m.sensors
+        .push(SensorInfo::new(StreamKind::Torque, Some(26.7)));
+    m.sensors
+        .push(SensorInfo::new(StreamKind::DrawbarPull, Some(100.0)));
     m.runs = vec![
         TestbedRun {
             run_id: 1,
@@ -103,10 +118,20 @@ fn testbed_log_round_trips() -> TestResult {
     let mut log = SensorLog::new(m);
     let t = |k: usize, hz: f64| Timestamp::from_secs_f64(k as f64 / hz);
     log.torque = Some(
-        (0..500).map(|k| terra_log::TorqueSample { t: t(k, 26.7), torque_nm: 0.1 * k as f64 }).collect(),
+        (0..500)
+            .map(|k| terra_log::TorqueSample {
+                t: t(k, 26.7),
+                torque_nm: 0.1 * k as f64,
+            })
+            .collect(),
     );
     log.drawbar_pull = Some(
-        (0..2000).map(|k| terra_log::DrawbarPullSample { t: t(k, 100.0), force_n: -1.5 }).collect(),
+        (0..2000)
+            .map(|k| terra_log::DrawbarPullSample {
+                t: t(k, 100.0),
+                force_n: -1.5,
+            })
+            .collect(),
     );
     let (_, mut truth) = sample::rover_log(2.0);
     truth.runs = Some(vec![TestbedRunTruth {
@@ -118,7 +143,11 @@ fn testbed_log_round_trips() -> TestResult {
         drawbar_pull_n: 4.0,
         dpw: 4.0 / 30.2,
     }]);
-    let truth = GroundTruth { poses: None, height_field: None, ..truth };
+    let truth = GroundTruth {
+        poses: None,
+        height_field: None,
+        ..truth
+    };
     let dir = tempfile::tempdir()?;
     write_log(dir.path(), &log, Some(&truth))?;
     assert_eq!(read_sensor_log(dir.path())?, log);
@@ -133,7 +162,9 @@ fn invalid_logs_are_not_written() -> TestResult {
         t.swap(3, 4);
     }
     let dir = tempfile::tempdir()?;
-    let err = write_log(&dir.path().join("x"), &log, None).err().ok_or("expected an error")?;
+    let err = write_log(&dir.path().join("x"), &log, None)
+        .err()
+        .ok_or("expected an error")?;
     assert!(err.to_string().contains("torque.npy"), "{err}");
     assert!(!dir.path().join("x").exists());
     Ok(())
