@@ -561,7 +561,7 @@ mod tests {
     #[test]
     fn multinomial_expansion_reproduces_the_kernel() {
         // (g x·s + r)^d == sum_m multinomial * r^a0 * mono(g s) * mono(x)
-        let (n, d, g, r) = (3usize, 3u32, 0.7, 0.4);
+        let (n, d, g, r) = (3usize, 3u32, 0.7f64, 0.4f64);
         let x = [0.3, -1.2, 0.5];
         let sv = [1.1, 0.2, -0.4];
         let mono = Monomials::new(n, d);
