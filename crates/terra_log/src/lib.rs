@@ -63,9 +63,11 @@ pub use manifest::{
     TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER,
 };
 pub use read::{read_ground_truth, read_manifest, read_sensor_log};
+pub use secs::secs_f64;
 pub use streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
     PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample, VibrationStream,
+    path_length_xy_m,
 };
 pub use truth::{
     ClassRaster, GridGeometry, GroundTruth, HeightField, PatchTruth, SoilParameters,

@@ -14,6 +14,10 @@ use crate::truth::*;
 
 /// Rover speed of the synthetic drive, m/s (thesis: 3 cm/s).
 pub const SAMPLE_SPEED_M_S: f64 = 0.03;
+/// World x (m) where the synthetic truth changes from sand to rock.
+pub const ROCK_FROM_X_M: f64 = 1.0;
+/// The right-front wheel contact point is half a wheelbase ahead of the body origin.
+const RF_CONTACT_AHEAD_M: f64 = 0.3;
 /// Sample rate of the synthetic vibration; low to keep tests fast.
 pub const SAMPLE_VIBRATION_RATE_HZ: u32 = 8_000;
 
@@ -97,7 +101,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
         behavior
             .iter()
             .filter(|b| b.state == BehaviorState::Drive && b.start < t)
-            .map(|b| (b.end.min(t).0 - b.start.0) as f64 * 1e-9 * SAMPLE_SPEED_M_S)
+            .map(|b| (b.end.min(t).0 - b.start.0) as f64 / 1e9 * SAMPLE_SPEED_M_S)
             .sum()
     };
     let wheel_r = 0.1;
@@ -169,7 +173,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
             .collect(),
     );
 
-    // Truth: a 2 m x 1 m world at 5 cm, sand with rock beyond x = 0.3 m.
+    // Truth: a 2 m x 1 m world at 5 cm, sand with rock from x = ROCK_FROM_X_M on.
     let geometry = GridGeometry {
         origin_m: [-0.5, -0.5],
         resolution_m: 0.05,
@@ -178,7 +182,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
     };
     let codes = Array2::from_shape_fn((geometry.rows, geometry.cols), |(i, _)| {
         let x = geometry.origin_m[0] + (i as f64 + 0.5) * geometry.resolution_m;
-        if x < 0.3 {
+        if x < ROCK_FROM_X_M {
             TerrainClass::Sand.code()
         } else {
             TerrainClass::Rock.code()
@@ -220,7 +224,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
                 })
                 .map(|patch| PatchTruth {
                     patch,
-                    class: Some(if patch.forward < 2 {
+                    class: Some(if patch.center_m().0 < ROCK_FROM_X_M {
                         TerrainClass::Sand
                     } else {
                         TerrainClass::Rock
@@ -239,7 +243,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
                     sinkage_m: 0.01,
                     drawbar_pull_n: 3.0,
                     torque_nm: 0.4,
-                    class: Some(if x_at(t) < 0.3 {
+                    class: Some(if x_at(t) + RF_CONTACT_AHEAD_M < ROCK_FROM_X_M {
                         TerrainClass::Sand
                     } else {
                         TerrainClass::Rock

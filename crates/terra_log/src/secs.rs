@@ -9,7 +9,7 @@ use terra_core::Timestamp;
 
 /// Serialize as seconds.
 pub fn serialize<S: Serializer>(t: &Timestamp, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_f64(t.as_secs_f64())
+    s.serialize_f64(secs_f64(*t))
 }
 
 /// Deserialize from seconds; rejects non-finite values.
@@ -21,4 +21,12 @@ pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Timestamp, D::Erro
         ));
     }
     Ok(Timestamp::from_secs_f64(secs))
+}
+
+/// Seconds of a time stamp as the files store them: `ns / 1e9`, correctly
+/// rounded (so 60 s prints as `60`, not `60.00000000000001` as
+/// `ns * 1e-9` would give). Exact inverse of `Timestamp::from_secs_f64`
+/// for |t| < 2^53 ns.
+pub fn secs_f64(t: Timestamp) -> f64 {
+    t.0 as f64 / 1e9
 }

@@ -246,7 +246,7 @@ impl VibrationStream {
     pub fn index_range(&self, from: Timestamp, to: Timestamp) -> std::ops::Range<usize> {
         let rate = self.sample_rate_hz as f64;
         let idx = |t: Timestamp| {
-            let k = ((t.0 - self.start.0) as f64 * 1e-9 * rate).ceil();
+            let k = ((t.0 - self.start.0) as f64 / 1e9 * rate).ceil();
             (k.max(0.0) as usize).min(self.samples.len())
         };
         let (a, b) = (idx(from), idx(to));
@@ -350,7 +350,7 @@ impl StreamSummary {
     /// `last - first` in seconds (0 for fewer than two samples).
     pub fn duration_s(&self) -> f64 {
         match (self.first, self.last) {
-            (Some(a), Some(b)) => (b.0 - a.0) as f64 * 1e-9,
+            (Some(a), Some(b)) => (b.0 - a.0) as f64 / 1e9,
             _ => 0.0,
         }
     }
@@ -361,4 +361,24 @@ impl StreamSummary {
         let d = self.duration_s();
         (self.count >= 2 && d > 0.0).then(|| (self.count - 1) as f64 / d)
     }
+}
+
+/// Horizontal path length of a pose series, m: the sum of world-frame
+/// `(x, y)` distances between consecutive poses (the vertical is left out,
+/// as in "distance driven").
+///
+/// ```
+/// use terra_core::{frames::Pose, Timestamp};
+/// use terra_log::{path_length_xy_m, PoseSample};
+/// let p = |t: i64, x: f64, y: f64| PoseSample { t: Timestamp(t), pose: Pose::from_xyz_rpy([x, y, 0.0], [0.0; 3]) };
+/// assert_eq!(path_length_xy_m(&[p(0, 0.0, 0.0), p(1, 3.0, 4.0), p(2, 3.0, 5.0)]), 6.0);
+/// ```
+pub fn path_length_xy_m(poses: &[PoseSample]) -> f64 {
+    poses
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (w[0].pose.position_m, w[1].pose.position_m);
+            (b[0] - a[0]).hypot(b[1] - a[1])
+        })
+        .sum()
 }

@@ -6,10 +6,11 @@ use std::path::Path;
 
 use ndarray::Array2;
 use serde::Serialize;
-use terra_core::{TerrainClass, Timestamp, frames::Pose};
+use terra_core::{TerrainClass, frames::Pose};
 
 use crate::manifest::{FORMAT_NAME, FORMAT_VERSION, StreamKind};
 use crate::npy::{rows_to_array, write_array2};
+use crate::secs::secs_f64;
 use crate::streams::{PoseSample, SensorLog, VibrationStream};
 use crate::truth::{
     GroundTruth, NO_CLASS_CODE, TRUTH_FORMAT_NAME, TRUTH_FORMAT_VERSION, TruthManifest, files,
@@ -56,7 +57,7 @@ pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| LogError::io(dir, e))?;
     write_json(&dir.join(MANIFEST_FILE), &log.manifest)?;
     let path = |kind: StreamKind| dir.join(kind.file_name());
-    let t = |t: Timestamp| t.as_secs_f64();
+    let t = crate::secs::secs_f64;
 
     if let Some(v) = &log.vibration {
         write_wav(&path(StreamKind::Vibration), v)?;
@@ -142,7 +143,7 @@ pub fn write_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
         let rows = w.iter().map(|s| {
             let code = s.class.map_or(NO_CLASS_CODE, TerrainClass::code);
             vec![
-                s.t.as_secs_f64(),
+                secs_f64(s.t),
                 s.slip,
                 s.load_n,
                 s.sinkage_m,
@@ -184,7 +185,7 @@ fn poses_to_array(poses: &[PoseSample]) -> Array2<f64> {
             yaw_rad,
         } = s.pose;
         vec![
-            s.t.as_secs_f64(),
+            secs_f64(s.t),
             p[0],
             p[1],
             p[2],
