@@ -63,7 +63,7 @@ pub use manifest::{
     TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER,
 };
 pub use read::{read_ground_truth, read_manifest, read_sensor_log};
-pub use secs::secs_f64;
+pub use secs::{seconds_between, secs_f64};
 pub use streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
     PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample, VibrationStream,

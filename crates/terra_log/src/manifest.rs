@@ -372,7 +372,7 @@ pub struct TimeSpan {
 impl TimeSpan {
     /// Duration in seconds.
     pub fn duration_s(&self) -> f64 {
-        (self.end.0 - self.start.0) as f64 / 1e9
+        crate::secs::seconds_between(self.start, self.end)
     }
 }
 

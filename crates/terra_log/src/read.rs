@@ -9,6 +9,7 @@ use terra_core::{TerrainClass, Timestamp, frames::Pose};
 
 use crate::manifest::{FORMAT_NAME, FORMAT_VERSION, Manifest, StreamKind};
 use crate::npy::read_array2;
+use crate::secs::MAX_ABS_TIME_S;
 use crate::streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
     PoseSample, SensorLog, SinkageSample, TiltSample, TorqueSample, VibrationStream,
@@ -248,7 +249,6 @@ fn pose_from_row(r: &[f64]) -> PoseSample {
 /// Read an `(N, cols)` float64 stream and map rows; time stamps must be finite
 /// and within ±10^9 s (so the nanosecond conversion cannot saturate).
 fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> {
-    const MAX_ABS_TIME_S: f64 = 1e9;
     let a: Array2<f64> = read_array2(path, Some(cols))?;
     let mut out = Vec::with_capacity(a.nrows());
     for (k, row) in a.rows().into_iter().enumerate() {
@@ -388,7 +388,7 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
         };
         let (t0, t1) = (num(0, "t_start_s")?, num(1, "t_end_s")?);
         for (v, name) in [(t0, "t_start_s"), (t1, "t_end_s")] {
-            if v.abs() > 1e9 {
+            if v.abs() > MAX_ABS_TIME_S {
                 return Err(csv_err(line_no, format!("{name} {v} is beyond ±1e9 s")));
             }
         }

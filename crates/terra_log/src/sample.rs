@@ -101,7 +101,7 @@ pub fn rover_log(duration_s: f64) -> (SensorLog, GroundTruth) {
         behavior
             .iter()
             .filter(|b| b.state == BehaviorState::Drive && b.start < t)
-            .map(|b| (b.end.min(t).0 - b.start.0) as f64 / 1e9 * SAMPLE_SPEED_M_S)
+            .map(|b| crate::seconds_between(b.start, b.end.min(t)) * SAMPLE_SPEED_M_S)
             .sum()
     };
     let wheel_r = 0.1;

@@ -7,18 +7,21 @@
 use serde::{Deserialize, Deserializer, Serializer};
 use terra_core::Timestamp;
 
+/// Largest time magnitude accepted in files, s (about 31 years).
+pub const MAX_ABS_TIME_S: f64 = 1e9;
+
 /// Serialize as seconds.
 pub fn serialize<S: Serializer>(t: &Timestamp, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_f64(secs_f64(*t))
 }
 
-/// Deserialize from seconds; rejects non-finite values.
+/// Deserialize from seconds; rejects non-finite values and |t| > [`MAX_ABS_TIME_S`].
 pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Timestamp, D::Error> {
     let secs = f64::deserialize(d)?;
-    if !secs.is_finite() {
-        return Err(serde::de::Error::custom(
-            "time must be a finite number of seconds",
-        ));
+    if !(secs.is_finite() && secs.abs() <= MAX_ABS_TIME_S) {
+        return Err(serde::de::Error::custom(format!(
+            "time {secs} s must be a finite number of seconds within ±1e9 s"
+        )));
     }
     Ok(Timestamp::from_secs_f64(secs))
 }
@@ -29,4 +32,14 @@ pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Timestamp, D::Erro
 /// for |t| < 2^53 ns.
 pub fn secs_f64(t: Timestamp) -> f64 {
     t.0 as f64 / 1e9
+}
+
+/// `to - from` in seconds, without overflow for any pair of time stamps.
+///
+/// ```
+/// use terra_core::Timestamp;
+/// assert_eq!(terra_log::seconds_between(Timestamp(500_000_000), Timestamp(2_000_000_000)), 1.5);
+/// ```
+pub fn seconds_between(from: Timestamp, to: Timestamp) -> f64 {
+    (i128::from(to.0) - i128::from(from.0)) as f64 / 1e9
 }

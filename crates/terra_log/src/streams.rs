@@ -246,7 +246,7 @@ impl VibrationStream {
     pub fn index_range(&self, from: Timestamp, to: Timestamp) -> std::ops::Range<usize> {
         let rate = self.sample_rate_hz as f64;
         let idx = |t: Timestamp| {
-            let k = ((t.0 - self.start.0) as f64 / 1e9 * rate).ceil();
+            let k = (crate::seconds_between(self.start, t) * rate).ceil();
             (k.max(0.0) as usize).min(self.samples.len())
         };
         let (a, b) = (idx(from), idx(to));
@@ -350,7 +350,7 @@ impl StreamSummary {
     /// `last - first` in seconds (0 for fewer than two samples).
     pub fn duration_s(&self) -> f64 {
         match (self.first, self.last) {
-            (Some(a), Some(b)) => (b.0 - a.0) as f64 / 1e9,
+            (Some(a), Some(b)) => crate::seconds_between(a, b),
             _ => 0.0,
         }
     }

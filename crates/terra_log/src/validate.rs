@@ -394,7 +394,7 @@ fn check_times(
     }
     if let (Some(nominal), true) = (rate_hz, times.len() >= MIN_SAMPLES_FOR_RATE_CHECK) {
         // Invariant: len >= 3 and strictly increasing, so duration > 0.
-        let duration_s = (times[times.len() - 1].0 - times[0].0) as f64 / 1e9;
+        let duration_s = crate::seconds_between(times[0], times[times.len() - 1]);
         let measured = (times.len() - 1) as f64 / duration_s;
         if ((measured - nominal) / nominal).abs() > RATE_TOLERANCE {
             return Err(LogError::invalid(

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Serialize;
-use terra_log::{GroundTruth, SensorLog, StreamKind, path_length_xy_m, secs_f64};
+use terra_log::{GroundTruth, SensorLog, StreamKind, path_length_xy_m, seconds_between, secs_f64};
 
 /// Subcommands of `terralearn log`.
 #[derive(Debug, clap::Subcommand)]
@@ -131,7 +131,7 @@ fn log_info(dir: &Path) -> anyhow::Result<LogInfo> {
             .entry(format!("{}/{}", b.behavior, b.state))
             .or_default();
         e.count += 1;
-        e.total_s += (b.end.0 - b.start.0) as f64 / 1e9;
+        e.total_s += seconds_between(b.start, b.end);
     }
 
     let (truth_class_fraction, truth_class_basis) = truth
@@ -196,7 +196,7 @@ fn class_fractions(
         basis = "distance of the right-front wheel over the true class raster".to_owned();
     } else if let Some(states) = &truth.wheel_state {
         for w in states.windows(2) {
-            let dt_s = (w[1].t.0 - w[0].t.0) as f64 / 1e9;
+            let dt_s = seconds_between(w[0].t, w[1].t);
             let class = w[0].class.map_or(NONE, |c| c.name());
             *weight.entry(class.to_owned()).or_default() += dt_s;
         }
