@@ -138,9 +138,19 @@ mod tests {
     #[test]
     fn rejects_nan_and_length_mismatch() {
         let err = Dataset::new(array![[0.0, f64::NAN]], vec![1]).unwrap_err();
-        assert!(matches!(err, DatasetError::NonFinite { row: 0, column: 1, .. }));
+        assert!(matches!(
+            err,
+            DatasetError::NonFinite {
+                row: 0,
+                column: 1,
+                ..
+            }
+        ));
         let err = Dataset::new(array![[0.0, 1.0]], vec![1, 2]).unwrap_err();
-        assert!(matches!(err, DatasetError::LengthMismatch { labels: 2, rows: 1 }));
+        assert!(matches!(
+            err,
+            DatasetError::LengthMismatch { labels: 2, rows: 1 }
+        ));
     }
 
     #[test]

@@ -10,7 +10,9 @@ pub enum KMeansError {
     #[error("invalid k-means parameter: {0}")]
     InvalidParameter(String),
     /// Fewer rows than clusters.
-    #[error("{n_samples} feature vectors cannot form {n_clusters} clusters: lower the number of clusters")]
+    #[error(
+        "{n_samples} feature vectors cannot form {n_clusters} clusters: lower the number of clusters"
+    )]
     TooFewSamples {
         /// Rows given.
         n_samples: usize,

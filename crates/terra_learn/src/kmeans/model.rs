@@ -55,7 +55,11 @@ impl KMeans {
 fn nearest(centers: &Array2<f64>, row: ArrayView1<'_, f64>) -> (usize, f64) {
     let mut best = (0, f64::INFINITY);
     for (c, center) in centers.outer_iter().enumerate() {
-        let d: f64 = center.iter().zip(row.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
+        let d: f64 = center
+            .iter()
+            .zip(row.iter())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
         if d < best.1 {
             best = (c, d);
         }
@@ -107,7 +111,11 @@ fn run_replicate(
             s += &row;
         }
         if let Some(cluster) = counts.iter().position(|&c| c == 0) {
-            return Err(KMeansError::EmptyCluster { replicate, iteration, cluster });
+            return Err(KMeansError::EmptyCluster {
+                replicate,
+                iteration,
+                cluster,
+            });
         }
         for (c, mut s) in sums.outer_iter_mut().enumerate() {
             s /= counts[c] as f64;
@@ -119,10 +127,19 @@ fn run_replicate(
         .zip(&assignments)
         .map(|(row, &c)| {
             let center: ArrayView1<'_, f64> = centers.row(c);
-            center.iter().zip(row.iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()
+            center
+                .iter()
+                .zip(row.iter())
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
         })
         .sum();
-    Ok(Replicate { centers, assignments, wcss, iterations })
+    Ok(Replicate {
+        centers,
+        assignments,
+        wcss,
+        iterations,
+    })
 }
 
 impl Fit<ArrayView2<'_, f64>> for KMeansParams {
@@ -138,7 +155,10 @@ impl Fit<ArrayView2<'_, f64>> for KMeansParams {
         self.check()?;
         check_finite(x.view())?;
         if x.nrows() < self.n_clusters {
-            return Err(KMeansError::TooFewSamples { n_samples: x.nrows(), n_clusters: self.n_clusters });
+            return Err(KMeansError::TooFewSamples {
+                n_samples: x.nrows(),
+                n_clusters: self.n_clusters,
+            });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let mut best: Option<Replicate> = None;
@@ -174,7 +194,10 @@ impl Predict<ArrayView2<'_, f64>> for KMeans {
     /// Nearest center of each row.
     fn predict(&self, x: ArrayView2<'_, f64>) -> Self::Output {
         if x.ncols() != self.centers.ncols() {
-            return Err(KMeansError::DimensionMismatch { expected: self.centers.ncols(), got: x.ncols() });
+            return Err(KMeansError::DimensionMismatch {
+                expected: self.centers.ncols(),
+                got: x.ncols(),
+            });
         }
         check_finite(x)?;
         Ok(x.outer_iter().map(|row| self.nearest(row)).collect())
@@ -188,7 +211,10 @@ impl KMeans {
     /// [`KMeansError::DimensionMismatch`] for a wrong width.
     pub fn squared_distances(&self, x: ArrayView2<'_, f64>) -> Result<Array2<f64>, KMeansError> {
         if x.ncols() != self.centers.ncols() {
-            return Err(KMeansError::DimensionMismatch { expected: self.centers.ncols(), got: x.ncols() });
+            return Err(KMeansError::DimensionMismatch {
+                expected: self.centers.ncols(),
+                got: x.ncols(),
+            });
         }
         let k = self.centers.nrows();
         let mut out = Array2::zeros((x.nrows(), k));
@@ -238,7 +264,14 @@ mod tests {
         // and the tie rule sends everything to cluster 0.
         let x = array![[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]];
         let err = KMeansParams::new(2).fit(&x.view()).unwrap_err();
-        assert!(matches!(err, KMeansError::EmptyCluster { replicate: 0, iteration: 1, cluster: 1 }));
+        assert!(matches!(
+            err,
+            KMeansError::EmptyCluster {
+                replicate: 0,
+                iteration: 1,
+                cluster: 1
+            }
+        ));
         let err = KMeansParams::new(2)
             .empty_cluster(EmptyClusterPolicy::SkipReplicate)
             .fit(&x.view())
@@ -249,9 +282,15 @@ mod tests {
     #[test]
     fn bad_input() {
         let x = array![[1.0], [f64::NAN]];
-        assert!(matches!(KMeansParams::new(1).fit(&x.view()), Err(KMeansError::Data(_))));
+        assert!(matches!(
+            KMeansParams::new(1).fit(&x.view()),
+            Err(KMeansError::Data(_))
+        ));
         let x = array![[1.0]];
-        assert!(matches!(KMeansParams::new(2).fit(&x.view()), Err(KMeansError::TooFewSamples { .. })));
+        assert!(matches!(
+            KMeansParams::new(2).fit(&x.view()),
+            Err(KMeansError::TooFewSamples { .. })
+        ));
         assert!(KMeansParams::new(0).fit(&x.view()).is_err());
     }
 

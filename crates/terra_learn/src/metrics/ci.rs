@@ -23,11 +23,18 @@ fn check(samples: &[f64], level: f64) -> Result<(f64, f64, f64), MetricsError> {
         return Err(MetricsError::BadLevel(level));
     }
     if samples.len() < 2 {
-        return Err(MetricsError::TooFewSamples { needed: 2, got: samples.len() });
+        return Err(MetricsError::TooFewSamples {
+            needed: 2,
+            got: samples.len(),
+        });
     }
     for (index, &value) in samples.iter().enumerate() {
         if !value.is_finite() {
-            return Err(MetricsError::BadValue { index, value, reason: "samples must be finite" });
+            return Err(MetricsError::BadValue {
+                index,
+                value,
+                reason: "samples must be finite",
+            });
         }
     }
     let n = samples.len() as f64;
@@ -40,13 +47,24 @@ fn check(samples: &[f64], level: f64) -> Result<(f64, f64, f64), MetricsError> {
 ///
 /// # Errors
 /// Fewer than 2 samples, non-finite samples, or a level outside (0, 1).
-pub fn mean_confidence_interval(samples: &[f64], level: f64) -> Result<ConfidenceInterval, MetricsError> {
+pub fn mean_confidence_interval(
+    samples: &[f64],
+    level: f64,
+) -> Result<ConfidenceInterval, MetricsError> {
     let (n, mean, sd) = check(samples, level)?;
     // Invariant: n >= 2, so the degrees of freedom are >= 1 (valid).
-    let t = StudentsT::new(0.0, 1.0, n - 1.0).map_err(|_| MetricsError::TooFewSamples { needed: 2, got: samples.len() })?;
+    let t = StudentsT::new(0.0, 1.0, n - 1.0).map_err(|_| MetricsError::TooFewSamples {
+        needed: 2,
+        got: samples.len(),
+    })?;
     let q = t.inverse_cdf(0.5 + level / 2.0);
     let half = q * sd / n.sqrt();
-    Ok(ConfidenceInterval { estimate: mean, lower: mean - half, upper: mean + half, level })
+    Ok(ConfidenceInterval {
+        estimate: mean,
+        lower: mean - half,
+        upper: mean + half,
+        level,
+    })
 }
 
 /// `[s sqrt((n-1)/chi2_{(1+level)/2}), s sqrt((n-1)/chi2_{(1-level)/2})]`
@@ -54,9 +72,15 @@ pub fn mean_confidence_interval(samples: &[f64], level: f64) -> Result<Confidenc
 ///
 /// # Errors
 /// Fewer than 2 samples, non-finite samples, or a level outside (0, 1).
-pub fn std_dev_confidence_interval(samples: &[f64], level: f64) -> Result<ConfidenceInterval, MetricsError> {
+pub fn std_dev_confidence_interval(
+    samples: &[f64],
+    level: f64,
+) -> Result<ConfidenceInterval, MetricsError> {
     let (n, _, sd) = check(samples, level)?;
-    let chi = ChiSquared::new(n - 1.0).map_err(|_| MetricsError::TooFewSamples { needed: 2, got: samples.len() })?;
+    let chi = ChiSquared::new(n - 1.0).map_err(|_| MetricsError::TooFewSamples {
+        needed: 2,
+        got: samples.len(),
+    })?;
     let hi_q = chi.inverse_cdf(0.5 + level / 2.0);
     let lo_q = chi.inverse_cdf(0.5 - level / 2.0);
     Ok(ConfidenceInterval {

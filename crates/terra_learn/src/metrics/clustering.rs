@@ -37,16 +37,25 @@ fn contingency(clusters: &[usize], classes: &[usize]) -> Result<Vec<Vec<usize>>,
 ///
 /// # Errors
 /// Length mismatch or empty input.
-pub fn max_clustering_accuracy(clusters: &[usize], classes: &[usize]) -> Result<ClusteringAccuracy, MetricsError> {
+pub fn max_clustering_accuracy(
+    clusters: &[usize],
+    classes: &[usize],
+) -> Result<ClusteringAccuracy, MetricsError> {
     let table = contingency(clusters, classes)?;
     let mut correct = 0;
     let mut class_of_cluster = Vec::with_capacity(table.len());
     for row in &table {
-        let (best, count) = row.iter().enumerate().fold((0, 0), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
+        let (best, count) = row
+            .iter()
+            .enumerate()
+            .fold((0, 0), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
         correct += count;
         class_of_cluster.push((count > 0).then_some(best));
     }
-    Ok(ClusteringAccuracy { accuracy: correct as f64 / clusters.len() as f64, class_of_cluster })
+    Ok(ClusteringAccuracy {
+        accuracy: correct as f64 / clusters.len() as f64,
+        class_of_cluster,
+    })
 }
 
 /// The stricter variant: the best one-to-one mapping of clusters to classes
@@ -54,7 +63,10 @@ pub fn max_clustering_accuracy(clusters: &[usize], classes: &[usize]) -> Result<
 ///
 /// # Errors
 /// Length mismatch or empty input.
-pub fn best_permutation_accuracy(clusters: &[usize], classes: &[usize]) -> Result<ClusteringAccuracy, MetricsError> {
+pub fn best_permutation_accuracy(
+    clusters: &[usize],
+    classes: &[usize],
+) -> Result<ClusteringAccuracy, MetricsError> {
     let table = contingency(clusters, classes)?;
     let k = table.len();
     let c = table[0].len();
@@ -62,7 +74,18 @@ pub fn best_permutation_accuracy(clusters: &[usize], classes: &[usize]) -> Resul
     let max_count = clusters.len() as i64;
     // Square cost matrix: maximize matches = minimize (max - count).
     let cost: Vec<Vec<i64>> = (0..size)
-        .map(|i| (0..size).map(|j| max_count - if i < k && j < c { table[i][j] as i64 } else { 0 }).collect())
+        .map(|i| {
+            (0..size)
+                .map(|j| {
+                    max_count
+                        - if i < k && j < c {
+                            table[i][j] as i64
+                        } else {
+                            0
+                        }
+                })
+                .collect()
+        })
         .collect();
     let assignment = hungarian(&cost);
     let mut correct = 0;
@@ -73,7 +96,10 @@ pub fn best_permutation_accuracy(clusters: &[usize], classes: &[usize]) -> Resul
             class_of_cluster[i] = Some(j);
         }
     }
-    Ok(ClusteringAccuracy { accuracy: correct as f64 / clusters.len() as f64, class_of_cluster })
+    Ok(ClusteringAccuracy {
+        accuracy: correct as f64 / clusters.len() as f64,
+        class_of_cluster,
+    })
 }
 
 /// Minimum-cost perfect assignment on a square matrix (Kuhn–Munkres with
@@ -164,8 +190,14 @@ mod tests {
         // Two clusters both mostly class 0: thesis metric maps both to 0.
         let clusters = [0, 0, 0, 1, 1, 1];
         let classes = [0, 0, 1, 0, 0, 0];
-        assert_eq!(max_clustering_accuracy(&clusters, &classes)?.accuracy, 5.0 / 6.0);
-        assert_eq!(best_permutation_accuracy(&clusters, &classes)?.accuracy, 4.0 / 6.0);
+        assert_eq!(
+            max_clustering_accuracy(&clusters, &classes)?.accuracy,
+            5.0 / 6.0
+        );
+        assert_eq!(
+            best_permutation_accuracy(&clusters, &classes)?.accuracy,
+            4.0 / 6.0
+        );
         Ok(())
     }
 

@@ -38,7 +38,9 @@ pub enum MetricsError {
         got: usize,
     },
     /// A ROC curve needs both positives and negatives.
-    #[error("a ROC curve needs positive and negative samples ({positives} positives, {negatives} negatives)")]
+    #[error(
+        "a ROC curve needs positive and negative samples ({positives} positives, {negatives} negatives)"
+    )]
     OneSided {
         /// Positives.
         positives: usize,

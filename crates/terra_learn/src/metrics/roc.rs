@@ -51,21 +51,37 @@ impl RocCurve {
     /// Length mismatch, NaN or `+inf` scores, no positives or no negatives.
     pub fn from_scores(scores: &[f64], is_positive: &[bool]) -> Result<Self, MetricsError> {
         if scores.len() != is_positive.len() {
-            return Err(MetricsError::LengthMismatch(scores.len(), is_positive.len()));
+            return Err(MetricsError::LengthMismatch(
+                scores.len(),
+                is_positive.len(),
+            ));
         }
         for (index, &value) in scores.iter().enumerate() {
             if value.is_nan() || value == f64::INFINITY {
-                return Err(MetricsError::BadValue { index, value, reason: "scores must be finite or -inf" });
+                return Err(MetricsError::BadValue {
+                    index,
+                    value,
+                    reason: "scores must be finite or -inf",
+                });
             }
         }
         let n_positive = is_positive.iter().filter(|&&p| p).count();
         let n_negative = is_positive.len() - n_positive;
         if n_positive == 0 || n_negative == 0 {
-            return Err(MetricsError::OneSided { positives: n_positive, negatives: n_negative });
+            return Err(MetricsError::OneSided {
+                positives: n_positive,
+                negatives: n_negative,
+            });
         }
-        let mut order: Vec<usize> = (0..scores.len()).filter(|&i| scores[i] > f64::NEG_INFINITY).collect();
+        let mut order: Vec<usize> = (0..scores.len())
+            .filter(|&i| scores[i] > f64::NEG_INFINITY)
+            .collect();
         order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
-        let mut points = vec![RocPoint { threshold: f64::INFINITY, true_positive_rate: 0.0, false_positive_rate: 0.0 }];
+        let mut points = vec![RocPoint {
+            threshold: f64::INFINITY,
+            true_positive_rate: 0.0,
+            false_positive_rate: 0.0,
+        }];
         let (mut tp, mut fp) = (0usize, 0usize);
         let mut k = 0;
         while k < order.len() {
@@ -84,7 +100,11 @@ impl RocCurve {
                 false_positive_rate: fp as f64 / n_negative as f64,
             });
         }
-        Ok(Self { points, n_positive, n_negative })
+        Ok(Self {
+            points,
+            n_positive,
+            n_negative,
+        })
     }
 
     /// Area under the curve, P(A) (trapezoids; ties count one half, so for
@@ -120,7 +140,11 @@ impl RocCurve {
     }
 }
 
-fn check_shapes(scores: ArrayView2<'_, f64>, labels: &[i32], classes: &[i32]) -> Result<(), MetricsError> {
+fn check_shapes(
+    scores: ArrayView2<'_, f64>,
+    labels: &[i32],
+    classes: &[i32],
+) -> Result<(), MetricsError> {
     if scores.nrows() != labels.len() {
         return Err(MetricsError::LengthMismatch(scores.nrows(), labels.len()));
     }
@@ -135,7 +159,11 @@ fn check_shapes(scores: ArrayView2<'_, f64>, labels: &[i32], classes: &[i32]) ->
 ///
 /// # Errors
 /// Shape mismatches, or any [`RocCurve::from_scores`] error.
-pub fn roc_one_vs_rest(scores: ArrayView2<'_, f64>, labels: &[i32], classes: &[i32]) -> Result<Vec<RocCurve>, MetricsError> {
+pub fn roc_one_vs_rest(
+    scores: ArrayView2<'_, f64>,
+    labels: &[i32],
+    classes: &[i32],
+) -> Result<Vec<RocCurve>, MetricsError> {
     check_shapes(scores, labels, classes)?;
     classes
         .iter()
@@ -176,8 +204,10 @@ pub fn roc_unclassified_sweep(
         .iter()
         .enumerate()
         .map(|(c, &class)| {
-            let scores: Vec<f64> =
-                argmax.iter().map(|&(b, p)| if b == c { p } else { f64::NEG_INFINITY }).collect();
+            let scores: Vec<f64> = argmax
+                .iter()
+                .map(|&(b, p)| if b == c { p } else { f64::NEG_INFINITY })
+                .collect();
             let truth: Vec<bool> = labels.iter().map(|&l| l == class).collect();
             RocCurve::from_scores(&scores, &truth)
         })
@@ -212,7 +242,14 @@ mod tests {
         let roc = RocCurve::from_scores(&[3.0, 2.0, 1.0, 0.0], &[true, true, false, false])?;
         assert_eq!(roc.auc(), 1.0);
         let best = roc.best_operating_point();
-        assert_eq!((best.true_positive_rate, best.false_positive_rate, best.threshold), (1.0, 0.0, 2.0));
+        assert_eq!(
+            (
+                best.true_positive_rate,
+                best.false_positive_rate,
+                best.threshold
+            ),
+            (1.0, 0.0, 2.0)
+        );
         assert_eq!(best.tp_over_tp_plus_fp(), Some(1.0));
         assert!(RocCurve::from_scores(&[1.0], &[true]).is_err());
         assert!(RocCurve::from_scores(&[f64::NAN, 1.0], &[true, false]).is_err());
@@ -225,7 +262,10 @@ mod tests {
         let curves = roc_unclassified_sweep(p.view(), &[1, 2, 2, 1], &[1, 2])?;
         let end = curves[0].end_point();
         // Class 1 is assigned to rows 0 and 1: one of two true, one of two false.
-        assert_eq!((end.true_positive_rate, end.false_positive_rate), (0.5, 0.5));
+        assert_eq!(
+            (end.true_positive_rate, end.false_positive_rate),
+            (0.5, 0.5)
+        );
         Ok(())
     }
 

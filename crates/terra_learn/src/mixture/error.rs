@@ -11,7 +11,9 @@ pub enum GmmError {
     #[error("invalid Gaussian mixture parameter: {0}")]
     InvalidParameter(String),
     /// Fewer rows than components.
-    #[error("{n_samples} rows cannot fit {n_components} components: decrease the number of components")]
+    #[error(
+        "{n_samples} rows cannot fit {n_components} components: decrease the number of components"
+    )]
     TooFewSamples {
         /// Rows given.
         n_samples: usize,

@@ -154,7 +154,10 @@ impl GaussianMixture {
 
     fn check_input(&self, x: ArrayView2<'_, f64>) -> Result<(), GmmError> {
         if x.ncols() != self.n_features() {
-            return Err(GmmError::DimensionMismatch { expected: self.n_features(), got: x.ncols() });
+            return Err(GmmError::DimensionMismatch {
+                expected: self.n_features(),
+                got: x.ncols(),
+            });
         }
         check_finite(x)?;
         Ok(())
@@ -203,7 +206,11 @@ fn log_sum_exp(v: ArrayView1<'_, f64>) -> f64 {
 }
 
 /// M-step: parameters from responsibilities `resp` (`n x k`).
-fn m_step(x: ArrayView2<'_, f64>, resp: &Array2<f64>, reg: f64) -> Result<GaussianMixture, GmmError> {
+fn m_step(
+    x: ArrayView2<'_, f64>,
+    resp: &Array2<f64>,
+    reg: f64,
+) -> Result<GaussianMixture, GmmError> {
     let (n, d) = x.dim();
     let k = resp.ncols();
     let nk = resp.sum_axis(Axis(0));
@@ -252,12 +259,19 @@ fn e_step(model: &GaussianMixture, x: ArrayView2<'_, f64>) -> (Array2<f64>, f64)
     (lp, total / x.nrows() as f64)
 }
 
-fn run_em(x: ArrayView2<'_, f64>, params: &GmmParams, rng: &mut ChaCha8Rng) -> Result<GaussianMixture, GmmError> {
+fn run_em(
+    x: ArrayView2<'_, f64>,
+    params: &GmmParams,
+    rng: &mut ChaCha8Rng,
+) -> Result<GaussianMixture, GmmError> {
     let (n, d) = x.dim();
     let k = params.n_components;
     let mut model = match params.init {
         GmmInit::KMeans => {
-            let km = KMeansParams::new(k).replicates(1).seed(rng.random()).fit(&x)?;
+            let km = KMeansParams::new(k)
+                .replicates(1)
+                .seed(rng.random())
+                .fit(&x)?;
             let mut resp = Array2::zeros((n, k));
             for (i, &c) in km.assignments().iter().enumerate() {
                 resp[[i, c]] = 1.0;
@@ -273,7 +287,11 @@ fn run_em(x: ArrayView2<'_, f64>, params: &GmmParams, rng: &mut ChaCha8Rng) -> R
             let all = Array2::from_elem((n, 1), 1.0);
             let global = m_step(x, &all, params.reg_covar)?;
             let cov = global.covariances[0].clone();
-            GaussianMixture::from_parameters(Array1::from_elem(k, 1.0 / k as f64), means, vec![cov; k])?
+            GaussianMixture::from_parameters(
+                Array1::from_elem(k, 1.0 / k as f64),
+                means,
+                vec![cov; k],
+            )?
         }
     };
     let mut previous = f64::NEG_INFINITY;
@@ -308,7 +326,10 @@ impl Fit<ArrayView2<'_, f64>> for GmmParams {
         self.check()?;
         check_finite(x.view())?;
         if x.nrows() < self.n_components || x.ncols() == 0 {
-            return Err(GmmError::TooFewSamples { n_samples: x.nrows(), n_components: self.n_components });
+            return Err(GmmError::TooFewSamples {
+                n_samples: x.nrows(),
+                n_components: self.n_components,
+            });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let mut best: Option<GaussianMixture> = None;
@@ -316,7 +337,10 @@ impl Fit<ArrayView2<'_, f64>> for GmmParams {
         for _ in 0..self.n_init {
             match run_em(x.view(), self, &mut rng) {
                 Ok(m) => {
-                    if best.as_ref().is_none_or(|b| m.mean_log_likelihood > b.mean_log_likelihood) {
+                    if best
+                        .as_ref()
+                        .is_none_or(|b| m.mean_log_likelihood > b.mean_log_likelihood)
+                    {
                         best = Some(m);
                     }
                 }
@@ -397,8 +421,9 @@ pub fn select_n_components(
         }
         f
     };
-    let jobs: Vec<(usize, usize)> =
-        (0..candidates.len()).flat_map(|c| (0..folds).map(move |f| (c, f))).collect();
+    let jobs: Vec<(usize, usize)> = (0..candidates.len())
+        .flat_map(|c| (0..folds).map(move |f| (c, f)))
+        .collect();
     let scores: Vec<f64> = jobs
         .par_iter()
         .map(|&(c, f)| {
@@ -406,12 +431,18 @@ pub fn select_n_components(
             let test: Vec<usize> = (0..n).filter(|&i| fold_of[i] == f).collect();
             let xt = x.select(Axis(0), &train);
             let xs = x.select(Axis(0), &test);
-            let p = GmmParams { n_components: candidates[c], ..params.clone() };
-            p.fit(&xt.view()).and_then(|m| m.score(xs.view())).unwrap_or(f64::NEG_INFINITY)
+            let p = GmmParams {
+                n_components: candidates[c],
+                ..params.clone()
+            };
+            p.fit(&xt.view())
+                .and_then(|m| m.score(xs.view()))
+                .unwrap_or(f64::NEG_INFINITY)
         })
         .collect();
-    let held_out: Vec<f64> =
-        (0..candidates.len()).map(|c| scores[c * folds..(c + 1) * folds].iter().sum::<f64>() / folds as f64).collect();
+    let held_out: Vec<f64> = (0..candidates.len())
+        .map(|c| scores[c * folds..(c + 1) * folds].iter().sum::<f64>() / folds as f64)
+        .collect();
     let mut best_idx = 0;
     for (i, &s) in held_out.iter().enumerate() {
         if s > held_out[best_idx] {
@@ -419,8 +450,17 @@ pub fn select_n_components(
         }
     }
     let best = candidates[best_idx];
-    let model = GmmParams { n_components: best, ..params.clone() }.fit(&x)?;
-    Ok(ComponentSelection { candidates: candidates.to_vec(), held_out_log_likelihood: held_out, best, model })
+    let model = GmmParams {
+        n_components: best,
+        ..params.clone()
+    }
+    .fit(&x)?;
+    Ok(ComponentSelection {
+        candidates: candidates.to_vec(),
+        held_out_log_likelihood: held_out,
+        best,
+        model,
+    })
 }
 
 #[cfg(test)]

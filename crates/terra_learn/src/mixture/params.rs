@@ -91,10 +91,16 @@ impl GmmParams {
             ));
         }
         if !(self.reg_covar.is_finite() && self.reg_covar >= 0.0) {
-            return Err(GmmError::InvalidParameter(format!("reg_covar must be >= 0, got {}", self.reg_covar)));
+            return Err(GmmError::InvalidParameter(format!(
+                "reg_covar must be >= 0, got {}",
+                self.reg_covar
+            )));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(GmmError::InvalidParameter(format!("tolerance must be > 0, got {}", self.tolerance)));
+            return Err(GmmError::InvalidParameter(format!(
+                "tolerance must be > 0, got {}",
+                self.tolerance
+            )));
         }
         Ok(())
     }

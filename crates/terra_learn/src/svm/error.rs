@@ -37,7 +37,9 @@ pub enum SvmError {
         got: usize,
     },
     /// Probability estimates were asked of a model trained without them.
-    #[error("the model has no probability estimates: train it with probability(true) (LIBSVM -b 1)")]
+    #[error(
+        "the model has no probability estimates: train it with probability(true) (LIBSVM -b 1)"
+    )]
     NoProbabilityModel,
     /// A LIBSVM data or model file is malformed.
     #[error("line {line}: {message}")]
@@ -51,7 +53,9 @@ pub enum SvmError {
     #[error("invalid SVM model: {0}")]
     InvalidModel(String),
     /// Training produced non-finite coefficients (usually absurd C or gamma).
-    #[error("training produced a non-finite model ({0}); reduce C or gamma, or rescale the features")]
+    #[error(
+        "training produced a non-finite model ({0}); reduce C or gamma, or rescale the features"
+    )]
     NonFiniteModel(String),
     /// Reading or writing a file failed.
     #[error("I/O error: {0}")]

@@ -23,7 +23,11 @@ pub(crate) const EXP_LOWER_LIMIT: f64 = -708.0;
 /// the RBF argument `-gamma |x-s|²` is never positive).
 #[inline(always)]
 pub(crate) fn exp_nonpositive(x: f64) -> f64 {
-    let xc = if x < EXP_LOWER_LIMIT { EXP_LOWER_LIMIT } else { x };
+    let xc = if x < EXP_LOWER_LIMIT {
+        EXP_LOWER_LIMIT
+    } else {
+        x
+    };
     let t = xc * LOG2_E + ROUND_MAGIC;
     let k = t - ROUND_MAGIC;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
@@ -43,7 +47,10 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     p = p * r + 1.0;
     p = p * r + 1.0;
     // k is in [-1022, 0], so the biased exponent k + 1023 is in [1, 1023].
-    let biased = t.to_bits().wrapping_sub(ROUND_MAGIC.to_bits()).wrapping_add(1023);
+    let biased = t
+        .to_bits()
+        .wrapping_sub(ROUND_MAGIC.to_bits())
+        .wrapping_add(1023);
     let scale = f64::from_bits(biased << 52);
     if x < EXP_LOWER_LIMIT { 0.0 } else { p * scale }
 }

@@ -23,7 +23,10 @@ pub const MAX_FEATURE_INDEX: usize = 10_000_000;
 const MAX_DENSE_ENTRIES: usize = 1 << 30;
 
 fn parse_error(line: usize, message: impl Into<String>) -> SvmError {
-    SvmError::Parse { line, message: message.into() }
+    SvmError::Parse {
+        line,
+        message: message.into(),
+    }
 }
 
 /// A LIBSVM data file: one label and sparse features per line.
@@ -40,7 +43,11 @@ pub struct SparseData {
 impl SparseData {
     /// The largest feature index present (0 if there are no features).
     pub fn max_index(&self) -> usize {
-        self.rows.iter().filter_map(|r| r.last().map(|&(i, _)| i)).max().unwrap_or(0)
+        self.rows
+            .iter()
+            .filter_map(|r| r.last().map(|&(i, _)| i))
+            .max()
+            .unwrap_or(0)
     }
 
     /// Dense `n_rows x n_features` matrix; absent features are 0.
@@ -52,7 +59,10 @@ impl SparseData {
         if self.rows.len().saturating_mul(n_features) > MAX_DENSE_ENTRIES {
             return Err(parse_error(
                 1,
-                format!("{} rows x {n_features} features is too large to hold densely", self.rows.len()),
+                format!(
+                    "{} rows x {n_features} features is too large to hold densely",
+                    self.rows.len()
+                ),
             ));
         }
         let mut x = Array2::zeros((self.rows.len(), n_features));
@@ -82,7 +92,10 @@ impl SparseData {
                 if y.fract() == 0.0 && y.abs() <= f64::from(i32::MAX) {
                     Ok(y as i32)
                 } else {
-                    Err(parse_error(line, format!("class label {y} is not an integer")))
+                    Err(parse_error(
+                        line,
+                        format!("class label {y} is not an integer"),
+                    ))
                 }
             })
             .collect()
@@ -104,11 +117,17 @@ fn parse_feature(token: &str, line: usize, previous: usize) -> Result<(usize, f6
     let (i, v) = token
         .split_once(':')
         .ok_or_else(|| parse_error(line, format!("expected index:value, found '{token}'")))?;
-    let index: usize = i
-        .parse()
-        .map_err(|_| parse_error(line, format!("feature index '{i}' is not a positive integer")))?;
+    let index: usize = i.parse().map_err(|_| {
+        parse_error(
+            line,
+            format!("feature index '{i}' is not a positive integer"),
+        )
+    })?;
     if index == 0 || index > MAX_FEATURE_INDEX {
-        return Err(parse_error(line, format!("feature index {index} outside 1..={MAX_FEATURE_INDEX}")));
+        return Err(parse_error(
+            line,
+            format!("feature index {index} outside 1..={MAX_FEATURE_INDEX}"),
+        ));
     }
     if index <= previous {
         return Err(parse_error(
@@ -116,10 +135,14 @@ fn parse_feature(token: &str, line: usize, previous: usize) -> Result<(usize, f6
             format!("feature indices must increase: {index} after {previous}"),
         ));
     }
-    let value: f64 =
-        v.parse().map_err(|_| parse_error(line, format!("feature value '{v}' is not a number")))?;
+    let value: f64 = v
+        .parse()
+        .map_err(|_| parse_error(line, format!("feature value '{v}' is not a number")))?;
     if !value.is_finite() {
-        return Err(parse_error(line, format!("feature {index} is {value}: values must be finite")));
+        return Err(parse_error(
+            line,
+            format!("feature {index} is {value}: values must be finite"),
+        ));
     }
     Ok((index, value))
 }
@@ -140,7 +163,11 @@ fn parse_feature(token: &str, line: usize, previous: usize) -> Result<(usize, f6
 /// # Ok::<(), terra_learn::svm::SvmError>(())
 /// ```
 pub fn read_data<R: BufRead>(reader: R) -> Result<SparseData> {
-    let mut data = SparseData { labels: Vec::new(), rows: Vec::new(), line_numbers: Vec::new() };
+    let mut data = SparseData {
+        labels: Vec::new(),
+        rows: Vec::new(),
+        line_numbers: Vec::new(),
+    };
     for (k, line) in reader.lines().enumerate() {
         let line_no = k + 1;
         let line = line?;
@@ -191,7 +218,10 @@ pub(crate) fn fmt_f64(v: f64) -> String {
 /// [`SvmError::Io`] if writing fails.
 pub fn write_data<W: Write>(mut w: W, x: ArrayView2<'_, f64>, labels: &[f64]) -> Result<()> {
     if labels.len() != x.nrows() {
-        return Err(SvmError::DimensionMismatch { expected: x.nrows(), got: labels.len() });
+        return Err(SvmError::DimensionMismatch {
+            expected: x.nrows(),
+            got: labels.len(),
+        });
     }
     for (row, &y) in x.outer_iter().zip(labels) {
         write!(w, "{}", fmt_f64(y))?;
@@ -218,7 +248,11 @@ pub fn write_model<W: Write>(mut w: W, model: &SvmModel) -> Result<()> {
     writeln!(w, "svm_type {svm_type}")?;
     match p.kernel {
         Kernel::Linear => writeln!(w, "kernel_type linear")?,
-        Kernel::Polynomial { degree, gamma, coef0 } => {
+        Kernel::Polynomial {
+            degree,
+            gamma,
+            coef0,
+        } => {
             writeln!(w, "kernel_type polynomial")?;
             writeln!(w, "degree {degree}")?;
             writeln!(w, "gamma {}", fmt_f64(gamma))?;
@@ -234,7 +268,13 @@ pub fn write_model<W: Write>(mut w: W, model: &SvmModel) -> Result<()> {
             writeln!(w, "coef0 {}", fmt_f64(coef0))?;
         }
     }
-    let list = |values: &[f64]| values.iter().map(|&v| fmt_f64(v)).collect::<Vec<_>>().join(" ");
+    let list = |values: &[f64]| {
+        values
+            .iter()
+            .map(|&v| fmt_f64(v))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     writeln!(w, "nr_class {}", model.n_classes())?;
     writeln!(w, "total_sv {}", model.n_support_vectors())?;
     writeln!(w, "rho {}", list(&p.rho))?;
@@ -270,14 +310,20 @@ pub fn write_model<W: Write>(mut w: W, model: &SvmModel) -> Result<()> {
 fn parse_numbers<T: std::str::FromStr>(tokens: &[&str], line: usize, key: &str) -> Result<Vec<T>> {
     tokens
         .iter()
-        .map(|t| t.parse::<T>().map_err(|_| parse_error(line, format!("{key}: '{t}' is not a valid number"))))
+        .map(|t| {
+            t.parse::<T>()
+                .map_err(|_| parse_error(line, format!("{key}: '{t}' is not a valid number")))
+        })
         .collect()
 }
 
 fn parse_one<T: std::str::FromStr>(tokens: &[&str], line: usize, key: &str) -> Result<T> {
     let mut values = parse_numbers::<T>(tokens, line, key)?;
     if values.len() != 1 {
-        return Err(parse_error(line, format!("{key} takes exactly one value, found {}", values.len())));
+        return Err(parse_error(
+            line,
+            format!("{key} takes exactly one value, found {}", values.len()),
+        ));
     }
     // Invariant: exactly one value (checked above).
     Ok(values.remove(0))
@@ -349,33 +395,56 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
             other => {
                 return Err(parse_error(
                     line_no,
-                    format!("unknown model header keyword '{other}' (a file from a newer or different SVM writer?)"),
+                    format!(
+                        "unknown model header keyword '{other}' (a file from a newer or different SVM writer?)"
+                    ),
                 ));
             }
         }
     }
-    let missing = |what: &str| parse_error(sv_header_line.max(1), format!("model header has no '{what}' line"));
+    let missing = |what: &str| {
+        parse_error(
+            sv_header_line.max(1),
+            format!("model header has no '{what}' line"),
+        )
+    };
     if sv_header_line == 0 {
-        return Err(parse_error(1, "model file has no 'SV' line (truncated or not a LIBSVM model)"));
+        return Err(parse_error(
+            1,
+            "model file has no 'SV' line (truncated or not a LIBSVM model)",
+        ));
     }
     let kind = kind.ok_or_else(|| missing("svm_type"))?;
     let (kernel_name, kernel_line) = kernel_name.ok_or_else(|| missing("kernel_type"))?;
     let need = |v: Option<f64>, what: &str| {
-        v.ok_or_else(|| parse_error(kernel_line, format!("kernel {kernel_name} needs a '{what}' line")))
+        v.ok_or_else(|| {
+            parse_error(
+                kernel_line,
+                format!("kernel {kernel_name} needs a '{what}' line"),
+            )
+        })
     };
     let kernel = match kernel_name.as_str() {
         "linear" => Kernel::Linear,
         "polynomial" => Kernel::Polynomial {
-            degree: degree.ok_or_else(|| parse_error(kernel_line, "polynomial kernel needs 'degree'"))?,
+            degree: degree
+                .ok_or_else(|| parse_error(kernel_line, "polynomial kernel needs 'degree'"))?,
             gamma: need(gamma, "gamma")?,
             coef0: need(coef0, "coef0")?,
         },
-        "rbf" => Kernel::Rbf { gamma: need(gamma, "gamma")? },
-        "sigmoid" => Kernel::Sigmoid { gamma: need(gamma, "gamma")?, coef0: need(coef0, "coef0")? },
+        "rbf" => Kernel::Rbf {
+            gamma: need(gamma, "gamma")?,
+        },
+        "sigmoid" => Kernel::Sigmoid {
+            gamma: need(gamma, "gamma")?,
+            coef0: need(coef0, "coef0")?,
+        },
         other => {
             return Err(parse_error(
                 kernel_line,
-                format!("kernel_type {other} is not supported (linear, polynomial, rbf, sigmoid are)"),
+                format!(
+                    "kernel_type {other} is not supported (linear, polynomial, rbf, sigmoid are)"
+                ),
             ));
         }
     };
@@ -383,10 +452,16 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
     let total_sv = total_sv.ok_or_else(|| missing("total_sv"))?;
     let rho = rho.ok_or_else(|| missing("rho"))?;
     if nr_class < 2 || nr_class > 65_535 {
-        return Err(parse_error(sv_header_line, format!("nr_class {nr_class} outside 2..=65535")));
+        return Err(parse_error(
+            sv_header_line,
+            format!("nr_class {nr_class} outside 2..=65535"),
+        ));
     }
     if total_sv > 10_000_000 {
-        return Err(parse_error(sv_header_line, format!("total_sv {total_sv} is implausibly large")));
+        return Err(parse_error(
+            sv_header_line,
+            format!("total_sv {total_sv} is implausibly large"),
+        ));
     }
     let n_coef = nr_class - 1;
     let mut sv_rows: Vec<Vec<(usize, f64)>> = Vec::with_capacity(total_sv);
@@ -399,11 +474,17 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
             continue;
         }
         if sv_rows.len() == total_sv {
-            return Err(parse_error(line_no, format!("more than total_sv = {total_sv} support vectors")));
+            return Err(parse_error(
+                line_no,
+                format!("more than total_sv = {total_sv} support vectors"),
+            ));
         }
         let tokens: Vec<&str> = line.split_whitespace().collect();
         if tokens.len() < n_coef {
-            return Err(parse_error(line_no, format!("expected {n_coef} coefficients")));
+            return Err(parse_error(
+                line_no,
+                format!("expected {n_coef} coefficients"),
+            ));
         }
         let coefs: Vec<f64> = parse_numbers(&tokens[..n_coef], line_no, "coefficient")?;
         let mut row = Vec::new();
@@ -420,10 +501,17 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
     if sv_rows.len() != total_sv {
         return Err(parse_error(
             sv_header_line,
-            format!("total_sv is {total_sv} but the file holds {} support vectors (truncated?)", sv_rows.len()),
+            format!(
+                "total_sv is {total_sv} but the file holds {} support vectors (truncated?)",
+                sv_rows.len()
+            ),
         ));
     }
-    let sparse = SparseData { labels: vec![0.0; total_sv], rows: sv_rows, line_numbers: sv_line_numbers };
+    let sparse = SparseData {
+        labels: vec![0.0; total_sv],
+        rows: sv_rows,
+        line_numbers: sv_line_numbers,
+    };
     let support_vectors = sparse.to_dense(sparse.max_index())?;
     let mut sv_coef = Array2::zeros((n_coef, total_sv));
     for (s, coefs) in coef_rows.iter().enumerate() {
@@ -434,8 +522,16 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
     let parts = ModelParts {
         kind,
         kernel,
-        labels: if kind == SvmKind::CSvc { labels } else { Vec::new() },
-        n_sv_per_class: if kind == SvmKind::CSvc { nr_sv } else { Vec::new() },
+        labels: if kind == SvmKind::CSvc {
+            labels
+        } else {
+            Vec::new()
+        },
+        n_sv_per_class: if kind == SvmKind::CSvc {
+            nr_sv
+        } else {
+            Vec::new()
+        },
         support_vectors,
         sv_coef,
         rho,
@@ -492,16 +588,37 @@ mod tests {
         let ok = format!("{good_header}1 1:0.5\n-1 1:-0.5\n");
         assert!(read_model(ok.as_bytes()).is_ok());
         let truncated = format!("{good_header}1 1:0.5\n");
-        assert!(matches!(read_model(truncated.as_bytes()), Err(SvmError::Parse { line: 9, .. })));
+        assert!(matches!(
+            read_model(truncated.as_bytes()),
+            Err(SvmError::Parse { line: 9, .. })
+        ));
         let newer = good_header.replace("nr_sv 1 1", "nr_sv 1 1\nfancy_new_field 3");
-        assert!(matches!(read_model(newer.as_bytes()), Err(SvmError::Parse { line: 9, .. })));
+        assert!(matches!(
+            read_model(newer.as_bytes()),
+            Err(SvmError::Parse { line: 9, .. })
+        ));
         let bad_sv = format!("{good_header}1 1:0.5\n-1 1:zz\n");
-        assert!(matches!(read_model(bad_sv.as_bytes()), Err(SvmError::Parse { line: 11, .. })));
+        assert!(matches!(
+            read_model(bad_sv.as_bytes()),
+            Err(SvmError::Parse { line: 11, .. })
+        ));
         let nu = good_header.replace("c_svc", "nu_svr");
-        assert!(matches!(read_model(nu.as_bytes()), Err(SvmError::Parse { line: 1, .. })));
-        let bad_counts = format!("{}1 1:0.5\n-1 1:-0.5\n", good_header.replace("nr_sv 1 1", "nr_sv 2 1"));
-        assert!(matches!(read_model(bad_counts.as_bytes()), Err(SvmError::InvalidModel(_))));
-        let nan = format!("{}1 1:0.5\n-1 1:-0.5\n", good_header.replace("rho 0.1", "rho nan"));
+        assert!(matches!(
+            read_model(nu.as_bytes()),
+            Err(SvmError::Parse { line: 1, .. })
+        ));
+        let bad_counts = format!(
+            "{}1 1:0.5\n-1 1:-0.5\n",
+            good_header.replace("nr_sv 1 1", "nr_sv 2 1")
+        );
+        assert!(matches!(
+            read_model(bad_counts.as_bytes()),
+            Err(SvmError::InvalidModel(_))
+        ));
+        let nan = format!(
+            "{}1 1:0.5\n-1 1:-0.5\n",
+            good_header.replace("rho 0.1", "rho nan")
+        );
         assert!(read_model(nan.as_bytes()).is_err());
         assert!(read_model("".as_bytes()).is_err());
     }

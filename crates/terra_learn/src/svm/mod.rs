@@ -39,5 +39,7 @@ pub use error::{Result, SvmError};
 pub use format::{MAX_FEATURE_INDEX, SparseData, read_data, read_model, write_data, write_model};
 pub use model::{ModelParts, SvmModel};
 pub use params::{DEFAULT_SEED, Kernel, SvmKind, SvmParams};
-pub use select::{CrossValidation, GridCell, GridSearch, cross_validate, grid_search, stratified_folds};
+pub use select::{
+    CrossValidation, GridCell, GridSearch, cross_validate, grid_search, stratified_folds,
+};
 pub use train::{libsvm_rs_decision_values, to_libsvm_rs};

@@ -147,14 +147,18 @@ impl SvmModel {
     pub fn with_n_features(&self, n_features: usize) -> Result<SvmModel> {
         let current = self.n_features();
         if n_features < current {
-            return Err(SvmError::DimensionMismatch { expected: current, got: n_features });
+            return Err(SvmError::DimensionMismatch {
+                expected: current,
+                got: n_features,
+            });
         }
         if n_features == current {
             return Ok(self.clone());
         }
         let mut parts = self.parts.clone();
         let mut sv = Array2::zeros((parts.support_vectors.nrows(), n_features));
-        sv.slice_mut(ndarray::s![.., ..current]).assign(&parts.support_vectors);
+        sv.slice_mut(ndarray::s![.., ..current])
+            .assign(&parts.support_vectors);
         parts.support_vectors = sv;
         SvmModel::from_parts(parts)
     }
@@ -177,7 +181,9 @@ impl SvmModel {
     /// As [`decision_values`](Self::decision_values).
     pub fn predict_labels(&self, x: ArrayView2<'_, f64>) -> Result<Vec<i32>> {
         let dec = self.decision_values(x)?;
-        Ok(self.engine.labels_from_decision_values(&self.parts, dec.view()))
+        Ok(self
+            .engine
+            .labels_from_decision_values(&self.parts, dec.view()))
     }
 
     /// Class probabilities, `n_rows x n_classes` in [`labels`](Self::labels)
@@ -192,7 +198,9 @@ impl SvmModel {
             return Err(SvmError::NoProbabilityModel);
         }
         let dec = self.decision_values(x)?;
-        Ok(self.engine.probabilities_from_decision_values(&self.parts, dec.view()))
+        Ok(self
+            .engine
+            .probabilities_from_decision_values(&self.parts, dec.view()))
     }
 
     /// Labels and probabilities as `svm-predict -b 1` reports them: the
@@ -209,9 +217,13 @@ impl SvmModel {
             return Err(SvmError::NoProbabilityModel);
         }
         let dec = self.decision_values(x)?;
-        let prob = self.engine.probabilities_from_decision_values(&self.parts, dec.view());
+        let prob = self
+            .engine
+            .probabilities_from_decision_values(&self.parts, dec.view());
         let labels = match self.parts.kind {
-            SvmKind::OneClass => self.engine.labels_from_decision_values(&self.parts, dec.view()),
+            SvmKind::OneClass => self
+                .engine
+                .labels_from_decision_values(&self.parts, dec.view()),
             SvmKind::CSvc => prob
                 .outer_iter()
                 .map(|row| {
@@ -230,7 +242,10 @@ impl SvmModel {
 
     fn check_input(&self, x: ArrayView2<'_, f64>) -> Result<()> {
         if x.ncols() != self.n_features() {
-            return Err(SvmError::DimensionMismatch { expected: self.n_features(), got: x.ncols() });
+            return Err(SvmError::DimensionMismatch {
+                expected: self.n_features(),
+                got: x.ncols(),
+            });
         }
         crate::data::check_finite(x)?;
         Ok(())
@@ -262,7 +277,9 @@ fn validate(parts: &ModelParts) -> Result<()> {
         SvmKind::CSvc => {
             let k = parts.labels.len();
             if k < 2 {
-                return Err(invalid(format!("a C-SVC model needs at least 2 classes, has {k}")));
+                return Err(invalid(format!(
+                    "a C-SVC model needs at least 2 classes, has {k}"
+                )));
             }
             for (i, a) in parts.labels.iter().enumerate() {
                 if parts.labels[..i].contains(a) {
@@ -283,7 +300,10 @@ fn validate(parts: &ModelParts) -> Result<()> {
             }
             let pairs = k * (k - 1) / 2;
             if parts.rho.len() != pairs {
-                return Err(invalid(format!("{} rho values for {pairs} class pairs", parts.rho.len())));
+                return Err(invalid(format!(
+                    "{} rho values for {pairs} class pairs",
+                    parts.rho.len()
+                )));
             }
             if parts.sv_coef.dim() != (k - 1, n_sv) {
                 return Err(invalid(format!(
@@ -304,7 +324,9 @@ fn validate(parts: &ModelParts) -> Result<()> {
                 )));
             }
             if !parts.prob_density_marks.is_empty() {
-                return Err(invalid("density marks belong to one-class models only".into()));
+                return Err(invalid(
+                    "density marks belong to one-class models only".into(),
+                ));
             }
         }
         SvmKind::OneClass => {
@@ -333,7 +355,9 @@ fn validate(parts: &ModelParts) -> Result<()> {
         && parts.prob_b.iter().all(|v| v.is_finite())
         && parts.prob_density_marks.iter().all(|v| v.is_finite());
     if !all_finite {
-        return Err(SvmError::NonFiniteModel("NaN or infinite coefficients".into()));
+        return Err(SvmError::NonFiniteModel(
+            "NaN or infinite coefficients".into(),
+        ));
     }
     Ok(())
 }

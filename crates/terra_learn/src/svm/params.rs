@@ -46,7 +46,9 @@ impl Kernel {
     pub fn gamma(&self) -> f64 {
         match *self {
             Kernel::Linear => 0.0,
-            Kernel::Polynomial { gamma, .. } | Kernel::Rbf { gamma } | Kernel::Sigmoid { gamma, .. } => gamma,
+            Kernel::Polynomial { gamma, .. }
+            | Kernel::Rbf { gamma }
+            | Kernel::Sigmoid { gamma, .. } => gamma,
         }
     }
 
@@ -54,9 +56,16 @@ impl Kernel {
     pub fn with_gamma(self, new_gamma: f64) -> Kernel {
         match self {
             Kernel::Linear => Kernel::Linear,
-            Kernel::Polynomial { degree, coef0, .. } => Kernel::Polynomial { degree, gamma: new_gamma, coef0 },
+            Kernel::Polynomial { degree, coef0, .. } => Kernel::Polynomial {
+                degree,
+                gamma: new_gamma,
+                coef0,
+            },
             Kernel::Rbf { .. } => Kernel::Rbf { gamma: new_gamma },
-            Kernel::Sigmoid { coef0, .. } => Kernel::Sigmoid { gamma: new_gamma, coef0 },
+            Kernel::Sigmoid { coef0, .. } => Kernel::Sigmoid {
+                gamma: new_gamma,
+                coef0,
+            },
         }
     }
 
@@ -79,12 +88,18 @@ impl Kernel {
             if coef0.is_finite() {
                 Ok(())
             } else {
-                Err(SvmError::InvalidParameter(format!("kernel coef0 must be finite, got {coef0}")))
+                Err(SvmError::InvalidParameter(format!(
+                    "kernel coef0 must be finite, got {coef0}"
+                )))
             }
         };
         match *self {
             Kernel::Linear => Ok(()),
-            Kernel::Polynomial { degree, gamma, coef0 } => {
+            Kernel::Polynomial {
+                degree,
+                gamma,
+                coef0,
+            } => {
                 if degree == 0 {
                     return Err(SvmError::InvalidParameter(
                         "polynomial degree must be >= 1 (degree 0 is a constant kernel)".into(),
@@ -260,7 +275,9 @@ impl SvmParams {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(SvmError::InvalidParameter(format!("{name} must be finite and > 0, got {v}")))
+                Err(SvmError::InvalidParameter(format!(
+                    "{name} must be finite and > 0, got {v}"
+                )))
             }
         };
         match self.kind {
@@ -293,23 +310,57 @@ mod tests {
 
     #[test]
     fn rejects_bad_values() {
-        assert!(SvmParams::c_svc(Kernel::Rbf { gamma: 0.0 }).check().is_err());
-        assert!(SvmParams::c_svc(Kernel::Rbf { gamma: -1.0 }).check().is_err());
-        assert!(SvmParams::c_svc(Kernel::Linear).c(0.0).check().is_err());
-        assert!(SvmParams::c_svc(Kernel::Linear).c(f64::NAN).check().is_err());
-        assert!(SvmParams::one_class(Kernel::Linear).nu(1.5).check().is_err());
-        assert!(SvmParams::c_svc(Kernel::Linear).class_weight(1, -2.0).check().is_err());
         assert!(
-            SvmParams::c_svc(Kernel::Polynomial { degree: 0, gamma: 1.0, coef0: 0.0 })
+            SvmParams::c_svc(Kernel::Rbf { gamma: 0.0 })
                 .check()
                 .is_err()
         );
-        assert!(SvmParams::c_svc(Kernel::Rbf { gamma: 0.5 }).c(10.0).check().is_ok());
+        assert!(
+            SvmParams::c_svc(Kernel::Rbf { gamma: -1.0 })
+                .check()
+                .is_err()
+        );
+        assert!(SvmParams::c_svc(Kernel::Linear).c(0.0).check().is_err());
+        assert!(
+            SvmParams::c_svc(Kernel::Linear)
+                .c(f64::NAN)
+                .check()
+                .is_err()
+        );
+        assert!(
+            SvmParams::one_class(Kernel::Linear)
+                .nu(1.5)
+                .check()
+                .is_err()
+        );
+        assert!(
+            SvmParams::c_svc(Kernel::Linear)
+                .class_weight(1, -2.0)
+                .check()
+                .is_err()
+        );
+        assert!(
+            SvmParams::c_svc(Kernel::Polynomial {
+                degree: 0,
+                gamma: 1.0,
+                coef0: 0.0
+            })
+            .check()
+            .is_err()
+        );
+        assert!(
+            SvmParams::c_svc(Kernel::Rbf { gamma: 0.5 })
+                .c(10.0)
+                .check()
+                .is_ok()
+        );
     }
 
     #[test]
     fn class_weight_replaces() {
-        let p = SvmParams::c_svc(Kernel::Linear).class_weight(1, 2.0).class_weight(1, 3.0);
+        let p = SvmParams::c_svc(Kernel::Linear)
+            .class_weight(1, 2.0)
+            .class_weight(1, 3.0);
         assert_eq!(p.class_weights(), &[(1, 3.0)]);
     }
 }

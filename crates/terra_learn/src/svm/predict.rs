@@ -38,7 +38,10 @@ enum Path {
     /// `dec = x · w - rho`, `w` is `n_features x n_pairs` (eq. D-14).
     Linear { w: Array2<f64> },
     /// `dec = sum_m w[m] * monomial_m(x) - rho` (eq. D-18, D-19).
-    Monomial { monomials: Monomials, w: Array2<f64> },
+    Monomial {
+        monomials: Monomials,
+        w: Array2<f64>,
+    },
     /// Kernel block against every support vector.
     Kernel,
 }
@@ -73,7 +76,11 @@ impl Monomials {
             }
             frontier = next;
         }
-        Self { parent, var, degree }
+        Self {
+            parent,
+            var,
+            degree,
+        }
     }
 
     fn len(&self) -> usize {
@@ -175,10 +182,14 @@ impl Engine {
         let sv_sq_norms = sv.outer_iter().map(|r| r.dot(&r)).collect();
         let n = sv.ncols();
         let path = match parts.kernel {
-            Kernel::Linear => Path::Linear { w: sv.t().dot(&pair_coef) },
-            Kernel::Polynomial { degree, gamma, coef0 }
-                if monomial_count(n, degree) < n_sv.saturating_mul(n) =>
-            {
+            Kernel::Linear => Path::Linear {
+                w: sv.t().dot(&pair_coef),
+            },
+            Kernel::Polynomial {
+                degree,
+                gamma,
+                coef0,
+            } if monomial_count(n, degree) < n_sv.saturating_mul(n) => {
                 let monomials = Monomials::new(n, degree);
                 let n_mon = monomials.len();
                 // Per support vector, monomial values of (gamma * s); weights
@@ -189,7 +200,9 @@ impl Engine {
                     for (dst, &v) in scaled.iter_mut().zip(srow.iter()) {
                         *dst = gamma * v;
                     }
-                    let out = out.as_slice_mut().expect("row of a standard-layout array is contiguous");
+                    let out = out
+                        .as_slice_mut()
+                        .expect("row of a standard-layout array is contiguous");
                     monomials.eval(&scaled, out);
                 }
                 let mut w = mono_sv.t().dot(&pair_coef);
@@ -203,11 +216,20 @@ impl Engine {
             }
             _ => Path::Kernel,
         };
-        Self { pairs, pair_coef, sv_sq_norms, path }
+        Self {
+            pairs,
+            pair_coef,
+            sv_sq_norms,
+            path,
+        }
     }
 
     /// Decision values for rows already checked for width and finiteness.
-    pub(crate) fn decision_values(&self, parts: &ModelParts, x: ArrayView2<'_, f64>) -> Array2<f64> {
+    pub(crate) fn decision_values(
+        &self,
+        parts: &ModelParts,
+        x: ArrayView2<'_, f64>,
+    ) -> Array2<f64> {
         let n_rows = x.nrows();
         let n_pairs = self.pairs.len();
         let x = x.as_standard_layout();
@@ -223,72 +245,93 @@ impl Engine {
         let out_slice = out.as_slice_mut().expect("fresh array is contiguous");
         match &self.path {
             Path::Linear { w } => {
-                out_slice.par_chunks_mut(ROW_BLOCK * n_pairs).enumerate().for_each(|(b, chunk)| {
-                    let r0 = b * ROW_BLOCK;
-                    let rows = chunk.len() / n_pairs;
-                    let xb = x.slice(s![r0..r0 + rows, ..]);
-                    let mut o = ArrayViewMut2::from_shape((rows, n_pairs), chunk)
-                        .expect("chunk length is rows * n_pairs");
-                    general_mat_mul(1.0, &xb, w, 0.0, &mut o);
-                    subtract_rho(&mut o, rho);
-                });
-            }
-            Path::Monomial { monomials, w } => {
-                let n_mon = monomials.len();
-                out_slice.par_chunks_mut(ROW_BLOCK * n_pairs).enumerate().for_each_init(
-                    || vec![0.0; ROW_BLOCK * n_mon],
-                    |buf, (b, chunk)| {
-                        let r0 = b * ROW_BLOCK;
-                        let rows = chunk.len() / n_pairs;
-                        for (i, xrow) in x.slice(s![r0..r0 + rows, ..]).outer_iter().enumerate() {
-                            let xrow = xrow.as_slice().expect("standard-layout row is contiguous");
-                            monomials.eval(xrow, &mut buf[i * n_mon..(i + 1) * n_mon]);
-                        }
-                        let mono = ArrayView2::from_shape((rows, n_mon), &buf[..rows * n_mon])
-                            .expect("buffer holds rows * n_mon values");
-                        let mut o = ArrayViewMut2::from_shape((rows, n_pairs), chunk)
-                            .expect("chunk length is rows * n_pairs");
-                        general_mat_mul(1.0, &mono, w, 0.0, &mut o);
-                        subtract_rho(&mut o, rho);
-                    },
-                );
-            }
-            Path::Kernel => {
-                let kernel = parts.kernel;
-                out_slice.par_chunks_mut(ROW_BLOCK * n_pairs).enumerate().for_each_init(
-                    || vec![0.0; ROW_BLOCK * n_sv],
-                    |buf, (b, chunk)| {
+                out_slice
+                    .par_chunks_mut(ROW_BLOCK * n_pairs)
+                    .enumerate()
+                    .for_each(|(b, chunk)| {
                         let r0 = b * ROW_BLOCK;
                         let rows = chunk.len() / n_pairs;
                         let xb = x.slice(s![r0..r0 + rows, ..]);
-                        let mut g = ArrayViewMut2::from_shape((rows, n_sv), &mut buf[..rows * n_sv])
-                            .expect("buffer holds rows * n_sv values");
-                        general_mat_mul(1.0, &xb, &sv.t(), 0.0, &mut g);
-                        match kernel {
-                            Kernel::Rbf { gamma } => {
-                                let xx: Vec<f64> = xb.outer_iter().map(|r| r.dot(&r)).collect();
-                                rbf_block(&mut buf[..rows * n_sv], &xx, &self.sv_sq_norms, -gamma);
-                            }
-                            Kernel::Polynomial { degree, gamma, coef0 } => {
-                                for v in buf[..rows * n_sv].iter_mut() {
-                                    *v = powi_u32(gamma * *v + coef0, degree);
-                                }
-                            }
-                            Kernel::Sigmoid { gamma, coef0 } => {
-                                for v in buf[..rows * n_sv].iter_mut() {
-                                    *v = (gamma * *v + coef0).tanh();
-                                }
-                            }
-                            Kernel::Linear => {}
-                        }
-                        let kb = ArrayView2::from_shape((rows, n_sv), &buf[..rows * n_sv])
-                            .expect("buffer holds rows * n_sv values");
                         let mut o = ArrayViewMut2::from_shape((rows, n_pairs), chunk)
                             .expect("chunk length is rows * n_pairs");
-                        general_mat_mul(1.0, &kb, &self.pair_coef, 0.0, &mut o);
+                        general_mat_mul(1.0, &xb, w, 0.0, &mut o);
                         subtract_rho(&mut o, rho);
-                    },
-                );
+                    });
+            }
+            Path::Monomial { monomials, w } => {
+                let n_mon = monomials.len();
+                out_slice
+                    .par_chunks_mut(ROW_BLOCK * n_pairs)
+                    .enumerate()
+                    .for_each_init(
+                        || vec![0.0; ROW_BLOCK * n_mon],
+                        |buf, (b, chunk)| {
+                            let r0 = b * ROW_BLOCK;
+                            let rows = chunk.len() / n_pairs;
+                            for (i, xrow) in x.slice(s![r0..r0 + rows, ..]).outer_iter().enumerate()
+                            {
+                                let xrow =
+                                    xrow.as_slice().expect("standard-layout row is contiguous");
+                                monomials.eval(xrow, &mut buf[i * n_mon..(i + 1) * n_mon]);
+                            }
+                            let mono = ArrayView2::from_shape((rows, n_mon), &buf[..rows * n_mon])
+                                .expect("buffer holds rows * n_mon values");
+                            let mut o = ArrayViewMut2::from_shape((rows, n_pairs), chunk)
+                                .expect("chunk length is rows * n_pairs");
+                            general_mat_mul(1.0, &mono, w, 0.0, &mut o);
+                            subtract_rho(&mut o, rho);
+                        },
+                    );
+            }
+            Path::Kernel => {
+                let kernel = parts.kernel;
+                out_slice
+                    .par_chunks_mut(ROW_BLOCK * n_pairs)
+                    .enumerate()
+                    .for_each_init(
+                        || vec![0.0; ROW_BLOCK * n_sv],
+                        |buf, (b, chunk)| {
+                            let r0 = b * ROW_BLOCK;
+                            let rows = chunk.len() / n_pairs;
+                            let xb = x.slice(s![r0..r0 + rows, ..]);
+                            let mut g =
+                                ArrayViewMut2::from_shape((rows, n_sv), &mut buf[..rows * n_sv])
+                                    .expect("buffer holds rows * n_sv values");
+                            general_mat_mul(1.0, &xb, &sv.t(), 0.0, &mut g);
+                            match kernel {
+                                Kernel::Rbf { gamma } => {
+                                    let xx: Vec<f64> = xb.outer_iter().map(|r| r.dot(&r)).collect();
+                                    rbf_block(
+                                        &mut buf[..rows * n_sv],
+                                        &xx,
+                                        &self.sv_sq_norms,
+                                        -gamma,
+                                    );
+                                }
+                                Kernel::Polynomial {
+                                    degree,
+                                    gamma,
+                                    coef0,
+                                } => {
+                                    for v in buf[..rows * n_sv].iter_mut() {
+                                        *v = powi_u32(gamma * *v + coef0, degree);
+                                    }
+                                }
+                                Kernel::Sigmoid { gamma, coef0 } => {
+                                    for v in buf[..rows * n_sv].iter_mut() {
+                                        *v = (gamma * *v + coef0).tanh();
+                                    }
+                                }
+                                Kernel::Linear => {}
+                            }
+                            let kb = ArrayView2::from_shape((rows, n_sv), &buf[..rows * n_sv])
+                                .expect("buffer holds rows * n_sv values");
+                            let mut o = ArrayViewMut2::from_shape((rows, n_pairs), chunk)
+                                .expect("chunk length is rows * n_pairs");
+                            general_mat_mul(1.0, &kb, &self.pair_coef, 0.0, &mut o);
+                            subtract_rho(&mut o, rho);
+                        },
+                    );
             }
         }
         out
@@ -301,7 +344,11 @@ impl Engine {
         dec: ArrayView2<'_, f64>,
     ) -> Vec<i32> {
         match parts.kind {
-            SvmKind::OneClass => dec.column(0).iter().map(|&v| if v > 0.0 { 1 } else { -1 }).collect(),
+            SvmKind::OneClass => dec
+                .column(0)
+                .iter()
+                .map(|&v| if v > 0.0 { 1 } else { -1 })
+                .collect(),
             SvmKind::CSvc => {
                 let k = parts.labels.len();
                 let rows: Vec<_> = dec.outer_iter().collect();
@@ -406,7 +453,8 @@ fn powi_u32(base: f64, exponent: u32) -> f64 {
 fn rbf_block(g: &mut [f64], xx: &[f64], ss: &[f64], neg_gamma: f64) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above),
             // which is the only requirement of `rbf_block_avx2`.
             #[allow(unsafe_code)]
@@ -478,10 +526,22 @@ struct Coupling {
 
 impl Coupling {
     fn new(k: usize) -> Self {
-        Self { k, r: vec![0.0; k * k], q: vec![0.0; k * k], qp: vec![0.0; k] }
+        Self {
+            k,
+            r: vec![0.0; k * k],
+            q: vec![0.0; k * k],
+            qp: vec![0.0; k],
+        }
     }
 
-    fn probabilities(&mut self, pairs: &[(usize, usize)], dec: &[f64], a: &[f64], b: &[f64], p: &mut [f64]) {
+    fn probabilities(
+        &mut self,
+        pairs: &[(usize, usize)],
+        dec: &[f64],
+        a: &[f64],
+        b: &[f64],
+        p: &mut [f64],
+    ) {
         let k = self.k;
         for (idx, &(i, j)) in pairs.iter().enumerate() {
             let pr = sigmoid_predict(dec[idx], a[idx], b[idx])
@@ -534,7 +594,9 @@ impl Coupling {
             for t in 0..k {
                 let diff = (-qp[t] + pqp) / q[t * k + t];
                 p[t] += diff;
-                pqp = (pqp + diff * (diff * q[t * k + t] + 2.0 * qp[t])) / (1.0 + diff) / (1.0 + diff);
+                pqp = (pqp + diff * (diff * q[t * k + t] + 2.0 * qp[t]))
+                    / (1.0 + diff)
+                    / (1.0 + diff);
                 for j in 0..k {
                     qp[j] = (qp[j] + diff * q[t * k + j]) / (1.0 + diff);
                     p[j] /= 1.0 + diff;
@@ -552,7 +614,11 @@ mod tests {
     fn monomial_count_matches_enumeration() {
         for n in 1..6 {
             for d in 1..5 {
-                assert_eq!(Monomials::new(n, d).len(), monomial_count(n, d), "n={n} d={d}");
+                assert_eq!(
+                    Monomials::new(n, d).len(),
+                    monomial_count(n, d),
+                    "n={n} d={d}"
+                );
             }
         }
         assert_eq!(monomial_count(5, 3), 56); // the App. D example

@@ -62,7 +62,12 @@ pub fn stratified_folds(labels: &[i32], k: usize, seed: u64) -> Result<Vec<usize
 ///
 /// # Errors
 /// Bad `k`, or any training error of a fold (e.g. a fold with one class).
-pub fn cross_validate(params: &SvmParams, data: &Dataset, k: usize, seed: u64) -> Result<CrossValidation> {
+pub fn cross_validate(
+    params: &SvmParams,
+    data: &Dataset,
+    k: usize,
+    seed: u64,
+) -> Result<CrossValidation> {
     params.check()?;
     let labels = data.labels();
     let folds = match params.kind {
@@ -88,7 +93,10 @@ pub fn cross_validate(params: &SvmParams, data: &Dataset, k: usize, seed: u64) -
         }
     }
     let correct = predicted.iter().zip(labels).filter(|(p, y)| p == y).count();
-    Ok(CrossValidation { accuracy: correct as f64 / labels.len() as f64, predicted })
+    Ok(CrossValidation {
+        accuracy: correct as f64 / labels.len() as f64,
+        predicted,
+    })
 }
 
 /// One cell of a grid search.
@@ -126,16 +134,24 @@ pub fn grid_search(
     seed: u64,
 ) -> Result<GridSearch> {
     if c_values.is_empty() || gamma_values.is_empty() {
-        return Err(SvmError::InvalidParameter("grid search needs at least one C and one gamma".into()));
+        return Err(SvmError::InvalidParameter(
+            "grid search needs at least one C and one gamma".into(),
+        ));
     }
-    let grid: Vec<(f64, f64)> =
-        c_values.iter().flat_map(|&c| gamma_values.iter().map(move |&g| (c, g))).collect();
+    let grid: Vec<(f64, f64)> = c_values
+        .iter()
+        .flat_map(|&c| gamma_values.iter().map(move |&g| (c, g)))
+        .collect();
     let cells: Vec<Result<GridCell>> = grid
         .par_iter()
         .map(|&(c, gamma)| {
             let p = params.clone().c(c).kernel(params.kernel.with_gamma(gamma));
             let cv = cross_validate(&p, data, k, seed)?;
-            Ok(GridCell { c, gamma, accuracy: cv.accuracy })
+            Ok(GridCell {
+                c,
+                gamma,
+                accuracy: cv.accuracy,
+            })
         })
         .collect();
     let cells: Vec<GridCell> = cells.into_iter().collect::<Result<_>>()?;

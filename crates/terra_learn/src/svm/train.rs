@@ -107,7 +107,11 @@ pub(crate) fn train(params: &SvmParams, data: &Dataset, strict_weights: bool) ->
 /// LIBSVM's class order: first appearance, except that binary `{-1, +1}`
 /// data with `-1` first is swapped to `[+1, -1]` (LIBSVM >= 3.2x).
 fn classes_in_libsvm_order(classes: &[i32]) -> Vec<i32> {
-    if classes == [-1, 1] { vec![1, -1] } else { classes.to_vec() }
+    if classes == [-1, 1] {
+        vec![1, -1]
+    } else {
+        classes.to_vec()
+    }
 }
 
 /// A dense row as LIBSVM nodes (1-based indices, zeros omitted as in
@@ -116,16 +120,21 @@ pub(crate) fn sparse_row(row: ArrayView1<'_, f64>) -> Vec<SvmNode> {
     row.iter()
         .enumerate()
         .filter(|(_, v)| **v != 0.0)
-        .map(|(i, &value)| SvmNode { index: i as i32 + 1, value })
+        .map(|(i, &value)| SvmNode {
+            index: i as i32 + 1,
+            value,
+        })
         .collect()
 }
 
 fn libsvm_parameter(params: &SvmParams, weight: Vec<(i32, f64)>) -> SvmParameter {
     let (kernel_type, degree, gamma, coef0) = match params.kernel {
         Kernel::Linear => (KernelType::Linear, 3, 0.0, 0.0),
-        Kernel::Polynomial { degree, gamma, coef0 } => {
-            (KernelType::Polynomial, degree as i32, gamma, coef0)
-        }
+        Kernel::Polynomial {
+            degree,
+            gamma,
+            coef0,
+        } => (KernelType::Polynomial, degree as i32, gamma, coef0),
         Kernel::Rbf { gamma } => (KernelType::Rbf, 3, gamma, 0.0),
         Kernel::Sigmoid { gamma, coef0 } => (KernelType::Sigmoid, 3, gamma, coef0),
     };
@@ -161,7 +170,11 @@ fn platt_parameters(
     let weighted_c: Vec<f64> = class_order
         .iter()
         .map(|&label| {
-            param.weight.iter().filter(|(l, _)| *l == label).fold(param.c, |c, (_, w)| c * w)
+            param
+                .weight
+                .iter()
+                .filter(|(l, _)| *l == label)
+                .fold(param.c, |c, (_, w)| c * w)
         })
         .collect();
     let mut pairs = Vec::new();
@@ -188,7 +201,14 @@ fn platt_parameters(
             }
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(p as u64);
-            binary_probability(&sub_x, &sub_y, param, weighted_c[i], weighted_c[j], &mut rng)
+            binary_probability(
+                &sub_x,
+                &sub_y,
+                param,
+                weighted_c[i],
+                weighted_c[j],
+                &mut rng,
+            )
         })
         .collect()
 }
@@ -233,7 +253,13 @@ fn binary_probability(
                 sub.probability = false;
                 sub.c = 1.0;
                 sub.weight = vec![(1, cp), (-1, cn)];
-                let model = libsvm_rs::train::svm_train(&SvmProblem { labels: ty, instances: tx }, &sub);
+                let model = libsvm_rs::train::svm_train(
+                    &SvmProblem {
+                        labels: ty,
+                        instances: tx,
+                    },
+                    &sub,
+                );
                 perm[begin..end]
                     .iter()
                     .map(|&k| {
@@ -302,7 +328,10 @@ pub(crate) fn parts_from_libsvm(
 
 /// Decision values of a `libsvm-rs` model on dense rows, one row at a time
 /// (the naive baseline of the benchmarks and tests).
-pub fn libsvm_rs_decision_values(model: &libsvm_rs::SvmModel, x: ArrayView2<'_, f64>) -> Array2<f64> {
+pub fn libsvm_rs_decision_values(
+    model: &libsvm_rs::SvmModel,
+    x: ArrayView2<'_, f64>,
+) -> Array2<f64> {
     let n_dec = model.rho.len();
     let mut out = Array2::zeros((x.nrows(), n_dec));
     let mut buf = vec![0.0; n_dec];

@@ -6,12 +6,15 @@ use std::io::BufReader;
 use std::path::PathBuf;
 
 use ndarray::Array2;
-use terra_learn::svm::{Kernel, SvmModel, SvmParams, read_data, read_model};
 use terra_learn::Dataset;
+use terra_learn::svm::{Kernel, SvmModel, SvmParams, read_data, read_model};
 
 /// Path of a fixture file.
 pub fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("fixtures")
+        .join(name)
 }
 
 /// LIBSVM's output for one row.
@@ -52,36 +55,83 @@ pub fn read_expected(name: &str) -> Vec<Expected> {
                 }
                 None => (None, Vec::new()),
             };
-            Expected { label, decision, prob_label, probabilities }
+            Expected {
+                label,
+                decision,
+                prob_label,
+                probabilities,
+            }
         })
         .collect()
 }
 
 pub fn load_case(name: &'static str, params: SvmParams) -> Case {
-    let sparse = read_data(BufReader::new(File::open(fixture(&format!("{name}.data"))).unwrap())).unwrap();
-    let model = read_model(BufReader::new(File::open(fixture(&format!("{name}.model"))).unwrap())).unwrap();
+    let sparse = read_data(BufReader::new(
+        File::open(fixture(&format!("{name}.data"))).unwrap(),
+    ))
+    .unwrap();
+    let model = read_model(BufReader::new(
+        File::open(fixture(&format!("{name}.model"))).unwrap(),
+    ))
+    .unwrap();
     let width = sparse.max_index().max(model.n_features());
     let data = sparse.to_dataset(Some(width)).unwrap();
     let model = model.with_n_features(width).unwrap();
-    Case { name, data, model, expected: read_expected(name), params }
+    Case {
+        name,
+        data,
+        model,
+        expected: read_expected(name),
+        params,
+    }
 }
 
 /// All fixture cases with the svm-train options of make_fixtures.py.
 pub fn cases() -> Vec<Case> {
     vec![
-        load_case("iris_rbf_prob", SvmParams::c_svc(Kernel::Rbf { gamma: 0.5 }).c(10.0).probability(true)),
+        load_case(
+            "iris_rbf_prob",
+            SvmParams::c_svc(Kernel::Rbf { gamma: 0.5 })
+                .c(10.0)
+                .probability(true),
+        ),
         load_case(
             "wine_poly",
-            SvmParams::c_svc(Kernel::Polynomial { degree: 3, gamma: 0.1, coef0: 1.0 }).c(1.0),
+            SvmParams::c_svc(Kernel::Polynomial {
+                degree: 3,
+                gamma: 0.1,
+                coef0: 1.0,
+            })
+            .c(1.0),
         ),
-        load_case("wine_sigmoid", SvmParams::c_svc(Kernel::Sigmoid { gamma: 0.02, coef0: 0.0 }).c(5.0)),
-        load_case("wine_linear_prob", SvmParams::c_svc(Kernel::Linear).c(10.0).probability(true)),
+        load_case(
+            "wine_sigmoid",
+            SvmParams::c_svc(Kernel::Sigmoid {
+                gamma: 0.02,
+                coef0: 0.0,
+            })
+            .c(5.0),
+        ),
+        load_case(
+            "wine_linear_prob",
+            SvmParams::c_svc(Kernel::Linear).c(10.0).probability(true),
+        ),
         load_case(
             "breast_rbf_weighted",
-            SvmParams::c_svc(Kernel::Rbf { gamma: 0.1 }).c(1.0).class_weight(-1, 0.05),
+            SvmParams::c_svc(Kernel::Rbf { gamma: 0.1 })
+                .c(1.0)
+                .class_weight(-1, 0.05),
         ),
-        load_case("breast_linear_prob", SvmParams::c_svc(Kernel::Linear).c(1.0).probability(true)),
-        load_case("iris_oneclass", SvmParams::one_class(Kernel::Rbf { gamma: 0.5 }).nu(0.1).probability(true)),
+        load_case(
+            "breast_linear_prob",
+            SvmParams::c_svc(Kernel::Linear).c(1.0).probability(true),
+        ),
+        load_case(
+            "iris_oneclass",
+            SvmParams::one_class(Kernel::Rbf { gamma: 0.5 })
+                .nu(0.1)
+                .probability(true),
+        ),
     ]
 }
 
