@@ -1,20 +1,63 @@
-//! `terralearn simulate` (owned by the terra_sim work).
+//! `terralearn simulate` (owned by the terra_sim work): write a simulated
+//! sensor log and its truth from a built-in scenario or a scenario TOML.
+
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
 
 /// Flags of `terralearn simulate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Built-in scenario name (beach, testbed, mars) or a scenario TOML file.
-    #[arg(long)]
-    pub scenario: String,
-    /// Random seed.
+    #[arg(long, required_unless_present = "list")]
+    pub scenario: Option<String>,
+    /// Random seed: the same scenario and seed write the same bytes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output log directory.
+    /// Output log directory (default: logs/<scenario>-<seed>).
     #[arg(long)]
-    pub out: std::path::PathBuf,
+    pub out: Option<std::path::PathBuf>,
+    /// List the built-in scenarios and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Run the subcommand.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("simulate: not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.list {
+        for (name, text) in terra_sim::BUILTINS {
+            let s = terra_sim::Scenario::from_toml_str(text, &format!("builtin:{name}"))
+                .with_context(|| format!("built-in scenario {name}"))?;
+            println!("{name:8} {}", s.description);
+        }
+        return Ok(());
+    }
+    // Invariant: clap requires --scenario unless --list.
+    let name = args.scenario.context("--scenario is required")?;
+    let scenario = terra_sim::Scenario::load(&name).context("loading the scenario")?;
+    let out = args
+        .out
+        .unwrap_or_else(|| std::path::PathBuf::from("logs").join(format!("{}-{}", scenario.name, args.seed)));
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    bar.set_style(
+        ProgressStyle::with_template("simulating {msg} [{bar:40}] {percent:>3}% {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} seed {}", scenario.name, args.seed));
+    let started = Instant::now();
+    let sim = terra_sim::simulate_with_progress(&scenario, args.seed, &|f| {
+        bar.set_position((f * 1000.0) as u64);
+    })
+    .with_context(|| format!("simulating scenario {name}"))?;
+    bar.set_message("writing");
+    sim.write(&out).with_context(|| format!("writing the log to {}", out.display()))?;
+    bar.finish_and_clear();
+    println!("wrote {} ({:.1} s wall)", out.display(), started.elapsed().as_secs_f64());
+    println!("{}", sim.summary);
+    Ok(())
 }

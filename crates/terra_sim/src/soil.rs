@@ -1,0 +1,300 @@
+//! True soil of a patch: class parameters with per-patch scatter, the
+//! `terra_mech` truth wheel model built from them, and steady-state tables.
+//!
+//! **Truth side.** Nothing here is visible to the sensors except through
+//! the wheel physics.
+
+use std::collections::BTreeMap;
+
+use terra_core::TerrainClass;
+use terra_log::SoilParameters;
+use terra_mech::{
+    BekkerParams, RearAngleRule, RockContact, SoilContact, StickSlip, TruthWheelModel, WheelGeometry,
+    WheelTerrainModel,
+};
+
+use crate::error::{Result, SimError};
+use crate::scenario::{ClassSpec, ContactKind};
+
+/// Number of independent scatter draws per patch.
+pub(crate) const SCATTER_DIMS: usize = 6;
+
+/// Standard-normal scatter draws of one patch, shared by every class that
+/// occurs in it (so a patch's "compaction" is one quantity).
+pub(crate) type PatchScatter = [f64; SCATTER_DIMS];
+
+/// The true soil of one (patch, class) pair.
+#[derive(Debug, Clone)]
+pub(crate) struct TrueSoil {
+    /// The class.
+    pub class: TerrainClass,
+    /// The `terra_mech` truth model.
+    pub model: TruthWheelModel,
+    /// Rigid contact?
+    pub rigid: bool,
+    /// The same, as written to `truth/patches.json`.
+    pub params: SoilParameters,
+}
+
+/// Build the true soil of `spec` under the scatter `z` for a wheel of width `wheel_width_m`.
+pub(crate) fn true_soil(spec: &ClassSpec, z: &PatchScatter, wheel_width_m: f64) -> TrueSoil {
+    let s = &spec.soil;
+    let cv = s.scatter;
+    let lognormal = |i: usize| (cv * z[i]).exp();
+    let kc_pa = s.kc_kpa * 1e3 * lognormal(0);
+    let kphi_pa = s.kphi_kpa * 1e3 * lognormal(0);
+    let n = (s.n * (1.0 + 0.2 * cv * z[1])).clamp(0.2, 3.0);
+    let cohesion_pa = s.cohesion_kpa * 1e3 * lognormal(2);
+    let phi_deg = (s.friction_angle_deg + 10.0 * cv * z[3]).clamp(1.0, 55.0);
+    let shear_k_m = s.shear_modulus_m * lognormal(4);
+    let mu_k = s.friction_kinetic * lognormal(5);
+    let mut extra = BTreeMap::new();
+    let rigid = s.contact == ContactKind::Rigid;
+    let model = if rigid {
+        extra.insert("rigid_contact".to_string(), 1.0);
+        extra.insert("friction_kinetic".to_string(), mu_k);
+        extra.insert("grouser_interlock".to_string(), s.grouser_interlock);
+        extra.insert("static_friction_ratio".to_string(), s.static_friction_ratio);
+        extra.insert("slip_saturation".to_string(), s.slip_saturation);
+        extra.insert("rolling_resistance".to_string(), s.rolling_resistance);
+        TruthWheelModel::Rock(RockContact {
+            friction_coefficient: mu_k,
+            grouser_interlock_coefficient: s.grouser_interlock,
+            rolling_resistance_coefficient: s.rolling_resistance,
+            slip_saturation: s.slip_saturation,
+            stick_slip: Some(StickSlip {
+                static_friction_ratio: s.static_friction_ratio,
+                tangential_stiffness_n_per_m: 2.0e4,
+                stribeck_speed_m_per_s: 0.005,
+            }),
+        })
+    } else {
+        extra.insert("slip_sinkage".to_string(), s.slip_sinkage);
+        extra.insert("grouser_shear_efficiency".to_string(), s.grouser_shear_efficiency);
+        extra.insert("c1".to_string(), s.c1);
+        extra.insert("c2".to_string(), s.c2);
+        TruthWheelModel::Soil(SoilContact {
+            bekker: BekkerParams {
+                k_pa_per_m_n: kc_pa / wheel_width_m + kphi_pa,
+                n,
+                c1: s.c1,
+                c2: s.c2,
+                cohesion_pa,
+                friction_angle_rad: phi_deg.to_radians(),
+                shear_modulus_m: shear_k_m,
+            },
+            rear_angle: RearAngleRule::Mirror,
+            slip_sinkage_coefficient: s.slip_sinkage,
+            grouser_shear_efficiency: s.grouser_shear_efficiency,
+        })
+    };
+    let params = SoilParameters {
+        cohesion_pa: if rigid { 0.0 } else { cohesion_pa },
+        friction_angle_rad: if rigid { mu_k.atan() } else { phi_deg.to_radians() },
+        sinkage_exponent: if rigid { 0.0 } else { n },
+        k_c: if rigid { 0.0 } else { kc_pa },
+        k_phi: if rigid { 0.0 } else { kphi_pa },
+        shear_modulus_m: if rigid { 0.0 } else { shear_k_m },
+        density_kg_m3: None,
+        extra,
+    };
+    TrueSoil { class: spec.name, model, rigid, params }
+}
+
+/// The steady state the sim needs from the truth model.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Steady {
+    /// Motor torque, N m.
+    pub torque_nm: f64,
+    /// Drawbar pull, N.
+    pub drawbar_pull_n: f64,
+    /// Sinkage, m.
+    pub sinkage_m: f64,
+}
+
+/// Slips at which [`SteadyTable`] is tabulated.
+const TABLE_SLIPS: [f64; 17] =
+    [-0.3, -0.1, 0.0, 0.03, 0.07, 0.12, 0.2, 0.28, 0.36, 0.45, 0.55, 0.65, 0.72, 0.8, 0.88, 0.95, 1.0];
+/// Loads, as multiples of the nominal load, at which the table is evaluated.
+const TABLE_LOADS: [f64; 3] = [0.5, 1.0, 1.6];
+
+/// Steady state of one soil tabulated over slip and load, interpolated
+/// bilinearly: the truth model is a root solve plus quadrature, too slow to
+/// call at the 427 Hz physics rate.
+#[derive(Debug, Clone)]
+pub(crate) struct SteadyTable {
+    nominal_load_n: f64,
+    values: Vec<Steady>, // [load][slip]
+}
+
+impl SteadyTable {
+    /// Tabulate `soil` for `wheel` around `nominal_load_n`.
+    pub(crate) fn new(soil: &TrueSoil, wheel: &WheelGeometry, nominal_load_n: f64) -> Result<Self> {
+        let ns = TABLE_SLIPS.len();
+        let mut cells: Vec<Option<Steady>> = Vec::with_capacity(TABLE_LOADS.len() * ns);
+        let mut first_error = None;
+        for lf in TABLE_LOADS {
+            for s in TABLE_SLIPS {
+                match steady_state(soil, wheel, nominal_load_n * lf, s) {
+                    Ok(v) => cells.push(Some(v)),
+                    Err(e) => {
+                        first_error.get_or_insert(e);
+                        cells.push(None);
+                    }
+                }
+            }
+        }
+        // A soft soil may not carry the heaviest tabulated load (or high
+        // slip-sinkage): the wheel is then sunk to its axle, so reuse the
+        // lighter load's state with forces scaled by the load ratio, or the
+        // previous slip's state.
+        for l in 0..TABLE_LOADS.len() {
+            for k in 0..ns {
+                if cells[l * ns + k].is_some() {
+                    continue;
+                }
+                let from_lighter = (0..l).rev().find_map(|m| {
+                    cells[m * ns + k].map(|v| {
+                        let ratio = TABLE_LOADS[l] / TABLE_LOADS[m];
+                        Steady { torque_nm: v.torque_nm * ratio, drawbar_pull_n: v.drawbar_pull_n * ratio, sinkage_m: v.sinkage_m }
+                    })
+                });
+                let from_slower = (0..k).rev().find_map(|j| cells[l * ns + j]);
+                cells[l * ns + k] = from_lighter.or(from_slower);
+            }
+        }
+        let mut values = Vec::with_capacity(cells.len());
+        for c in cells {
+            match (c, &first_error) {
+                (Some(v), _) => values.push(v),
+                (None, Some(_)) => return Err(first_error.unwrap_or(SimError::Log("unreachable".into()))),
+                (None, None) => return Err(SimError::Log("steady table incomplete".into())),
+            }
+        }
+        Ok(SteadyTable { nominal_load_n, values })
+    }
+
+    /// Interpolated steady state at `load_n` and `slip` (clamped to the table).
+    pub(crate) fn at(&self, load_n: f64, slip: f64) -> Steady {
+        let (li, lt) = bracket(&TABLE_LOADS, load_n / self.nominal_load_n);
+        let (si, st) = bracket(&TABLE_SLIPS, slip);
+        let ns = TABLE_SLIPS.len();
+        let v = |l: usize, s: usize| self.values[l * ns + s];
+        let lerp = |a: Steady, b: Steady, t: f64| Steady {
+            torque_nm: a.torque_nm + (b.torque_nm - a.torque_nm) * t,
+            drawbar_pull_n: a.drawbar_pull_n + (b.drawbar_pull_n - a.drawbar_pull_n) * t,
+            sinkage_m: a.sinkage_m + (b.sinkage_m - a.sinkage_m) * t,
+        };
+        let lo = lerp(v(li, si), v(li, si + 1), st);
+        let hi = lerp(v(li + 1, si), v(li + 1, si + 1), st);
+        let mut out = lerp(lo, hi, lt);
+        // Loads beyond the table: scale forces linearly (friction-like), keep sinkage.
+        let ratio = load_n / self.nominal_load_n;
+        let edge = if ratio > TABLE_LOADS[2] {
+            ratio / TABLE_LOADS[2]
+        } else if ratio < TABLE_LOADS[0] {
+            (ratio / TABLE_LOADS[0]).max(0.0)
+        } else {
+            1.0
+        };
+        out.torque_nm *= edge;
+        out.drawbar_pull_n *= edge;
+        out
+    }
+
+    /// The smallest tabulated slip at which DP/W reaches `dpw` at the
+    /// nominal load (the slip a driven wheel settles at when it must
+    /// deliver that much pull); 0.3 when never reached.
+    pub(crate) fn slip_for_dpw(&self, dpw: f64) -> f64 {
+        let ns = TABLE_SLIPS.len();
+        let row = &self.values[ns..2 * ns];
+        let target = dpw * self.nominal_load_n;
+        for k in 2..ns - 1 {
+            let (a, b) = (row[k].drawbar_pull_n, row[k + 1].drawbar_pull_n);
+            if a >= target {
+                return TABLE_SLIPS[k];
+            }
+            if b >= target && b > a {
+                return TABLE_SLIPS[k] + (target - a) / (b - a) * (TABLE_SLIPS[k + 1] - TABLE_SLIPS[k]);
+            }
+        }
+        0.3
+    }
+}
+
+/// Index `i` and fraction `t` with `xs[i] <= x <= xs[i+1]` (clamped).
+fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
+    let last = xs.len() - 2;
+    let mut i = 0;
+    while i < last && x > xs[i + 1] {
+        i += 1;
+    }
+    let t = ((x - xs[i]) / (xs[i + 1] - xs[i])).clamp(0.0, 1.0);
+    (i, t)
+}
+
+/// One steady-state evaluation of the truth model.
+pub(crate) fn steady_state(soil: &TrueSoil, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<Steady> {
+    let s = soil.model.wheel_state(wheel, load_n, slip.clamp(-1.0, 1.0)).map_err(|e| SimError::WheelModel {
+        class: soil.class.to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(Steady { torque_nm: s.torque_nm, drawbar_pull_n: s.drawbar_pull_n, sinkage_m: s.sinkage_m })
+}
+
+/// True DP/W at the truth slips (0.33, 0.5, 0.67).
+pub(crate) fn true_dpw(soil: &TrueSoil, wheel: &WheelGeometry, load_n: f64) -> Result<[f64; 3]> {
+    let mut out = [0.0; 3];
+    for (o, s) in out.iter_mut().zip(terra_log::truth::TRUTH_SLIPS) {
+        *o = steady_state(soil, wheel, load_n, s)?.drawbar_pull_n / load_n;
+    }
+    Ok(out)
+}
+
+/// Whether the soil's Bekker parameters lie in the Table 4-2 box (`None` for rigid contact).
+pub fn in_table_4_2_box(spec: &ClassSpec, wheel_width_m: f64) -> Option<bool> {
+    let soil = true_soil(spec, &[0.0; SCATTER_DIMS], wheel_width_m);
+    match soil.model {
+        TruthWheelModel::Soil(s) => Some(terra_mech::TABLE_4_2_BOX.contains(&s.bekker)),
+        TruthWheelModel::Rock(_) => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scenario;
+
+    #[test]
+    fn some_builtin_terrains_lie_outside_table_4_2() -> Result<()> {
+        let mut outside = Vec::new();
+        for name in ["beach", "testbed", "mars"] {
+            let s = Scenario::builtin(name)?;
+            let b = s.testbed.as_ref().map_or(s.rover.wheel_width_m, |t| t.wheel_width_m);
+            for c in &s.classes {
+                if in_table_4_2_box(c, b) == Some(false) {
+                    outside.push(c.name);
+                }
+            }
+        }
+        for c in [TerrainClass::BeachGrass, TerrainClass::Drift, TerrainClass::Bentonite, TerrainClass::ModelingClay, TerrainClass::OrangeSand] {
+            assert!(outside.contains(&c), "{c} should be outside the box: {outside:?}");
+        }
+        assert!(!outside.contains(&TerrainClass::Sand));
+        Ok(())
+    }
+
+    #[test]
+    fn table_interpolates_the_model() -> Result<()> {
+        let s = Scenario::builtin("beach")?;
+        let spec = s.class(TerrainClass::Sand).ok_or(SimError::Log("no sand".into()))?;
+        let soil = true_soil(spec, &[0.0; SCATTER_DIMS], 0.051);
+        let wheel = terra_mech::TORTOISE_WHEEL;
+        let table = SteadyTable::new(&soil, &wheel, 29.4)?;
+        let direct = steady_state(&soil, &wheel, 29.4, 0.5)?;
+        let interp = table.at(29.4, 0.5);
+        assert!((direct.torque_nm - interp.torque_nm).abs() < 0.05 * direct.torque_nm.abs() + 0.01);
+        assert!(table.at(29.4, 0.67).drawbar_pull_n > table.at(29.4, 0.05).drawbar_pull_n);
+        Ok(())
+    }
+}
