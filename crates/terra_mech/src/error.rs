@@ -53,7 +53,9 @@ pub enum MechError {
         max_load_n: f64,
     },
     /// Sinkage must lie in [0, r).
-    #[error("sinkage {sinkage_m} m is outside [0, wheel radius {radius_m} m); check the sinkage sensor")]
+    #[error(
+        "sinkage {sinkage_m} m is outside [0, wheel radius {radius_m} m); check the sinkage sensor"
+    )]
     SinkageOutOfRange {
         /// The offending sinkage [m].
         sinkage_m: f64,
@@ -61,7 +63,9 @@ pub enum MechError {
         radius_m: f64,
     },
     /// A torque measurement with the wrong sign for driving.
-    #[error("torque {torque_nm} N m is negative; the bounds assume a driving (slipping, i > 0) wheel with T >= 0")]
+    #[error(
+        "torque {torque_nm} N m is negative; the bounds assume a driving (slipping, i > 0) wheel with T >= 0"
+    )]
     NegativeTorque {
         /// The offending torque [N m].
         torque_nm: f64,

@@ -55,7 +55,11 @@ impl BekkerParams {
             })
         };
         if self.k_pa_per_m_n <= 0.0 {
-            return bad("k_pa_per_m_n", self.k_pa_per_m_n, "a positive modulus in Pa/m^n");
+            return bad(
+                "k_pa_per_m_n",
+                self.k_pa_per_m_n,
+                "a positive modulus in Pa/m^n",
+            );
         }
         if self.n <= 0.0 {
             return bad("n", self.n, "a positive sinkage exponent");
@@ -71,7 +75,11 @@ impl BekkerParams {
             );
         }
         if self.shear_modulus_m <= 0.0 {
-            return bad("shear_modulus_m", self.shear_modulus_m, "a positive shear modulus K in metres");
+            return bad(
+                "shear_modulus_m",
+                self.shear_modulus_m,
+                "a positive shear modulus K in metres",
+            );
         }
         if self.c1 < 0.0 || self.c2 < 0.0 {
             return bad("c1", self.c1.min(self.c2), "slip coefficients c1, c2 >= 0");

@@ -162,8 +162,14 @@ impl RockContact {
     fn validate(&self) -> Result<()> {
         for (name, v) in [
             ("friction_coefficient", self.friction_coefficient),
-            ("grouser_interlock_coefficient", self.grouser_interlock_coefficient),
-            ("rolling_resistance_coefficient", self.rolling_resistance_coefficient),
+            (
+                "grouser_interlock_coefficient",
+                self.grouser_interlock_coefficient,
+            ),
+            (
+                "rolling_resistance_coefficient",
+                self.rolling_resistance_coefficient,
+            ),
         ] {
             check_finite(name, v)?;
             if v < 0.0 {
