@@ -54,6 +54,7 @@ mod secs;
 mod streams;
 pub mod truth;
 mod validate;
+mod vibration;
 mod write;
 
 pub use error::{LogError, Result};
@@ -62,7 +63,9 @@ pub use manifest::{
     PROPRIO_RATE_HZ, Platform, RigidTransform, RoverGeometry, SensorInfo, StreamKind, TestbedRun,
     TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER,
 };
-pub use read::{read_ground_truth, read_manifest, read_sensor_log};
+pub use read::{
+    ReadOptions, read_ground_truth, read_manifest, read_sensor_log, read_sensor_log_with,
+};
 pub use secs::{seconds_between, secs_f64};
 pub use streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
@@ -74,6 +77,7 @@ pub use truth::{
     TestbedRunTruth, WheelStateSample,
 };
 pub use validate::{RATE_TOLERANCE, validate_ground_truth, validate_sensor_log};
+pub use vibration::VibrationReader;
 pub use write::{write_ground_truth, write_log, write_sensor_log};
 
 /// Name of the truth sub-folder of a log.

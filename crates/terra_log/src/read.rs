@@ -12,16 +12,15 @@ use crate::npy::read_array2;
 use crate::secs::MAX_ABS_TIME_S;
 use crate::streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
-    PoseSample, SensorLog, SinkageSample, TiltSample, TorqueSample, VibrationStream,
+    PoseSample, SensorLog, SinkageSample, TiltSample, TorqueSample,
 };
 use crate::truth::{
     ClassRaster, GroundTruth, HeightField, NO_CLASS_CODE, PatchTruth, TRUTH_FORMAT_NAME,
     TRUTH_FORMAT_VERSION, TestbedRunTruth, TruthManifest, WheelStateSample, files,
 };
+use crate::vibration::VibrationReader;
 use crate::write::BEHAVIOR_HEADER;
-use crate::{
-    LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth, validate_sensor_log,
-};
+use crate::{LogError, MANIFEST_FILE, Result, TRUTH_DIR, validate_ground_truth};
 
 /// Read and check `manifest.json` of the log folder `dir` (format name,
 /// version, keys); does not open any other file.
@@ -52,6 +51,31 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest> {
 /// assert!(err.to_string().contains("no/such/log"));
 /// ```
 pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
+    read_sensor_log_with(dir, &ReadOptions::default())
+}
+
+/// Options of [`read_sensor_log_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Load `vibration.wav` into [`SensorLog::vibration`] (default `true`).
+    /// When `false`, the file is still checked to exist but left unread and
+    /// `vibration` is `None`; stream it with [`crate::VibrationReader`].
+    pub load_vibration: bool,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            load_vibration: true,
+        }
+    }
+}
+
+/// [`read_sensor_log`] with options (e.g. leave the large WAV unread).
+///
+/// # Errors
+/// As [`read_sensor_log`].
+pub fn read_sensor_log_with(dir: &Path, options: &ReadOptions) -> Result<SensorLog> {
     let manifest = read_manifest(dir)?;
     let mut log = SensorLog::new(manifest);
     // Check the sensor list before opening files, so a bad entry is reported as such.
@@ -79,7 +103,10 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
         }
         let cols = kind.npy_columns().map_or(0, <[&str]>::len);
         match kind {
-            StreamKind::Vibration => log.vibration = Some(read_wav(&path, &log.manifest)?),
+            StreamKind::Vibration if options.load_vibration => {
+                log.vibration = Some(VibrationReader::open(dir, &log.manifest)?.read_all()?)
+            }
+            StreamKind::Vibration => {}
             StreamKind::Behavior => log.behavior = Some(read_behavior(&path)?),
             StreamKind::Torque => {
                 log.torque = Some(rows(&path, cols, |r| TorqueSample {
@@ -121,7 +148,7 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
             }
         }
     }
-    validate_sensor_log(dir, &log)?;
+    crate::validate::validate_sensor_log_impl(dir, &log, options.load_vibration)?;
     Ok(log)
 }
 
@@ -419,118 +446,4 @@ fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {
         });
     }
     Ok(out)
-}
-
-fn read_wav(path: &Path, manifest: &Manifest) -> Result<VibrationStream> {
-    let wav_err = |e: hound::Error| match e {
-        // hound reports short reads as `Other` ("Failed to read enough bytes").
-        hound::Error::IoError(e)
-            if matches!(
-                e.kind(),
-                std::io::ErrorKind::UnexpectedEof | std::io::ErrorKind::Other
-            ) =>
-        {
-            LogError::Wav {
-                path: path.to_owned(),
-                message: format!("truncated: {e}"),
-            }
-        }
-        hound::Error::IoError(e) => LogError::io(path, e),
-        e => LogError::Wav {
-            path: path.to_owned(),
-            message: e.to_string(),
-        },
-    };
-    let file_len = std::fs::metadata(path)
-        .map_err(|e| LogError::io(path, e))?
-        .len();
-    precheck_wav_fmt(path)?;
-    let reader = hound::WavReader::open(path).map_err(wav_err)?;
-    let spec = reader.spec();
-    if spec.channels != 1
-        || spec.bits_per_sample != 16
-        || spec.sample_format != hound::SampleFormat::Int
-    {
-        return Err(LogError::Wav {
-            path: path.to_owned(),
-            message: format!(
-                "{} channel(s), {}-bit {:?}; expected 16-bit integer PCM mono",
-                spec.channels, spec.bits_per_sample, spec.sample_format
-            ),
-        });
-    }
-    let announced = u64::from(reader.len());
-    if announced * 2 > file_len {
-        return Err(LogError::Wav {
-            path: path.to_owned(),
-            message: format!(
-                "truncated: header announces {announced} samples ({} bytes), file has {file_len} bytes",
-                announced * 2
-            ),
-        });
-    }
-    // Bounded by the file size checked above.
-    let mut samples = Vec::with_capacity(usize::try_from(announced).unwrap_or(0));
-    for s in reader.into_samples::<i16>() {
-        samples.push(s.map_err(wav_err)?);
-    }
-    let info = manifest.sensor(StreamKind::Vibration);
-    let mpath = path.with_file_name(MANIFEST_FILE);
-    let missing_key = |key: &str| {
-        LogError::invalid(
-            &mpath,
-            format!("sensors: vibration entry needs key {key:?}"),
-        )
-    };
-    Ok(VibrationStream {
-        sample_rate_hz: spec.sample_rate,
-        start: manifest.time_span.start,
-        full_scale: info
-            .and_then(|i| i.full_scale)
-            .ok_or_else(|| missing_key("full_scale"))?,
-        full_scale_unit: info
-            .and_then(|i| i.full_scale_unit.clone())
-            .ok_or_else(|| missing_key("full_scale_unit"))?,
-        samples,
-    })
-}
-
-/// Walk the RIFF chunks up to `fmt ` and reject a format chunk that would
-/// make hound divide by zero (`block_align < channels`); hound checks the rest.
-fn precheck_wav_fmt(path: &Path) -> Result<()> {
-    use std::io::{Read, Seek, SeekFrom};
-    const MAX_CHUNKS: usize = 64;
-    let bad = |message: &str| LogError::Wav {
-        path: path.to_owned(),
-        message: message.to_owned(),
-    };
-    let mut f = std::fs::File::open(path).map_err(|e| LogError::io(path, e))?;
-    let mut riff = [0u8; 12];
-    f.read_exact(&mut riff)
-        .map_err(|_| bad("truncated RIFF header"))?;
-    if &riff[..4] != b"RIFF" || &riff[8..] != b"WAVE" {
-        return Err(bad("not a RIFF WAVE file"));
-    }
-    for _ in 0..MAX_CHUNKS {
-        let mut head = [0u8; 8];
-        f.read_exact(&mut head)
-            .map_err(|_| bad("no fmt chunk before end of file"))?;
-        let len = u32::from_le_bytes([head[4], head[5], head[6], head[7]]);
-        if &head[..4] == b"fmt " {
-            let mut fmt = [0u8; 16];
-            f.read_exact(&mut fmt)
-                .map_err(|_| bad("truncated fmt chunk"))?;
-            let channels = u16::from_le_bytes([fmt[2], fmt[3]]);
-            let block_align = u16::from_le_bytes([fmt[12], fmt[13]]);
-            if channels == 0 || block_align < channels {
-                return Err(bad("inconsistent fmt chunk (channels / block_align)"));
-            }
-            return Ok(());
-        }
-        // Chunks are padded to an even length.
-        let skip = i64::from(len) + i64::from(len % 2);
-        f.seek(SeekFrom::Current(skip))
-            .map_err(|e| LogError::io(path, e))?;
-    }
-    Err(bad("no fmt chunk among the first chunks"))
 }

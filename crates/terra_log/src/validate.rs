@@ -25,6 +25,16 @@ const MIN_SAMPLES_FOR_RATE_CHECK: usize = 3;
 /// [`LogError::Invalid`] (or [`LogError::WrongFormat`] /
 /// [`LogError::NewerVersion`]) naming the file and the rule broken.
 pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
+    validate_sensor_log_impl(dir, log, true)
+}
+
+/// `vibration_loaded = false`: the log was read without its WAV, so a listed
+/// vibration stream without data is expected.
+pub(crate) fn validate_sensor_log_impl(
+    dir: &Path,
+    log: &SensorLog,
+    vibration_loaded: bool,
+) -> Result<()> {
     let m = &log.manifest;
     let mpath = dir.join(MANIFEST_FILE);
     let bad = |msg: String| Err(LogError::invalid(&mpath, msg));
@@ -50,6 +60,13 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         ));
     }
     check_rover(&mpath, m)?;
+    if m.units != crate::Units::default() {
+        return bad(format!(
+            "units: v1 logs are SI ({:?}); found {:?}",
+            crate::Units::default(),
+            m.units
+        ));
+    }
 
     // Sensor list: unique, standard files, rates, and exactly the streams present.
     let mut seen = BTreeSet::new();
@@ -80,6 +97,9 @@ pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         }
     }
     for kind in StreamKind::ALL {
+        if kind == StreamKind::Vibration && !vibration_loaded {
+            continue;
+        }
         match (m.sensor(kind).is_some(), log.has_stream(kind)) {
             (true, false) => {
                 return bad(format!(

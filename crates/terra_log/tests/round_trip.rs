@@ -169,3 +169,39 @@ fn invalid_logs_are_not_written() -> TestResult {
     assert!(!dir.path().join("x").exists());
     Ok(())
 }
+
+#[test]
+fn vibration_can_be_streamed_instead_of_loaded() -> TestResult {
+    use terra_log::{ReadOptions, VibrationReader, read_sensor_log_with};
+    let (log, _) = sample::rover_log(6.0);
+    let dir = tempfile::tempdir()?;
+    write_log(dir.path(), &log, None)?;
+    let light = read_sensor_log_with(
+        dir.path(),
+        &ReadOptions {
+            load_vibration: false,
+        },
+    )?;
+    assert!(light.vibration.is_none());
+    assert_eq!(light.torque, log.torque);
+    let mut reader = VibrationReader::open(dir.path(), &light.manifest)?;
+    let full = log.vibration.ok_or("sample has vibration")?;
+    assert_eq!(reader.len(), full.samples.len());
+    let head = reader.read_chunk(1000)?;
+    assert_eq!(head, full.samples[..1000]);
+    let rest = reader.read_all()?;
+    assert_eq!(rest.samples, full.samples[1000..]);
+    assert_eq!(rest.start, full.time_of(1000));
+    // Streaming still requires the file to exist.
+    std::fs::remove_file(dir.path().join("vibration.wav"))?;
+    let err = read_sensor_log_with(
+        dir.path(),
+        &ReadOptions {
+            load_vibration: false,
+        },
+    )
+    .err()
+    .ok_or("accepted")?;
+    assert!(err.to_string().contains("vibration.wav"), "{err}");
+    Ok(())
+}
