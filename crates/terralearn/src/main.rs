@@ -25,6 +25,9 @@ enum Command {
     /// Inspect sensor logs.
     #[command(subcommand)]
     Log(cmd::log::LogCommand),
+    /// Proprioceptive features on plain files (.npy, WAV).
+    #[command(subcommand)]
+    Features(cmd::features::FeaturesCommand),
     /// LIBSVM-compatible SVM training and prediction.
     #[command(subcommand)]
     Svm(cmd::svm::SvmCommand),
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Log(command) => cmd::log::run(command),
+        Command::Features(command) => cmd::features::run(command),
         Command::Svm(command) => cmd::svm::run(command),
     };
     match result {
