@@ -61,7 +61,10 @@ impl TerrainClass {
     /// log truth. Code 255 is reserved for "no class".
     pub fn code(self) -> u8 {
         // Invariant: ALL lists every variant exactly once.
-        Self::ALL.iter().position(|c| *c == self).map_or(u8::MAX, |i| i as u8)
+        Self::ALL
+            .iter()
+            .position(|c| *c == self)
+            .map_or(u8::MAX, |i| i as u8)
     }
 
     /// Inverse of [`TerrainClass::code`]; `None` for unknown codes.
@@ -116,8 +119,13 @@ pub enum TractionClass {
 
 impl TractionClass {
     /// All classes from most to least traversable.
-    pub const ALL: [TractionClass; 5] =
-        [TractionClass::A, TractionClass::B, TractionClass::C, TractionClass::D, TractionClass::E];
+    pub const ALL: [TractionClass; 5] = [
+        TractionClass::A,
+        TractionClass::B,
+        TractionClass::C,
+        TractionClass::D,
+        TractionClass::E,
+    ];
 
     /// The class whose Table 5-3 range contains `dpw_lower_bound`.
     /// NaN maps to [`TractionClass::E`], the conservative choice.
@@ -169,9 +177,18 @@ mod tests {
     #[test]
     fn table_5_3_ranges_are_contiguous() {
         for w in TractionClass::ALL.windows(2) {
-            assert_eq!(w[0].dpw_lower_bound_range().0, w[1].dpw_lower_bound_range().1);
+            assert_eq!(
+                w[0].dpw_lower_bound_range().0,
+                w[1].dpw_lower_bound_range().1
+            );
         }
-        assert_eq!(TractionClass::from_dpw_lower_bound(f64::NAN), TractionClass::E);
-        assert_eq!(TractionClass::from_dpw_lower_bound(0.2499), TractionClass::C);
+        assert_eq!(
+            TractionClass::from_dpw_lower_bound(f64::NAN),
+            TractionClass::E
+        );
+        assert_eq!(
+            TractionClass::from_dpw_lower_bound(0.2499),
+            TractionClass::C
+        );
     }
 }

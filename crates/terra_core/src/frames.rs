@@ -34,7 +34,12 @@ pub struct Pose {
 
 impl Default for Pose {
     fn default() -> Self {
-        Pose { position_m: [0.0; 3], roll_rad: 0.0, pitch_rad: 0.0, yaw_rad: 0.0 }
+        Pose {
+            position_m: [0.0; 3],
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            yaw_rad: 0.0,
+        }
     }
 }
 
@@ -48,14 +53,20 @@ impl Pose {
     /// assert!((ahead.x - 1.0).abs() < 1e-12 && (ahead.y - 3.0).abs() < 1e-12);
     /// ```
     pub fn from_xyz_rpy(position_m: [f64; 3], rpy_rad: [f64; 3]) -> Self {
-        Pose { position_m, roll_rad: rpy_rad[0], pitch_rad: rpy_rad[1], yaw_rad: rpy_rad[2] }
+        Pose {
+            position_m,
+            roll_rad: rpy_rad[0],
+            pitch_rad: rpy_rad[1],
+            yaw_rad: rpy_rad[2],
+        }
     }
 
     /// The transform from rover body coordinates to world coordinates.
     pub fn world_from_rover(&self) -> Isometry {
         // In a [forward, right, down] frame a positive rotation about +y moves
         // points ahead of the rover to negative z, i.e. up: nose up.
-        let rotation = UnitQuaternion::from_euler_angles(self.roll_rad, self.pitch_rad, self.yaw_rad);
+        let rotation =
+            UnitQuaternion::from_euler_angles(self.roll_rad, self.pitch_rad, self.yaw_rad);
         Isometry::from_parts(
             Translation3::new(self.position_m[0], self.position_m[1], self.position_m[2]),
             rotation,

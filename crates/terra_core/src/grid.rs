@@ -28,7 +28,10 @@ impl PatchIndex {
     /// assert_eq!(PatchIndex::from_position_m(-0.01, 0.39), PatchIndex { forward: -1, right: 1 });
     /// ```
     pub fn from_position_m(x_m: f64, y_m: f64) -> Self {
-        PatchIndex { forward: cell_of(x_m), right: cell_of(y_m) }
+        PatchIndex {
+            forward: cell_of(x_m),
+            right: cell_of(y_m),
+        }
     }
 
     /// Centre of the patch in the world frame, metres `(forward, right)`.

@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 ///
 /// Integer nanoseconds keep event ordering exact (no float round-off when a
 /// 44.1 kHz sample clock and a 26.7 Hz torque clock are merged).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
 #[serde(transparent)]
 pub struct Timestamp(pub i64);
 
