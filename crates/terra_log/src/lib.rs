@@ -19,6 +19,9 @@
 //!   soil and DP/W, true wheel state, testbed run truth.
 //! * [`write_log`], [`read_sensor_log`], [`read_ground_truth`],
 //!   [`validate_sensor_log`]; errors are [`LogError`], naming the file.
+//! * [`VibrationReader`] with [`ReadOptions`] — stream the large WAV
+//!   instead of loading it.
+//! * [`sample::rover_log`] — a small synthetic log for tests.
 //!
 //! Writing is deterministic: the same log written twice gives identical bytes.
 //!
