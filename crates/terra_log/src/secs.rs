@@ -1,8 +1,7 @@
 //! Serde helper: a [`Timestamp`] stored as seconds (`f64`) in JSON.
 //!
-//! Seconds are what a Python reader expects. The round trip is exact for
-//! any log shorter than about 10^6 s: f64 resolves 2e-10 s there, finer than
-//! the 0.5 ns that `Timestamp::from_secs_f64` rounds to.
+//! Seconds are what a Python reader expects. The round trip ns → s → ns is
+//! exact for |t| < 2^51 ns (about 26 days; property-tested below).
 
 use serde::{Deserialize, Deserializer, Serializer};
 use terra_core::Timestamp;
@@ -42,4 +41,25 @@ pub fn secs_f64(t: Timestamp) -> f64 {
 /// ```
 pub fn seconds_between(from: Timestamp, to: Timestamp) -> f64 {
     (i128::from(to.0) - i128::from(from.0)) as f64 / 1e9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Seconds in files round-trip exactly for |t| < 2^51 ns (~26 days).
+        #[test]
+        fn seconds_round_trip_exactly(ns in -(1i64 << 51)..(1i64 << 51)) {
+            let t = Timestamp(ns);
+            prop_assert_eq!(Timestamp::from_secs_f64(secs_f64(t)), t);
+        }
+    }
+
+    #[test]
+    fn seconds_between_never_overflows() {
+        let d = seconds_between(Timestamp(i64::MIN), Timestamp(i64::MAX));
+        assert!(d > 1.8e10);
+    }
 }

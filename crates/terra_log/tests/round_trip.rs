@@ -205,3 +205,13 @@ fn vibration_can_be_streamed_instead_of_loaded() -> TestResult {
     assert!(err.to_string().contains("vibration.wav"), "{err}");
     Ok(())
 }
+
+#[test]
+fn public_types_are_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<SensorLog>();
+    check::<GroundTruth>();
+    check::<Manifest>();
+    check::<terra_log::LogError>();
+    check::<terra_log::VibrationReader>();
+}
