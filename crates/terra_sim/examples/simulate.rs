@@ -15,7 +15,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sim = terra_sim::simulate(&scenario, seed)?;
     let t1 = t0.elapsed().as_secs_f64();
     sim.write(std::path::Path::new(out))?;
-    println!("simulated in {t1:.2} s, written in {:.2} s total", t0.elapsed().as_secs_f64());
+    println!(
+        "simulated in {t1:.2} s, written in {:.2} s total",
+        t0.elapsed().as_secs_f64()
+    );
     println!("{}", sim.summary);
     Ok(())
 }

@@ -55,7 +55,10 @@ pub struct Schedule {
 impl Schedule {
     /// The schedule of `kind` at nominal rim speed `speed_m_per_s`.
     pub fn new(kind: BehaviorKind, speed_m_per_s: f64) -> Self {
-        Schedule { kind, speed_m_per_s }
+        Schedule {
+            kind,
+            speed_m_per_s,
+        }
     }
 
     fn phases(&self) -> &'static [Phase] {
@@ -119,7 +122,10 @@ impl Schedule {
         'outer: loop {
             for &(state, duration, rf, other) in phases {
                 let stop_s = (start_s + duration).min(end_s);
-                let (a, b) = (Timestamp::from_secs_f64(start_s), Timestamp::from_secs_f64(stop_s));
+                let (a, b) = (
+                    Timestamp::from_secs_f64(start_s),
+                    Timestamp::from_secs_f64(stop_s),
+                );
                 if b > a {
                     out.push(BehaviorInterval {
                         start: a,
@@ -177,7 +183,10 @@ mod tests {
         let s = Schedule::new(BehaviorKind::IncrementalSlip, 0.03);
         let iv = s.intervals(Timestamp::from_secs_f64(45.0));
         assert_eq!(iv.first().map(|i| i.start), Some(Timestamp::ZERO));
-        assert_eq!(iv.last().map(|i| i.end), Some(Timestamp::from_secs_f64(45.0)));
+        assert_eq!(
+            iv.last().map(|i| i.end),
+            Some(Timestamp::from_secs_f64(45.0))
+        );
         for w in iv.windows(2) {
             assert_eq!(w[0].end, w[1].start);
         }

@@ -75,7 +75,11 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Result<Simulation> {
 ///
 /// # Errors
 /// As [`simulate`].
-pub fn simulate_with_progress(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) + Sync)) -> Result<Simulation> {
+pub fn simulate_with_progress(
+    scenario: &Scenario,
+    seed: u64,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation> {
     match scenario.kind {
         ScenarioKind::Traverse => output::traverse_simulation(scenario, seed, progress),
         ScenarioKind::Testbed => testbed::simulate(scenario, seed, progress),

@@ -6,8 +6,8 @@ use ndarray::Array2;
 use rayon::prelude::*;
 use terra_core::{TerrainClass, Timestamp};
 use terra_log::{
-    ClassRaster, GroundTruth, HeightField, Manifest, PatchTruth, Platform, PoseSample, SensorInfo, SensorLog,
-    StreamKind, TimeSpan, VibrationStream, WheelStateSample,
+    ClassRaster, GroundTruth, HeightField, Manifest, PatchTruth, Platform, PoseSample, SensorInfo,
+    SensorLog, StreamKind, TimeSpan, VibrationStream, WheelStateSample,
 };
 
 use crate::error::{Result, SimError};
@@ -56,24 +56,50 @@ impl Simulation {
     /// # Errors
     /// [`SimError::Log`] with the log writer's message (naming the file).
     pub fn write(&self, dir: &Path) -> Result<()> {
-        terra_log::write_log(dir, &self.log, Some(&self.truth)).map_err(|e| SimError::Log(e.to_string()))
+        terra_log::write_log(dir, &self.log, Some(&self.truth))
+            .map_err(|e| SimError::Log(e.to_string()))
     }
 }
 
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "scenario {} seed {}: {:.1} s simulated", self.scenario, self.seed, self.duration_s)?;
+        writeln!(
+            f,
+            "scenario {} seed {}: {:.1} s simulated",
+            self.scenario, self.seed, self.duration_s
+        )?;
         if self.testbed_runs > 0 {
             writeln!(f, "  testbed runs: {}", self.testbed_runs)?;
         } else {
-            writeln!(f, "  distance driven: {:.2} m (odometry error at the end {:.3} m)", self.distance_m, self.odometry_error_m)?;
+            writeln!(
+                f,
+                "  distance driven: {:.2} m (odometry error at the end {:.3} m)",
+                self.distance_m, self.odometry_error_m
+            )?;
         }
-        let list = |v: &[(TerrainClass, f64)]| v.iter().map(|(c, x)| format!("{c} {:.1} %", 100.0 * x)).collect::<Vec<_>>().join(", ");
+        let list = |v: &[(TerrainClass, f64)]| {
+            v.iter()
+                .map(|(c, x)| format!("{c} {:.1} %", 100.0 * x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         if !self.track_fractions.is_empty() {
-            writeln!(f, "  classes along the right-front track: {}", list(&self.track_fractions))?;
+            writeln!(
+                f,
+                "  classes along the right-front track: {}",
+                list(&self.track_fractions)
+            )?;
         }
-        writeln!(f, "  right-front wheel time on each class: {}", list(&self.class_time_fractions))?;
-        write!(f, "  torque samples clipped at the sensor range: {:.2} %", 100.0 * self.torque_clipped_fraction)
+        writeln!(
+            f,
+            "  right-front wheel time on each class: {}",
+            list(&self.class_time_fractions)
+        )?;
+        write!(
+            f,
+            "  torque samples clipped at the sensor range: {:.2} %",
+            100.0 * self.torque_clipped_fraction
+        )
     }
 }
 
@@ -97,7 +123,11 @@ pub(crate) fn rover_geometry(scenario: &Scenario) -> terra_log::RoverGeometry {
 pub(crate) fn difficulty_notes(scenario: &Scenario) -> Vec<String> {
     let s = &scenario.sensors;
     vec![
-        format!("simulated by terra_sim {} from scenario {:?}", env!("CARGO_PKG_VERSION"), scenario.name),
+        format!(
+            "simulated by terra_sim {} from scenario {:?}",
+            env!("CARGO_PKG_VERSION"),
+            scenario.name
+        ),
         format!(
             "difficulty: vibration.class_overlap={} vibration.excitation_scatter={} torque.noise_nm={} torque.range_nm={} \
              sinkage.camera_noise_m={} sinkage.gap_fraction={} odometry.radius_error={} odometry.heading_noise_rad_per_sqrt_m={} \
@@ -116,33 +146,59 @@ pub(crate) fn difficulty_notes(scenario: &Scenario) -> Vec<String> {
 }
 
 fn fractions(classes: impl Iterator<Item = TerrainClass>) -> Vec<(TerrainClass, f64)> {
-    let mut counts: std::collections::BTreeMap<TerrainClass, usize> = std::collections::BTreeMap::new();
+    let mut counts: std::collections::BTreeMap<TerrainClass, usize> =
+        std::collections::BTreeMap::new();
     let mut n = 0usize;
     for c in classes {
         *counts.entry(c).or_default() += 1;
         n += 1;
     }
-    counts.into_iter().map(|(c, k)| (c, k as f64 / n.max(1) as f64)).collect()
+    counts
+        .into_iter()
+        .map(|(c, k)| (c, k as f64 / n.max(1) as f64))
+        .collect()
 }
 
-pub(crate) fn class_time_fractions(classes: impl Iterator<Item = TerrainClass>) -> Vec<(TerrainClass, f64)> {
+pub(crate) fn class_time_fractions(
+    classes: impl Iterator<Item = TerrainClass>,
+) -> Vec<(TerrainClass, f64)> {
     fractions(classes)
 }
 
 /// Simulate a rover traverse.
-pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) + Sync)) -> Result<Simulation> {
+pub(crate) fn traverse_simulation(
+    scenario: &Scenario,
+    seed: u64,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation> {
     let world = World::generate(scenario, seed);
     let record = crate::traverse::run(scenario, &world, seed, &|f| progress(0.05 + 0.6 * f))?;
     let measured = crate::sensors::measure(scenario, seed, &record.samples, record.end);
     progress(0.7);
     let vib = &scenario.sensors.vibration;
     let n_samples = (record.end.as_secs_f64() * f64::from(vib.sample_rate_hz)).floor() as usize + 1;
-    let vibration = crate::vibration::synthesize(scenario, seed, &record.steps, record.step_dt_s, n_samples, scenario.rover.gear_ratio);
+    let vibration = crate::vibration::synthesize(
+        scenario,
+        seed,
+        &record.steps,
+        record.step_dt_s,
+        n_samples,
+        scenario.rover.gear_ratio,
+    );
     progress(0.9);
 
     // Manifest and sensor part.
-    let span = TimeSpan { start: Timestamp::ZERO, end: record.end };
-    let mut manifest = Manifest::new(Platform::Rover, scenario.name.clone(), seed, rover_geometry(scenario), span);
+    let span = TimeSpan {
+        start: Timestamp::ZERO,
+        end: record.end,
+    };
+    let mut manifest = Manifest::new(
+        Platform::Rover,
+        scenario.name.clone(),
+        seed,
+        rover_geometry(scenario),
+        span,
+    );
     let s = &scenario.sensors;
     let mut info = |kind: StreamKind, rate: Option<f64>, description: String| {
         let mut i = SensorInfo::new(kind, rate);
@@ -154,13 +210,46 @@ pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dy
         manifest.sensors.push(i);
     };
     info(StreamKind::Vibration, Some(f64::from(vib.sample_rate_hz)), "contact microphone (Signal Flex SF-20) on the right-front strut, laptop audio input; uncalibrated volts".into());
-    info(StreamKind::Torque, Some(s.torque.rate_hz), format!("right-front wheel torque (Futek T5160), range +-{} N m, noise {} N m", s.torque.range_nm, s.torque.noise_nm));
-    info(StreamKind::WheelEncoders, Some(s.odometry.rate_hz), format!("magnetic motor encoders, {} counts per motor turn, {}:1", s.odometry.counts_per_motor_rev, scenario.rover.gear_ratio));
-    info(StreamKind::Behavior, None, format!("{} (thesis 2.2.2.1)", record.schedule.behavior()));
-    info(StreamKind::SinkageAbs, Some(s.sinkage.camera_rate_hz), format!("belly camera, hand-labelled rim, noise {} m, gaps {} of frames", s.sinkage.camera_noise_m, s.sinkage.gap_fraction));
+    info(
+        StreamKind::Torque,
+        Some(s.torque.rate_hz),
+        format!(
+            "right-front wheel torque (Futek T5160), range +-{} N m, noise {} N m",
+            s.torque.range_nm, s.torque.noise_nm
+        ),
+    );
+    info(
+        StreamKind::WheelEncoders,
+        Some(s.odometry.rate_hz),
+        format!(
+            "magnetic motor encoders, {} counts per motor turn, {}:1",
+            s.odometry.counts_per_motor_rev, scenario.rover.gear_ratio
+        ),
+    );
+    info(
+        StreamKind::Behavior,
+        None,
+        format!("{} (thesis 2.2.2.1)", record.schedule.behavior()),
+    );
+    info(
+        StreamKind::SinkageAbs,
+        Some(s.sinkage.camera_rate_hz),
+        format!(
+            "belly camera, hand-labelled rim, noise {} m, gaps {} of frames",
+            s.sinkage.camera_noise_m, s.sinkage.gap_fraction
+        ),
+    );
     info(StreamKind::SinkageRel, Some(s.sinkage.relative_rate_hz), "right shoulder potentiometer + tilt: wheelbase x sin(right strut pair pitch), RF relative to RR".into());
-    info(StreamKind::Tilt, Some(s.tilt.rate_hz), "two-axis tilt sensor (Crossbow CXTA02)".into());
-    info(StreamKind::Odometry, Some(s.odometry.rate_hz), "dead reckoning from the four wheel encoders and tilt; drifts with slip".into());
+    info(
+        StreamKind::Tilt,
+        Some(s.tilt.rate_hz),
+        "two-axis tilt sensor (Crossbow CXTA02)".into(),
+    );
+    info(
+        StreamKind::Odometry,
+        Some(s.odometry.rate_hz),
+        "dead reckoning from the four wheel encoders and tilt; drifts with slip".into(),
+    );
     manifest.notes = difficulty_notes(scenario);
     let mut log = SensorLog::new(manifest);
     log.vibration = Some(VibrationStream {
@@ -180,8 +269,10 @@ pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dy
 
     // Truth part.
     let g = &world.geometry;
-    let height = Array2::from_shape_vec((g.rows, g.cols), world.height_m.clone()).map_err(|e| SimError::Log(e.to_string()))?;
-    let codes = Array2::from_shape_vec((g.rows, g.cols), world.class_codes.clone()).map_err(|e| SimError::Log(e.to_string()))?;
+    let height = Array2::from_shape_vec((g.rows, g.cols), world.height_m.clone())
+        .map_err(|e| SimError::Log(e.to_string()))?;
+    let codes = Array2::from_shape_vec((g.rows, g.cols), world.class_codes.clone())
+        .map_err(|e| SimError::Log(e.to_string()))?;
     let geom = RoverGeometry::from_scenario(scenario);
     let wheel = geom.wheel();
     let rf_load = geom.static_wheel_loads_n()[FR];
@@ -190,18 +281,35 @@ pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dy
         .par_iter()
         .map(|&patch| {
             let class = world.dominant_class(patch);
-            let spec = class.and_then(|c| scenario.class(c)).or_else(|| scenario.classes.first());
+            let spec = class
+                .and_then(|c| scenario.class(c))
+                .or_else(|| scenario.classes.first());
             let Some(spec) = spec else {
-                return Err(SimError::WheelModel { class: "?".into(), message: "no classes".into() });
+                return Err(SimError::WheelModel {
+                    class: "?".into(),
+                    message: "no classes".into(),
+                });
             };
             let soil = true_soil(spec, world.scatter_at(patch), geom.wheel_width_m);
             let dpw = true_dpw(&soil, &wheel, rf_load)?;
-            Ok(PatchTruth { patch, class, soil: soil.params, dpw_at_slip: dpw })
+            Ok(PatchTruth {
+                patch,
+                class,
+                soil: soil.params,
+                dpw_at_slip: dpw,
+            })
         })
         .collect();
     let mut patches = patches.into_iter().collect::<Result<Vec<_>>>()?;
     patches.sort_by_key(|p| p.patch);
-    let poses: Vec<PoseSample> = record.samples.iter().map(|x| PoseSample { t: x.t, pose: x.pose }).collect();
+    let poses: Vec<PoseSample> = record
+        .samples
+        .iter()
+        .map(|x| PoseSample {
+            t: x.t,
+            pose: x.pose,
+        })
+        .collect();
     let wheel_state: Vec<WheelStateSample> = record
         .samples
         .iter()
@@ -217,13 +325,16 @@ pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dy
         .collect();
     let last_true = poses.last().map_or([0.0; 3], |p| p.pose.position_m);
     let last_odo = odometry.last().map_or([0.0; 3], |p| p.pose.position_m);
-    let odometry_error_m = ((last_true[0] - last_odo[0]).powi(2) + (last_true[1] - last_odo[1]).powi(2)).sqrt();
+    let odometry_error_m =
+        ((last_true[0] - last_odo[0]).powi(2) + (last_true[1] - last_odo[1]).powi(2)).sqrt();
     log.odometry = Some(odometry);
     let summary = Summary {
         scenario: scenario.name.clone(),
         seed,
         duration_s: record.end.as_secs_f64(),
-        distance_m: poses.last().map_or(0.0, |p| p.pose.position_m[0].hypot(p.pose.position_m[1])),
+        distance_m: poses
+            .last()
+            .map_or(0.0, |p| p.pose.position_m[0].hypot(p.pose.position_m[1])),
         class_time_fractions: class_time_fractions(record.samples.iter().map(|x| x.class)),
         track_fractions: world.track_fractions.clone(),
         torque_clipped_fraction: measured.torque_clipped_fraction,
@@ -244,5 +355,9 @@ pub(crate) fn traverse_simulation(scenario: &Scenario, seed: u64, progress: &(dy
         ],
     };
     progress(1.0);
-    Ok(Simulation { log, truth, summary })
+    Ok(Simulation {
+        log,
+        truth,
+        summary,
+    })
 }

@@ -23,7 +23,9 @@ pub(crate) fn mix64(mut z: u64) -> u64 {
 
 /// FNV-1a hash of a stream name (stable across platforms and versions).
 fn fnv1a(name: &str) -> u64 {
-    name.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3))
+    name.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
+    })
 }
 
 /// An independent generator for the named purpose and index.
@@ -55,20 +57,33 @@ pub(crate) struct ValueNoise {
 
 impl ValueNoise {
     /// Noise covering `[x0, x0 + len_x] x [y0, y0 + len_y]`.
-    pub(crate) fn new(rng: &mut SimRng, origin_m: [f64; 2], extent_m: [f64; 2], wavelength_m: f64) -> Self {
+    pub(crate) fn new(
+        rng: &mut SimRng,
+        origin_m: [f64; 2],
+        extent_m: [f64; 2],
+        wavelength_m: f64,
+    ) -> Self {
         let spacing_m = wavelength_m.max(1e-3);
         let nx = (extent_m[0] / spacing_m).ceil() as usize + 3;
         let ny = (extent_m[1] / spacing_m).ceil() as usize + 3;
         // Smoothstep interpolation of unit-variance lattice values loses
         // variance; 1/0.6 approximately restores it.
         let lattice = (0..nx * ny).map(|_| normal(rng) / 0.6f64.sqrt()).collect();
-        ValueNoise { lattice, nx, ny, origin_m, spacing_m }
+        ValueNoise {
+            lattice,
+            nx,
+            ny,
+            origin_m,
+            spacing_m,
+        }
     }
 
     /// The noise at world `(x, y)`; clamps outside the covered area.
     pub(crate) fn at(&self, x_m: f64, y_m: f64) -> f64 {
-        let fx = ((x_m - self.origin_m[0]) / self.spacing_m).clamp(0.0, (self.nx - 2) as f64 - 1e-9);
-        let fy = ((y_m - self.origin_m[1]) / self.spacing_m).clamp(0.0, (self.ny - 2) as f64 - 1e-9);
+        let fx =
+            ((x_m - self.origin_m[0]) / self.spacing_m).clamp(0.0, (self.nx - 2) as f64 - 1e-9);
+        let fy =
+            ((y_m - self.origin_m[1]) / self.spacing_m).clamp(0.0, (self.ny - 2) as f64 - 1e-9);
         let (i, j) = (fx as usize, fy as usize);
         let (tx, ty) = (smooth(fx - i as f64), smooth(fy - j as f64));
         let v = |a: usize, b: usize| self.lattice[a * self.ny + b];
@@ -121,9 +136,14 @@ mod tests {
     fn value_noise_has_roughly_unit_spread() {
         let mut rng = stream(3, "noise", 0);
         let n = ValueNoise::new(&mut rng, [0.0, 0.0], [50.0, 50.0], 1.0);
-        let vals: Vec<f64> = (0..2500).map(|k| n.at((k % 50) as f64 + 0.37, (k / 50) as f64 + 0.61)).collect();
+        let vals: Vec<f64> = (0..2500)
+            .map(|k| n.at((k % 50) as f64 + 0.37, (k / 50) as f64 + 0.61))
+            .collect();
         let mean = vals.iter().sum::<f64>() / vals.len() as f64;
         let sd = (vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / vals.len() as f64).sqrt();
-        assert!(mean.abs() < 0.15 && (0.6..1.4).contains(&sd), "mean {mean} sd {sd}");
+        assert!(
+            mean.abs() < 0.15 && (0.6..1.4).contains(&sd),
+            "mean {mean} sd {sd}"
+        );
     }
 }

@@ -29,7 +29,7 @@ pub const RL: usize = 2;
 pub const RR: usize = 3;
 
 /// Samples along the wheel footprint when finding the rim's contact with the ground.
-const CONTACT_SAMPLES: usize = 13;
+const CONTACT_SAMPLES: usize = 21;
 
 /// Rover geometry derived from the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,7 +100,9 @@ impl RoverGeometry {
     /// centre-of-mass height transfers load downhill.
     pub fn wheel_loads_n(&self, pitch_rad: f64, roll_rad: f64) -> [f64; 4] {
         let weight = self.mass_kg * GRAVITY_M_PER_S2 * pitch_rad.cos() * roll_rad.cos();
-        let front = (0.5 + (self.com_forward_m - self.com_height_m * pitch_rad.tan()) / self.wheelbase_m).clamp(0.05, 0.95);
+        let front = (0.5
+            + (self.com_forward_m - self.com_height_m * pitch_rad.tan()) / self.wheelbase_m)
+            .clamp(0.05, 0.95);
         let right = (0.5 + self.com_height_m * roll_rad.tan() / self.track_m).clamp(0.05, 0.95);
         [
             weight * front * (1.0 - right),
@@ -126,7 +128,14 @@ pub struct WheelContact {
 /// Rim contact of a wheel centred over `(x, y)` heading `yaw`, sunk `sinkage_m`
 /// into the surface: the rim is lowered onto the height profile along the
 /// heading (a rigid wheel climbs onto a step before its axle is over it).
-pub fn wheel_contact(world: &World, x_m: f64, y_m: f64, yaw_rad: f64, radius_m: f64, sinkage_m: f64) -> WheelContact {
+pub fn wheel_contact(
+    world: &World,
+    x_m: f64,
+    y_m: f64,
+    yaw_rad: f64,
+    radius_m: f64,
+    sinkage_m: f64,
+) -> WheelContact {
     let (c, s) = (yaw_rad.cos(), yaw_rad.sin());
     let mut best = f64::NEG_INFINITY;
     let mut best_u = 0.0;
@@ -149,20 +158,35 @@ pub fn wheel_contact(world: &World, x_m: f64, y_m: f64, yaw_rad: f64, radius_m: 
 /// Body pose from the four axle heights (FL FR RL RR) with TORTOISE's
 /// differential: each side's pitch from its two axles, the body pitch their
 /// mean, roll from the left/right mean heights, height the mean of all four.
-pub fn body_pose(geom: &RoverGeometry, x_m: f64, y_m: f64, yaw_rad: f64, axle_heights_m: [f64; 4]) -> (Pose, [f64; 2]) {
+pub fn body_pose(
+    geom: &RoverGeometry,
+    x_m: f64,
+    y_m: f64,
+    yaw_rad: f64,
+    axle_heights_m: [f64; 4],
+) -> (Pose, [f64; 2]) {
     let h = axle_heights_m;
     let pitch_left = ((h[FL] - h[RL]) / geom.wheelbase_m).atan();
     let pitch_right = ((h[FR] - h[RR]) / geom.wheelbase_m).atan();
     let pitch = 0.5 * (pitch_left + pitch_right);
     let roll = (((h[FL] + h[RL]) - (h[FR] + h[RR])) / 2.0 / geom.track_m).atan();
     let height = h.iter().sum::<f64>() / 4.0;
-    (Pose::from_xyz_rpy([x_m, y_m, -height], [roll, pitch, yaw_rad]), [pitch_left, pitch_right])
+    (
+        Pose::from_xyz_rpy([x_m, y_m, -height], [roll, pitch, yaw_rad]),
+        [pitch_left, pitch_right],
+    )
 }
 
 /// World `(x, y)` of each wheel centre's ground point for a body at `(x, y, yaw)`.
-pub fn wheel_ground_points(geom: &RoverGeometry, x_m: f64, y_m: f64, yaw_rad: f64) -> [[f64; 2]; 4] {
+pub fn wheel_ground_points(
+    geom: &RoverGeometry,
+    x_m: f64,
+    y_m: f64,
+    yaw_rad: f64,
+) -> [[f64; 2]; 4] {
     let (c, s) = (yaw_rad.cos(), yaw_rad.sin());
-    geom.wheel_positions_in_rover().map(|[f, r]| [x_m + f * c - r * s, y_m + f * s + r * c])
+    geom.wheel_positions_in_rover()
+        .map(|[f, r]| [x_m + f * c - r * s, y_m + f * s + r * c])
 }
 
 #[cfg(test)]

@@ -472,7 +472,13 @@ pub struct TorqueSensorSpec {
 
 impl Default for TorqueSensorSpec {
     fn default() -> Self {
-        TorqueSensorSpec { rate_hz: 26.7, noise_nm: 0.04, bias_nm: 0.02, range_nm: 5.6, adc_bits: 12 }
+        TorqueSensorSpec {
+            rate_hz: 26.7,
+            noise_nm: 0.04,
+            bias_nm: 0.02,
+            range_nm: 5.6,
+            adc_bits: 12,
+        }
     }
 }
 
@@ -556,7 +562,11 @@ pub struct TiltSensorSpec {
 
 impl Default for TiltSensorSpec {
     fn default() -> Self {
-        TiltSensorSpec { rate_hz: 26.7, noise_rad: 0.003, bias_rad: 0.005 }
+        TiltSensorSpec {
+            rate_hz: 26.7,
+            noise_rad: 0.003,
+            bias_rad: 0.005,
+        }
     }
 }
 
@@ -725,7 +735,9 @@ impl Scenario {
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario> {
         let scenario: Scenario = toml::from_str(text).map_err(|e| SimError::ScenarioSyntax {
             file: file.to_string(),
-            key: e.span().map_or_else(|| "?".to_string(), |s| key_at_offset(text, s.start)),
+            key: e
+                .span()
+                .map_or_else(|| "?".to_string(), |s| key_at_offset(text, s.start)),
             message: e.message().to_string()
                 + &e.span().map_or(String::new(), |s| {
                     let (line, col) = line_col(text, s.start);
@@ -759,11 +771,12 @@ impl Scenario {
         if BUILTINS.iter().any(|(n, _)| *n == name_or_path) {
             return Scenario::builtin(name_or_path);
         }
-        let text = std::fs::read_to_string(name_or_path).map_err(|source| SimError::UnknownScenario {
-            name: name_or_path.to_string(),
-            builtins: builtin_names(),
-            source,
-        })?;
+        let text =
+            std::fs::read_to_string(name_or_path).map_err(|source| SimError::UnknownScenario {
+                name: name_or_path.to_string(),
+                builtins: builtin_names(),
+                source,
+            })?;
         Scenario::from_toml_str(&text, name_or_path)
     }
 
@@ -793,7 +806,11 @@ impl Scenario {
         }
         for (i, c) in self.classes.iter().enumerate() {
             if self.classes[..i].iter().any(|o| o.name == c.name) {
-                return Err(v.err(&format!("class[{i}].name"), c.name, "each class defined once"));
+                return Err(v.err(
+                    &format!("class[{i}].name"),
+                    c.name,
+                    "each class defined once",
+                ));
             }
             let k = |s: &str| format!("class[{i}].{s}");
             let s = &c.soil;
@@ -801,14 +818,34 @@ impl Scenario {
             v.range(&k("soil.scatter"), s.scatter, 0.0, 1.0)?;
             v.range(&k("soil.friction_kinetic"), s.friction_kinetic, 0.0, 3.0)?;
             v.range(&k("soil.grouser_interlock"), s.grouser_interlock, 0.0, 3.0)?;
-            v.range(&k("soil.static_friction_ratio"), s.static_friction_ratio, 1.0, 5.0)?;
+            v.range(
+                &k("soil.static_friction_ratio"),
+                s.static_friction_ratio,
+                1.0,
+                5.0,
+            )?;
             v.range(&k("soil.slip_saturation"), s.slip_saturation, 1e-3, 1.0)?;
-            v.range(&k("soil.grouser_shear_efficiency"), s.grouser_shear_efficiency, 0.0, 1.0)?;
-            v.range(&k("soil.rolling_resistance"), s.rolling_resistance, 0.0, 1.0)?;
+            v.range(
+                &k("soil.grouser_shear_efficiency"),
+                s.grouser_shear_efficiency,
+                0.0,
+                1.0,
+            )?;
+            v.range(
+                &k("soil.rolling_resistance"),
+                s.rolling_resistance,
+                0.0,
+                1.0,
+            )?;
             v.range(&k("soil.c1"), s.c1, 0.0, 1.0)?;
             v.range(&k("soil.c2"), s.c2, 0.0, 1.0)?;
             v.range(&k("soil.cohesion_kpa"), s.cohesion_kpa, 0.0, 1000.0)?;
-            v.range(&k("soil.friction_angle_deg"), s.friction_angle_deg, 0.0, 60.0)?;
+            v.range(
+                &k("soil.friction_angle_deg"),
+                s.friction_angle_deg,
+                0.0,
+                60.0,
+            )?;
             v.range(&k("soil.slip_sinkage"), s.slip_sinkage, 0.0, 10.0)?;
             if s.contact == ContactKind::Deformable {
                 v.positive(&k("soil.n"), s.n)?;
@@ -818,7 +855,11 @@ impl Scenario {
                 v.range(&k("soil.kphi_kpa"), s.kphi_kpa, 0.0, 1e6)?;
                 let k_eff = s.kc_kpa / self.rover.wheel_width_m + s.kphi_kpa;
                 if k_eff <= 0.0 {
-                    return Err(v.err(&k("soil.kphi_kpa"), s.kphi_kpa, "kc_kpa / b + kphi_kpa > 0"));
+                    return Err(v.err(
+                        &k("soil.kphi_kpa"),
+                        s.kphi_kpa,
+                        "kc_kpa / b + kphi_kpa > 0",
+                    ));
                 }
             }
             let g = &c.geometry;
@@ -826,15 +867,38 @@ impl Scenario {
             v.range(&k("geometry.relief_scatter"), g.relief_scatter, 0.0, 1.0)?;
             v.positive(&k("geometry.face_width_m"), g.face_width_m)?;
             v.range(&k("geometry.roughness_m"), g.roughness_m, 0.0, 0.1)?;
-            v.positive(&k("geometry.roughness_wavelength_m"), g.roughness_wavelength_m)?;
-            v.range(&k("geometry.ripple_amplitude_m"), g.ripple_amplitude_m, 0.0, 0.1)?;
+            v.positive(
+                &k("geometry.roughness_wavelength_m"),
+                g.roughness_wavelength_m,
+            )?;
+            v.range(
+                &k("geometry.ripple_amplitude_m"),
+                g.ripple_amplitude_m,
+                0.0,
+                0.1,
+            )?;
             v.positive(&k("geometry.ripple_wavelength_m"), g.ripple_wavelength_m)?;
             let vb = &c.vibration;
-            v.range(&k("vibration.broadband_level"), vb.broadband_level, 0.0, 1e3)?;
-            v.range(&k("vibration.broadband_corner_hz"), vb.broadband_corner_hz, 10.0, 20_000.0)?;
+            v.range(
+                &k("vibration.broadband_level"),
+                vb.broadband_level,
+                0.0,
+                1e3,
+            )?;
+            v.range(
+                &k("vibration.broadband_corner_hz"),
+                vb.broadband_corner_hz,
+                10.0,
+                20_000.0,
+            )?;
             v.range(&k("vibration.impacts_per_m"), vb.impacts_per_m, 0.0, 1e5)?;
             v.range(&k("vibration.impact_level"), vb.impact_level, 0.0, 1e3)?;
-            v.range(&k("vibration.impact_duration_s"), vb.impact_duration_s, 2.3e-5, 0.05)?;
+            v.range(
+                &k("vibration.impact_duration_s"),
+                vb.impact_duration_s,
+                2.3e-5,
+                0.05,
+            )?;
             v.range(&k("vibration.grouser_level"), vb.grouser_level, 0.0, 1e3)?;
             v.range(&k("vibration.mode_damping"), vb.mode_damping, 0.1, 20.0)?;
             let t = &c.torque;
@@ -849,16 +913,35 @@ impl Scenario {
         v.positive("rover.mass_kg", r.mass_kg)?;
         v.range("rover.wheel_diameter_m", r.wheel_diameter_m, 0.02, 2.0)?;
         v.range("rover.wheel_width_m", r.wheel_width_m, 0.005, 1.0)?;
-        v.range("rover.grouser_height_m", r.grouser_height_m, 0.0, r.wheel_diameter_m / 4.0)?;
+        v.range(
+            "rover.grouser_height_m",
+            r.grouser_height_m,
+            0.0,
+            r.wheel_diameter_m / 4.0,
+        )?;
         if r.grouser_count == 0 || r.grouser_count > 200 {
-            return Err(v.err("rover.grouser_count", r.grouser_count, "an integer in [1, 200]"));
+            return Err(v.err(
+                "rover.grouser_count",
+                r.grouser_count,
+                "an integer in [1, 200]",
+            ));
         }
         v.range("rover.length_m", r.length_m, r.wheel_diameter_m * 1.5, 10.0)?;
         v.range("rover.width_m", r.width_m, r.wheel_width_m * 2.0, 10.0)?;
         v.positive("rover.gear_ratio", r.gear_ratio)?;
         v.range("rover.com_height_m", r.com_height_m, 0.0, 2.0)?;
-        v.range("rover.drivetrain_stiffness_nm_per_rad", r.drivetrain_stiffness_nm_per_rad, 0.1, 1e4)?;
-        v.range("rover.com_forward_m", r.com_forward_m, -(r.length_m - r.wheel_diameter_m) / 2.0, (r.length_m - r.wheel_diameter_m) / 2.0)?;
+        v.range(
+            "rover.drivetrain_stiffness_nm_per_rad",
+            r.drivetrain_stiffness_nm_per_rad,
+            0.1,
+            1e4,
+        )?;
+        v.range(
+            "rover.com_forward_m",
+            r.com_forward_m,
+            -(r.length_m - r.wheel_diameter_m) / 2.0,
+            (r.length_m - r.wheel_diameter_m) / 2.0,
+        )?;
 
         let s = &self.sensors;
         v.range("sensors.torque.rate_hz", s.torque.rate_hz, 1.0, 1000.0)?;
@@ -866,36 +949,88 @@ impl Scenario {
         v.range("sensors.torque.bias_nm", s.torque.bias_nm, 0.0, 10.0)?;
         v.positive("sensors.torque.range_nm", s.torque.range_nm)?;
         if !(4..=24).contains(&s.torque.adc_bits) {
-            return Err(v.err("sensors.torque.adc_bits", s.torque.adc_bits, "an integer in [4, 24]"));
+            return Err(v.err(
+                "sensors.torque.adc_bits",
+                s.torque.adc_bits,
+                "an integer in [4, 24]",
+            ));
         }
         let vib = &s.vibration;
         if !(8_000..=192_000).contains(&vib.sample_rate_hz) {
-            return Err(v.err("sensors.vibration.sample_rate_hz", vib.sample_rate_hz, "an integer in [8000, 192000] Hz"));
+            return Err(v.err(
+                "sensors.vibration.sample_rate_hz",
+                vib.sample_rate_hz,
+                "an integer in [8000, 192000] Hz",
+            ));
         }
-        v.range("sensors.vibration.class_overlap", vib.class_overlap, 0.0, 1.0)?;
-        v.range("sensors.vibration.excitation_scatter", vib.excitation_scatter, 0.0, 2.0)?;
+        v.range(
+            "sensors.vibration.class_overlap",
+            vib.class_overlap,
+            0.0,
+            1.0,
+        )?;
+        v.range(
+            "sensors.vibration.excitation_scatter",
+            vib.excitation_scatter,
+            0.0,
+            2.0,
+        )?;
         v.range("sensors.vibration.mic_noise", vib.mic_noise, 0.0, 1.0)?;
         v.range("sensors.vibration.hum", vib.hum, 0.0, 1.0)?;
         v.range("sensors.vibration.motor_tone", vib.motor_tone, 0.0, 1.0)?;
         v.positive("sensors.vibration.gain", vib.gain)?;
         let sk = &s.sinkage;
-        v.range("sensors.sinkage.camera_rate_hz", sk.camera_rate_hz, 0.1, 100.0)?;
-        v.range("sensors.sinkage.camera_noise_m", sk.camera_noise_m, 0.0, 0.1)?;
+        v.range(
+            "sensors.sinkage.camera_rate_hz",
+            sk.camera_rate_hz,
+            0.1,
+            100.0,
+        )?;
+        v.range(
+            "sensors.sinkage.camera_noise_m",
+            sk.camera_noise_m,
+            0.0,
+            0.1,
+        )?;
         v.range("sensors.sinkage.gap_fraction", sk.gap_fraction, 0.0, 0.95)?;
         v.positive("sensors.sinkage.gap_mean_s", sk.gap_mean_s)?;
-        v.range("sensors.sinkage.potentiometer_noise_rad", sk.potentiometer_noise_rad, 0.0, 0.5)?;
-        v.range("sensors.sinkage.relative_rate_hz", sk.relative_rate_hz, 0.1, 1000.0)?;
+        v.range(
+            "sensors.sinkage.potentiometer_noise_rad",
+            sk.potentiometer_noise_rad,
+            0.0,
+            0.5,
+        )?;
+        v.range(
+            "sensors.sinkage.relative_rate_hz",
+            sk.relative_rate_hz,
+            0.1,
+            1000.0,
+        )?;
         v.range("sensors.tilt.rate_hz", s.tilt.rate_hz, 0.1, 1000.0)?;
         v.range("sensors.tilt.noise_rad", s.tilt.noise_rad, 0.0, 0.5)?;
         v.range("sensors.tilt.bias_rad", s.tilt.bias_rad, 0.0, 0.5)?;
         let o = &s.odometry;
         v.range("sensors.odometry.rate_hz", o.rate_hz, 0.1, 1000.0)?;
         if o.counts_per_motor_rev == 0 {
-            return Err(v.err("sensors.odometry.counts_per_motor_rev", 0, "a positive integer"));
+            return Err(v.err(
+                "sensors.odometry.counts_per_motor_rev",
+                0,
+                "a positive integer",
+            ));
         }
         v.range("sensors.odometry.radius_error", o.radius_error, -0.5, 0.5)?;
-        v.range("sensors.odometry.heading_noise_rad_per_sqrt_m", o.heading_noise_rad_per_sqrt_m, 0.0, 1.0)?;
-        v.range("sensors.odometry.heading_bias_rad", o.heading_bias_rad, 0.0, 1.0)?;
+        v.range(
+            "sensors.odometry.heading_noise_rad_per_sqrt_m",
+            o.heading_noise_rad_per_sqrt_m,
+            0.0,
+            1.0,
+        )?;
+        v.range(
+            "sensors.odometry.heading_bias_rad",
+            o.heading_bias_rad,
+            0.0,
+            1.0,
+        )?;
 
         match self.kind {
             ScenarioKind::Traverse => self.validate_traverse(&v),
@@ -909,20 +1044,35 @@ impl Scenario {
         v.range("terrain.length_m", t.length_m, 1.0, 1000.0)?;
         v.range("terrain.width_m", t.width_m, 1.0, 200.0)?;
         if (t.length_m / t.resolution_m) * (t.width_m / t.resolution_m) > 5e7 {
-            return Err(v.err("terrain.resolution_m", t.resolution_m, "at most 5e7 height-field cells (coarser resolution or smaller terrain)"));
+            return Err(v.err(
+                "terrain.resolution_m",
+                t.resolution_m,
+                "at most 5e7 height-field cells (coarser resolution or smaller terrain)",
+            ));
         }
         v.range("terrain.undulation_m", t.undulation_m, 0.0, 1.0)?;
         v.positive("terrain.undulation_wavelength_m", t.undulation_wavelength_m)?;
         v.range("terrain.roughness_m", t.roughness_m, 0.0, 0.1)?;
         v.positive("terrain.roughness_wavelength_m", t.roughness_wavelength_m)?;
         let Some(bg) = t.background else {
-            return Err(v.err("terrain.background", "(missing)", "the name of a class defined in [[class]]"));
+            return Err(v.err(
+                "terrain.background",
+                "(missing)",
+                "the name of a class defined in [[class]]",
+            ));
         };
         if self.class(bg).is_none() {
             return Err(v.err("terrain.background", bg, "a class defined in [[class]]"));
         }
-        if self.class(bg).is_some_and(|c| c.soil.contact == ContactKind::Rigid) {
-            return Err(v.err("terrain.background", bg, "a deformable class (rigid background leaves nowhere to sink)"));
+        if self
+            .class(bg)
+            .is_some_and(|c| c.soil.contact == ContactKind::Rigid)
+        {
+            return Err(v.err(
+                "terrain.background",
+                bg,
+                "a deformable class (rigid background leaves nowhere to sink)",
+            ));
         }
         let mut total = 0.0;
         for (i, f) in t.features.iter().enumerate() {
@@ -935,37 +1085,72 @@ impl Scenario {
             for (j, key) in [(0, "length_m"), (1, "width_m")] {
                 let r = if j == 0 { f.length_m } else { f.width_m };
                 if !(r[0] > 0.0 && r[0] <= r[1] && r[1] < 100.0) {
-                    return Err(v.err(&k(key), format!("{r:?}"), "[min, max] with 0 < min <= max < 100 m"));
+                    return Err(v.err(
+                        &k(key),
+                        format!("{r:?}"),
+                        "[min, max] with 0 < min <= max < 100 m",
+                    ));
                 }
             }
             v.range(&k("first_at_m"), f.first_at_m, 0.0, self.drive.distance_m)?;
             v.range(&k("off_track_per_m2"), f.off_track_per_m2, 0.0, 100.0)?;
         }
         if total >= 0.95 {
-            return Err(v.err("terrain.features", total, "path_fraction summing to less than 0.95"));
+            return Err(v.err(
+                "terrain.features",
+                total,
+                "path_fraction summing to less than 0.95",
+            ));
         }
         let d = &self.drive;
         v.range("drive.speed_m_per_s", d.speed_m_per_s, 0.001, 0.5)?;
-        v.range("drive.distance_m", d.distance_m, 0.01, t.length_m - 1.0 - self.rover.length_m)?;
-        v.range("drive.yaw_wander_rad_per_sqrt_m", d.yaw_wander_rad_per_sqrt_m, 0.0, 1.0)?;
+        v.range(
+            "drive.distance_m",
+            d.distance_m,
+            0.01,
+            t.length_m - 1.0 - self.rover.length_m,
+        )?;
+        v.range(
+            "drive.yaw_wander_rad_per_sqrt_m",
+            d.yaw_wander_rad_per_sqrt_m,
+            0.0,
+            1.0,
+        )?;
         v.range("drive.slip_jitter", d.slip_jitter, 0.0, 0.5)?;
         Ok(())
     }
 
     fn validate_testbed(&self, v: &Validator<'_>) -> Result<()> {
         let Some(tb) = &self.testbed else {
-            return Err(v.err("testbed", "(missing)", "a [testbed] table for kind = \"testbed\""));
+            return Err(v.err(
+                "testbed",
+                "(missing)",
+                "a [testbed] table for kind = \"testbed\"",
+            ));
         };
         v.range("testbed.wheel_diameter_m", tb.wheel_diameter_m, 0.02, 2.0)?;
         v.range("testbed.wheel_width_m", tb.wheel_width_m, 0.005, 1.0)?;
-        v.range("testbed.bin_length_m", tb.bin_length_m, tb.wheel_diameter_m * 2.0, 100.0)?;
-        v.range("testbed.carriage_speed_m_per_s", tb.carriage_speed_m_per_s, 0.001, 0.05)?;
+        v.range(
+            "testbed.bin_length_m",
+            tb.bin_length_m,
+            tb.wheel_diameter_m * 2.0,
+            100.0,
+        )?;
+        v.range(
+            "testbed.carriage_speed_m_per_s",
+            tb.carriage_speed_m_per_s,
+            0.001,
+            0.05,
+        )?;
         v.positive("testbed.torque_range_nm", tb.torque_range_nm)?;
         v.range("testbed.torque_noise_nm", tb.torque_noise_nm, 0.0, 10.0)?;
         v.range("testbed.force_noise_n", tb.force_noise_n, 0.0, 100.0)?;
         v.range("testbed.sinkage_noise_m", tb.sinkage_noise_m, 0.0, 0.1)?;
         v.range("testbed.rate_hz", tb.rate_hz, 1.0, 1000.0)?;
-        for (key, r) in [("testbed.low_slip", tb.low_slip), ("testbed.high_slip", tb.high_slip)] {
+        for (key, r) in [
+            ("testbed.low_slip", tb.low_slip),
+            ("testbed.high_slip", tb.high_slip),
+        ] {
             if !(r[0] >= 0.0 && r[0] <= r[1] && r[1] < 1.0) {
                 return Err(v.err(key, format!("{r:?}"), "[min, max] with 0 <= min <= max < 1"));
             }
@@ -978,9 +1163,18 @@ impl Scenario {
         }
         for (i, c) in tb.combos.iter().enumerate() {
             if self.class(c.class).is_none() {
-                return Err(v.err(&format!("testbed.combos[{i}].class"), c.class, "a class defined in [[class]]"));
+                return Err(v.err(
+                    &format!("testbed.combos[{i}].class"),
+                    c.class,
+                    "a class defined in [[class]]",
+                ));
             }
-            v.range(&format!("testbed.combos[{i}].load_n"), c.load_n, 1.0, 1000.0)?;
+            v.range(
+                &format!("testbed.combos[{i}].load_n"),
+                c.load_n,
+                1.0,
+                1000.0,
+            )?;
         }
         Ok(())
     }
@@ -988,7 +1182,11 @@ impl Scenario {
 
 /// Comma-separated built-in names.
 pub fn builtin_names() -> String {
-    BUILTINS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    BUILTINS
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 struct Validator<'a> {
@@ -1044,9 +1242,15 @@ fn key_at_offset(text: &str, offset: usize) -> String {
         if trimmed.starts_with('[') {
             if start <= offset && offset < pos {
                 // The error is in the header itself.
-                return trimmed.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+                return trimmed
+                    .trim_matches(|c| c == '[' || c == ']')
+                    .trim()
+                    .to_string();
             }
-            table = trimmed.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            table = trimmed
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
             key.clear();
         } else if let Some((k, _)) = trimmed.split_once('=')
             && !trimmed.starts_with('#')
@@ -1087,7 +1291,9 @@ mod tests {
 
     #[test]
     fn wrong_type_names_file_and_key() {
-        let beach = BUILTINS[0].1.replace("range_nm = 5.6", "range_nm = \"big\"");
+        let beach = BUILTINS[0]
+            .1
+            .replace("range_nm = 5.6", "range_nm = \"big\"");
         let e = err_of(&beach);
         assert!(e.contains("bad.toml"), "{e}");
         assert!(e.contains("sensors.torque.range_nm"), "{e}");
@@ -1096,26 +1302,44 @@ mod tests {
 
     #[test]
     fn unknown_key_is_an_error() {
-        let beach = BUILTINS[0].1.replace("[drive]", "[drive]\nspeeed_m_per_s = 0.03");
+        let beach = BUILTINS[0]
+            .1
+            .replace("[drive]", "[drive]\nspeeed_m_per_s = 0.03");
         let e = err_of(&beach);
-        assert!(e.contains("bad.toml") && e.contains("speeed_m_per_s"), "{e}");
+        assert!(
+            e.contains("bad.toml") && e.contains("speeed_m_per_s"),
+            "{e}"
+        );
     }
 
     #[test]
     fn out_of_range_names_key_and_expectation() {
-        let beach = BUILTINS[0].1.replace("resolution_m = 0.02", "resolution_m = 0.05");
+        let beach = BUILTINS[0]
+            .1
+            .replace("resolution_m = 0.02", "resolution_m = 0.05");
         let e = err_of(&beach);
-        assert!(e.contains("terrain.resolution_m") && e.contains("0.05") && e.contains("[0.002, 0.02]"), "{e}");
+        assert!(
+            e.contains("terrain.resolution_m") && e.contains("0.05") && e.contains("[0.002, 0.02]"),
+            "{e}"
+        );
         let beach = BUILTINS[0].1.replace("range_nm = 5.6", "range_nm = -1.0");
         let e = err_of(&beach);
-        assert!(e.contains("sensors.torque.range_nm") && e.contains("positive"), "{e}");
+        assert!(
+            e.contains("sensors.torque.range_nm") && e.contains("positive"),
+            "{e}"
+        );
     }
 
     #[test]
     fn undefined_class_is_rejected() {
-        let beach = BUILTINS[0].1.replace("background = \"sand\"", "background = \"drift\"");
+        let beach = BUILTINS[0]
+            .1
+            .replace("background = \"sand\"", "background = \"drift\"");
         let e = err_of(&beach);
-        assert!(e.contains("terrain.background") && e.contains("drift"), "{e}");
+        assert!(
+            e.contains("terrain.background") && e.contains("drift"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -1126,7 +1350,10 @@ mod tests {
 
     #[test]
     fn unknown_builtin_lists_builtins() {
-        let e = Scenario::load("no-such-scenario-or-file").map(|_| ()).unwrap_err().to_string();
+        let e = match Scenario::load("no-such-scenario-or-file") {
+            Ok(_) => panic!("expected an error"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.contains("beach, testbed, mars"), "{e}");
     }
 }

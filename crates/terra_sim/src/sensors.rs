@@ -17,7 +17,9 @@
 //!   (error `radius_error`), heading random walk and bias; slip corrupts it.
 
 use terra_core::{Timestamp, frames::Pose};
-use terra_log::{AbsSinkageSample, EncoderSample, PoseSample, SinkageSample, TiltSample, TorqueSample};
+use terra_log::{
+    AbsSinkageSample, EncoderSample, PoseSample, SinkageSample, TiltSample, TorqueSample,
+};
 
 use crate::random::{normal, stream, uniform};
 use crate::rover::{FL, RL, RR, RoverGeometry};
@@ -38,14 +40,25 @@ pub(crate) struct Measured {
 }
 
 /// Torque reading of a true (anti-aliased) torque: bias, noise, quantisation, clipping.
-pub(crate) fn torque_reading(true_nm: f64, bias_nm: f64, noise_nm: f64, range_nm: f64, adc_bits: u32) -> f64 {
+pub(crate) fn torque_reading(
+    true_nm: f64,
+    bias_nm: f64,
+    noise_nm: f64,
+    range_nm: f64,
+    adc_bits: u32,
+) -> f64 {
     let lsb = 2.0 * range_nm / f64::from(1u32 << adc_bits.min(31));
     let v = ((true_nm + bias_nm + noise_nm) / lsb).round() * lsb;
     v.clamp(-range_nm, range_nm)
 }
 
 /// Measure a traverse.
-pub(crate) fn measure(scenario: &Scenario, seed: u64, samples: &[TruthSample], end: Timestamp) -> Measured {
+pub(crate) fn measure(
+    scenario: &Scenario,
+    seed: u64,
+    samples: &[TruthSample],
+    end: Timestamp,
+) -> Measured {
     let s = &scenario.sensors;
     let geom = RoverGeometry::from_scenario(scenario);
 
@@ -56,24 +69,42 @@ pub(crate) fn measure(scenario: &Scenario, seed: u64, samples: &[TruthSample], e
     let torque: Vec<TorqueSample> = samples
         .iter()
         .map(|x| {
-            let v = torque_reading(x.torque_mean_nm, bias, s.torque.noise_nm * normal(&mut rng), s.torque.range_nm, s.torque.adc_bits);
+            let v = torque_reading(
+                x.torque_mean_nm,
+                bias,
+                s.torque.noise_nm * normal(&mut rng),
+                s.torque.range_nm,
+                s.torque.adc_bits,
+            );
             if v.abs() >= s.torque.range_nm {
                 clipped += 1;
             }
-            TorqueSample { t: x.t, torque_nm: v }
+            TorqueSample {
+                t: x.t,
+                torque_nm: v,
+            }
         })
         .collect();
 
     // Encoders.
-    let count_rad = std::f64::consts::TAU / (f64::from(s.odometry.counts_per_motor_rev) * geom.gear_ratio);
+    let count_rad =
+        std::f64::consts::TAU / (f64::from(s.odometry.counts_per_motor_rev) * geom.gear_ratio);
     let encoders: Vec<EncoderSample> = samples
         .iter()
-        .map(|x| EncoderSample { t: x.t, angle_rad: x.wheel_angle_rad.map(|a| (a / count_rad).floor() * count_rad) })
+        .map(|x| EncoderSample {
+            t: x.t,
+            angle_rad: x
+                .wheel_angle_rad
+                .map(|a| (a / count_rad).floor() * count_rad),
+        })
         .collect();
 
     // Tilt.
     let mut rng = stream(seed, "sensors.tilt", 0);
-    let (bias_pitch, bias_roll) = (s.tilt.bias_rad * normal(&mut rng), s.tilt.bias_rad * normal(&mut rng));
+    let (bias_pitch, bias_roll) = (
+        s.tilt.bias_rad * normal(&mut rng),
+        s.tilt.bias_rad * normal(&mut rng),
+    );
     let tilt: Vec<TiltSample> = samples
         .iter()
         .map(|x| TiltSample {
@@ -89,8 +120,12 @@ pub(crate) fn measure(scenario: &Scenario, seed: u64, samples: &[TruthSample], e
         .iter()
         .zip(&tilt)
         .map(|(x, tl)| {
-            let pot = x.right_pair_rel_pitch_rad + s.sinkage.potentiometer_noise_rad * normal(&mut rng);
-            SinkageSample { t: x.t, sinkage_m: -geom.wheelbase_m * (tl.pitch_rad + pot).sin() }
+            let pot =
+                x.right_pair_rel_pitch_rad + s.sinkage.potentiometer_noise_rad * normal(&mut rng);
+            SinkageSample {
+                t: x.t,
+                sinkage_m: -geom.wheelbase_m * (tl.pitch_rad + pot).sin(),
+            }
         })
         .collect();
 
@@ -103,14 +138,18 @@ pub(crate) fn measure(scenario: &Scenario, seed: u64, samples: &[TruthSample], e
     let sinkage_abs: Vec<AbsSinkageSample> = (0..frames)
         .map(|f| {
             let t = Timestamp::from_secs_f64(f as f64 / rate);
-            let idx = ((t.as_secs_f64() * terra_log::PROPRIO_RATE_HZ).round() as usize).min(samples.len() - 1);
+            let idx = ((t.as_secs_f64() * terra_log::PROPRIO_RATE_HZ).round() as usize)
+                .min(samples.len() - 1);
             let x = &samples[idx];
             let fraction = (s.sinkage.gap_fraction * x.occlusion).min(0.9);
             let p_enter = (fraction / (1.0 - fraction) * p_exit).min(1.0);
             let u = uniform(&mut rng, 0.0, 1.0);
             in_gap = if in_gap { u >= p_exit } else { u < p_enter };
             let noise = s.sinkage.camera_noise_m * normal(&mut rng);
-            AbsSinkageSample { t, sinkage_m: (!in_gap).then_some(x.sinkage_m + noise) }
+            AbsSinkageSample {
+                t,
+                sinkage_m: (!in_gap).then_some(x.sinkage_m + noise),
+            }
         })
         .collect();
 
@@ -126,14 +165,21 @@ pub(crate) fn measure(scenario: &Scenario, seed: u64, samples: &[TruthSample], e
         .map(|(e, tl)| {
             // The rover's software knows it drives the right-front wheel
             // faster on purpose, so dead reckoning uses the other three.
-            let d: f64 = [FL, RL, RR].iter().map(|&w| e.angle_rad[w] - prev[w]).sum::<f64>() / 3.0;
+            let d: f64 = [FL, RL, RR]
+                .iter()
+                .map(|&w| e.angle_rad[w] - prev[w])
+                .sum::<f64>()
+                / 3.0;
             prev = e.angle_rad;
             let ds = d * r_assumed;
             yaw += s.odometry.heading_noise_rad_per_sqrt_m * ds.abs().sqrt() * normal(&mut rng);
             pos[0] += ds * yaw.cos() * tl.pitch_rad.cos();
             pos[1] += ds * yaw.sin() * tl.pitch_rad.cos();
             pos[2] -= ds * tl.pitch_rad.sin();
-            PoseSample { t: e.t, pose: Pose::from_xyz_rpy(pos, [tl.roll_rad, tl.pitch_rad, yaw]) }
+            PoseSample {
+                t: e.t,
+                pose: Pose::from_xyz_rpy(pos, [tl.roll_rad, tl.pitch_rad, yaw]),
+            }
         })
         .collect();
 

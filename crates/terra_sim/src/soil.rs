@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 use terra_core::TerrainClass;
 use terra_log::SoilParameters;
 use terra_mech::{
-    BekkerParams, RearAngleRule, RockContact, SoilContact, StickSlip, TruthWheelModel, WheelGeometry,
-    WheelTerrainModel,
+    BekkerParams, RearAngleRule, RockContact, SoilContact, StickSlip, TruthWheelModel,
+    WheelGeometry, WheelTerrainModel,
 };
 
 use crate::error::{Result, SimError};
@@ -70,7 +70,10 @@ pub(crate) fn true_soil(spec: &ClassSpec, z: &PatchScatter, wheel_width_m: f64) 
         })
     } else {
         extra.insert("slip_sinkage".to_string(), s.slip_sinkage);
-        extra.insert("grouser_shear_efficiency".to_string(), s.grouser_shear_efficiency);
+        extra.insert(
+            "grouser_shear_efficiency".to_string(),
+            s.grouser_shear_efficiency,
+        );
         extra.insert("c1".to_string(), s.c1);
         extra.insert("c2".to_string(), s.c2);
         TruthWheelModel::Soil(SoilContact {
@@ -90,7 +93,11 @@ pub(crate) fn true_soil(spec: &ClassSpec, z: &PatchScatter, wheel_width_m: f64) 
     };
     let params = SoilParameters {
         cohesion_pa: if rigid { 0.0 } else { cohesion_pa },
-        friction_angle_rad: if rigid { mu_k.atan() } else { phi_deg.to_radians() },
+        friction_angle_rad: if rigid {
+            mu_k.atan()
+        } else {
+            phi_deg.to_radians()
+        },
         sinkage_exponent: if rigid { 0.0 } else { n },
         k_c: if rigid { 0.0 } else { kc_pa },
         k_phi: if rigid { 0.0 } else { kphi_pa },
@@ -98,7 +105,12 @@ pub(crate) fn true_soil(spec: &ClassSpec, z: &PatchScatter, wheel_width_m: f64) 
         density_kg_m3: None,
         extra,
     };
-    TrueSoil { class: spec.name, model, rigid, params }
+    TrueSoil {
+        class: spec.name,
+        model,
+        rigid,
+        params,
+    }
 }
 
 /// The steady state the sim needs from the truth model.
@@ -113,8 +125,10 @@ pub(crate) struct Steady {
 }
 
 /// Slips at which [`SteadyTable`] is tabulated.
-const TABLE_SLIPS: [f64; 17] =
-    [-0.3, -0.1, 0.0, 0.03, 0.07, 0.12, 0.2, 0.28, 0.36, 0.45, 0.55, 0.65, 0.72, 0.8, 0.88, 0.95, 1.0];
+const TABLE_SLIPS: [f64; 17] = [
+    -0.3, -0.1, 0.0, 0.03, 0.07, 0.12, 0.2, 0.28, 0.36, 0.45, 0.55, 0.65, 0.72, 0.8, 0.88, 0.95,
+    1.0,
+];
 /// Loads, as multiples of the nominal load, at which the table is evaluated.
 const TABLE_LOADS: [f64; 3] = [0.5, 1.0, 1.6];
 
@@ -156,7 +170,11 @@ impl SteadyTable {
                 let from_lighter = (0..l).rev().find_map(|m| {
                     cells[m * ns + k].map(|v| {
                         let ratio = TABLE_LOADS[l] / TABLE_LOADS[m];
-                        Steady { torque_nm: v.torque_nm * ratio, drawbar_pull_n: v.drawbar_pull_n * ratio, sinkage_m: v.sinkage_m }
+                        Steady {
+                            torque_nm: v.torque_nm * ratio,
+                            drawbar_pull_n: v.drawbar_pull_n * ratio,
+                            sinkage_m: v.sinkage_m,
+                        }
                     })
                 });
                 let from_slower = (0..k).rev().find_map(|j| cells[l * ns + j]);
@@ -167,11 +185,16 @@ impl SteadyTable {
         for c in cells {
             match (c, &first_error) {
                 (Some(v), _) => values.push(v),
-                (None, Some(_)) => return Err(first_error.unwrap_or(SimError::Log("unreachable".into()))),
+                (None, Some(_)) => {
+                    return Err(first_error.unwrap_or(SimError::Log("unreachable".into())));
+                }
                 (None, None) => return Err(SimError::Log("steady table incomplete".into())),
             }
         }
-        Ok(SteadyTable { nominal_load_n, values })
+        Ok(SteadyTable {
+            nominal_load_n,
+            values,
+        })
     }
 
     /// Interpolated steady state at `load_n` and `slip` (clamped to the table).
@@ -215,7 +238,8 @@ impl SteadyTable {
                 return TABLE_SLIPS[k];
             }
             if b >= target && b > a {
-                return TABLE_SLIPS[k] + (target - a) / (b - a) * (TABLE_SLIPS[k + 1] - TABLE_SLIPS[k]);
+                return TABLE_SLIPS[k]
+                    + (target - a) / (b - a) * (TABLE_SLIPS[k + 1] - TABLE_SLIPS[k]);
             }
         }
         0.3
@@ -234,12 +258,24 @@ fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
 }
 
 /// One steady-state evaluation of the truth model.
-pub(crate) fn steady_state(soil: &TrueSoil, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<Steady> {
-    let s = soil.model.wheel_state(wheel, load_n, slip.clamp(-1.0, 1.0)).map_err(|e| SimError::WheelModel {
-        class: soil.class.to_string(),
-        message: e.to_string(),
-    })?;
-    Ok(Steady { torque_nm: s.torque_nm, drawbar_pull_n: s.drawbar_pull_n, sinkage_m: s.sinkage_m })
+pub(crate) fn steady_state(
+    soil: &TrueSoil,
+    wheel: &WheelGeometry,
+    load_n: f64,
+    slip: f64,
+) -> Result<Steady> {
+    let s = soil
+        .model
+        .wheel_state(wheel, load_n, slip.clamp(-1.0, 1.0))
+        .map_err(|e| SimError::WheelModel {
+            class: soil.class.to_string(),
+            message: e.to_string(),
+        })?;
+    Ok(Steady {
+        torque_nm: s.torque_nm,
+        drawbar_pull_n: s.drawbar_pull_n,
+        sinkage_m: s.sinkage_m,
+    })
 }
 
 /// True DP/W at the truth slips (0.33, 0.5, 0.67).
@@ -270,24 +306,69 @@ mod tests {
         let mut outside = Vec::new();
         for name in ["beach", "testbed", "mars"] {
             let s = Scenario::builtin(name)?;
-            let b = s.testbed.as_ref().map_or(s.rover.wheel_width_m, |t| t.wheel_width_m);
+            let b = s
+                .testbed
+                .as_ref()
+                .map_or(s.rover.wheel_width_m, |t| t.wheel_width_m);
             for c in &s.classes {
                 if in_table_4_2_box(c, b) == Some(false) {
                     outside.push(c.name);
                 }
             }
         }
-        for c in [TerrainClass::BeachGrass, TerrainClass::Drift, TerrainClass::Bentonite, TerrainClass::ModelingClay, TerrainClass::OrangeSand] {
-            assert!(outside.contains(&c), "{c} should be outside the box: {outside:?}");
+        for c in [
+            TerrainClass::BeachGrass,
+            TerrainClass::Drift,
+            TerrainClass::Bentonite,
+            TerrainClass::ModelingClay,
+            TerrainClass::OrangeSand,
+        ] {
+            assert!(
+                outside.contains(&c),
+                "{c} should be outside the box: {outside:?}"
+            );
         }
         assert!(!outside.contains(&TerrainClass::Sand));
         Ok(())
     }
 
     #[test]
+    fn beach_physics_orders_the_classes_as_4_4_2() -> Result<()> {
+        // Fig. 4-16: DP/W highest on rock, lowest on beach grass, sand between;
+        // grass is the most compressible.
+        let s = Scenario::builtin("beach")?;
+        let wheel = terra_mech::TORTOISE_WHEEL;
+        let state = |c: TerrainClass, slip: f64| -> Result<Steady> {
+            let spec = s.class(c).ok_or(SimError::Log(format!("no {c}")))?;
+            steady_state(
+                &true_soil(spec, &[0.0; SCATTER_DIMS], 0.051),
+                &wheel,
+                29.4,
+                slip,
+            )
+        };
+        let (rock, sand, grass) = (
+            state(TerrainClass::Rock, 0.5)?,
+            state(TerrainClass::Sand, 0.5)?,
+            state(TerrainClass::BeachGrass, 0.5)?,
+        );
+        assert!(
+            rock.drawbar_pull_n > sand.drawbar_pull_n && sand.drawbar_pull_n > grass.drawbar_pull_n
+        );
+        assert!(grass.sinkage_m > sand.sinkage_m && sand.sinkage_m > rock.sinkage_m);
+        assert_eq!(rock.sinkage_m, 0.0);
+        // Slip-sinkage and shear mobilisation: more slip, deeper and harder.
+        let low = state(TerrainClass::Sand, 0.1)?;
+        assert!(sand.sinkage_m > low.sinkage_m && sand.torque_nm > low.torque_nm);
+        Ok(())
+    }
+
+    #[test]
     fn table_interpolates_the_model() -> Result<()> {
         let s = Scenario::builtin("beach")?;
-        let spec = s.class(TerrainClass::Sand).ok_or(SimError::Log("no sand".into()))?;
+        let spec = s
+            .class(TerrainClass::Sand)
+            .ok_or(SimError::Log("no sand".into()))?;
         let soil = true_soil(spec, &[0.0; SCATTER_DIMS], 0.051);
         let wheel = terra_mech::TORTOISE_WHEEL;
         let table = SteadyTable::new(&soil, &wheel, 29.4)?;

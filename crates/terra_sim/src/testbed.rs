@@ -13,9 +13,9 @@
 
 use terra_core::{TerrainClass, Timestamp};
 use terra_log::{
-    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample, GroundTruth,
-    Manifest, Platform, SensorInfo, SensorLog, SinkageSample, StreamKind, TestbedRun, TestbedRunTruth,
-    TimeSpan, TorqueSample, WheelStateSample,
+    AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
+    GroundTruth, Manifest, Platform, SensorInfo, SensorLog, SinkageSample, StreamKind, TestbedRun,
+    TestbedRunTruth, TimeSpan, TorqueSample, WheelStateSample,
 };
 use terra_mech::WheelGeometry;
 
@@ -43,7 +43,11 @@ struct Plan {
 }
 
 /// Simulate the testbed scenario.
-pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) + Sync)) -> Result<Simulation> {
+pub(crate) fn simulate(
+    scenario: &Scenario,
+    seed: u64,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation> {
     let Some(tb) = scenario.testbed.as_ref() else {
         return Err(SimError::ScenarioValue {
             file: scenario.name.clone(),
@@ -52,7 +56,12 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
             expected: "a [testbed] table".into(),
         });
     };
-    let wheel = WheelGeometry { radius_m: tb.wheel_diameter_m / 2.0, width_m: tb.wheel_width_m, grouser_count: 0, grouser_height_m: 0.0 };
+    let wheel = WheelGeometry {
+        radius_m: tb.wheel_diameter_m / 2.0,
+        width_m: tb.wheel_width_m,
+        grouser_count: 0,
+        grouser_height_m: 0.0,
+    };
     let mut rng = stream(seed, "testbed.plan", 0);
     let mut plans = Vec::new();
     for c in &tb.combos {
@@ -60,7 +69,12 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
             let nominal = uniform(&mut rng, range[0], range[1]);
             for _ in 0..tb.repeats {
                 let slip = (nominal + 0.01 * normal(&mut rng)).clamp(range[0], range[1]);
-                plans.push(Plan { run_id: plans.len() as u32 + 1, class: c.class, load_n: c.load_n, slip });
+                plans.push(Plan {
+                    run_id: plans.len() as u32 + 1,
+                    class: c.class,
+                    load_n: c.load_n,
+                    slip,
+                });
             }
         }
     }
@@ -86,7 +100,12 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
     let mut n = 0usize; // sample index
     let total = plans.len();
     for (p_index, plan) in plans.iter().enumerate() {
-        let spec = scenario.class(plan.class).ok_or_else(|| SimError::WheelModel { class: plan.class.to_string(), message: "class not defined".into() })?;
+        let spec = scenario
+            .class(plan.class)
+            .ok_or_else(|| SimError::WheelModel {
+                class: plan.class.to_string(),
+                message: "class not defined".into(),
+            })?;
         let mut zrng = stream(seed, "testbed.run_soil", u64::from(plan.run_id));
         let mut z = [0.0; SCATTER_DIMS];
         for v in &mut z {
@@ -103,8 +122,31 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
         let gap_end = n as f64 / rate + GAP_S;
         while (n as f64) / rate < gap_end {
             let t = Timestamp::from_secs_f64(n as f64 / rate);
-            push_sample(&mut torque, &mut encoders, &mut sink_abs, &mut sink_rel, &mut dp, &mut srng, tb, t, angle, 0.0, 0.0, 0.0, torque_bias, force_bias);
-            wheel_state.push(WheelStateSample { t, slip: 0.0, load_n: plan.load_n, sinkage_m: 0.0, drawbar_pull_n: 0.0, torque_nm: 0.0, class: Some(plan.class) });
+            push_sample(
+                &mut torque,
+                &mut encoders,
+                &mut sink_abs,
+                &mut sink_rel,
+                &mut dp,
+                &mut srng,
+                tb,
+                t,
+                angle,
+                0.0,
+                0.0,
+                0.0,
+                torque_bias,
+                force_bias,
+            );
+            wheel_state.push(WheelStateSample {
+                t,
+                slip: 0.0,
+                load_n: plan.load_n,
+                sinkage_m: 0.0,
+                drawbar_pull_n: 0.0,
+                torque_nm: 0.0,
+                class: Some(plan.class),
+            });
             n += 1;
         }
         let start_n = n;
@@ -116,17 +158,42 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
             let mut slip = plan.slip;
             for _ in 0..SUBSTEPS {
                 slip = (plan.slip + 0.005 * slip_noise.step(&mut drng, dt, 0.5)).clamp(0.0, 0.99);
-                let f = 1.0 + tspec.fluctuation * fluct.step(&mut drng, dt, tspec.fluctuation_time_s);
+                let f =
+                    1.0 + tspec.fluctuation * fluct.step(&mut drng, dt, tspec.fluctuation_time_s);
                 let ramp = (k as f64 / rate / 0.5).min(1.0);
                 t_dyn += (steady.torque_nm * f * ramp - t_dyn) * (dt / tspec.buildup_s).min(1.0);
                 z_dyn += (steady.sinkage_m - z_dyn) * (dt / 0.8).min(1.0);
-                dp_dyn += (steady.drawbar_pull_n * f * ramp - dp_dyn) * (dt / tspec.buildup_s).min(1.0);
+                dp_dyn +=
+                    (steady.drawbar_pull_n * f * ramp - dp_dyn) * (dt / tspec.buildup_s).min(1.0);
                 let omega = tb.carriage_speed_m_per_s / (wheel.radius_m * (1.0 - slip));
                 angle += omega * dt;
             }
             let t = Timestamp::from_secs_f64(n as f64 / rate);
-            push_sample(&mut torque, &mut encoders, &mut sink_abs, &mut sink_rel, &mut dp, &mut srng, tb, t, angle, t_dyn, z_dyn, dp_dyn, torque_bias, force_bias);
-            wheel_state.push(WheelStateSample { t, slip, load_n: plan.load_n, sinkage_m: z_dyn, drawbar_pull_n: dp_dyn, torque_nm: t_dyn, class: Some(plan.class) });
+            push_sample(
+                &mut torque,
+                &mut encoders,
+                &mut sink_abs,
+                &mut sink_rel,
+                &mut dp,
+                &mut srng,
+                tb,
+                t,
+                angle,
+                t_dyn,
+                z_dyn,
+                dp_dyn,
+                torque_bias,
+                force_bias,
+            );
+            wheel_state.push(WheelStateSample {
+                t,
+                slip,
+                load_n: plan.load_n,
+                sinkage_m: z_dyn,
+                drawbar_pull_n: dp_dyn,
+                torque_nm: t_dyn,
+                class: Some(plan.class),
+            });
             if k * 2 >= samples_in_run {
                 slip_sum += slip;
                 dp_sum += dp_dyn;
@@ -135,8 +202,21 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
             n += 1;
         }
         let end = Timestamp::from_secs_f64((n - 1) as f64 / rate);
-        runs.push(TestbedRun { run_id: plan.run_id, terrain: plan.class, vertical_load_n: plan.load_n, commanded_slip: plan.slip, start, end });
-        behavior.push(BehaviorInterval { start, end, behavior: Behavior::Testbed, state: BehaviorState::Run, commanded_slip: plan.slip });
+        runs.push(TestbedRun {
+            run_id: plan.run_id,
+            terrain: plan.class,
+            vertical_load_n: plan.load_n,
+            commanded_slip: plan.slip,
+            start,
+            end,
+        });
+        behavior.push(BehaviorInterval {
+            start,
+            end,
+            behavior: Behavior::Testbed,
+            state: BehaviorState::Run,
+            commanded_slip: plan.slip,
+        });
         let mean_dp = dp_sum / count.max(1) as f64;
         run_truth.push(TestbedRunTruth {
             run_id: plan.run_id,
@@ -149,7 +229,9 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
         });
         progress((p_index + 1) as f64 / total as f64);
     }
-    let end = torque.last().map_or(Timestamp::ZERO, |s: &TorqueSample| s.t);
+    let end = torque
+        .last()
+        .map_or(Timestamp::ZERO, |s: &TorqueSample| s.t);
 
     let geometry = terra_log::RoverGeometry {
         name: "FSRL testbed black plastic wheel".to_owned(),
@@ -162,23 +244,66 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
         mass_kg: None,
         static_wheel_load_n: None,
     };
-    let mut manifest = Manifest::new(Platform::Testbed, scenario.name.clone(), seed, geometry, TimeSpan { start: Timestamp::ZERO, end });
+    let mut manifest = Manifest::new(
+        Platform::Testbed,
+        scenario.name.clone(),
+        seed,
+        geometry,
+        TimeSpan {
+            start: Timestamp::ZERO,
+            end,
+        },
+    );
     let mut info = |kind: StreamKind, description: &str| {
-        let mut i = SensorInfo::new(kind, if kind == StreamKind::Behavior { None } else { Some(rate) });
+        let mut i = SensorInfo::new(
+            kind,
+            if kind == StreamKind::Behavior {
+                None
+            } else {
+                Some(rate)
+            },
+        );
         i.description = description.to_owned();
         manifest.sensors.push(i);
     };
-    info(StreamKind::Torque, "rotating torque sensor (Cooper LXT 982), 7 N m range");
-    info(StreamKind::WheelEncoders, "tachometer-integrated wheel angle in the FR column; other wheels NaN");
-    info(StreamKind::Behavior, "one `run` interval per testbed run at its commanded slip");
-    info(StreamKind::SinkageAbs, "linear potentiometer on the carriage: rim depth below the initial surface");
-    info(StreamKind::SinkageRel, "same potentiometer (relative use: differences between slips)");
-    info(StreamKind::DrawbarPull, "six-axis force-torque sensor (JR3 UFS-3515A100), horizontal force");
+    info(
+        StreamKind::Torque,
+        "rotating torque sensor (Cooper LXT 982), 7 N m range",
+    );
+    info(
+        StreamKind::WheelEncoders,
+        "tachometer-integrated wheel angle in the FR column; other wheels NaN",
+    );
+    info(
+        StreamKind::Behavior,
+        "one `run` interval per testbed run at its commanded slip",
+    );
+    info(
+        StreamKind::SinkageAbs,
+        "linear potentiometer on the carriage: rim depth below the initial surface",
+    );
+    info(
+        StreamKind::SinkageRel,
+        "same potentiometer (relative use: differences between slips)",
+    );
+    info(
+        StreamKind::DrawbarPull,
+        "six-axis force-torque sensor (JR3 UFS-3515A100), horizontal force",
+    );
     manifest.notes = difficulty_notes(scenario);
-    manifest.notes.push(format!("{} runs: {} combos x 2 slips x {} repeats", runs.len(), tb.combos.len(), tb.repeats));
+    manifest.notes.push(format!(
+        "{} runs: {} combos x 2 slips x {} repeats",
+        runs.len(),
+        tb.combos.len(),
+        tb.repeats
+    ));
     manifest.runs = runs;
     let mut log = SensorLog::new(manifest);
-    let clipped = torque.iter().filter(|s| s.torque_nm.abs() >= tb.torque_range_nm).count() as f64 / torque.len().max(1) as f64;
+    let clipped = torque
+        .iter()
+        .filter(|s| s.torque_nm.abs() >= tb.torque_range_nm)
+        .count() as f64
+        / torque.len().max(1) as f64;
     log.torque = Some(torque);
     log.wheel_encoders = Some(encoders);
     log.behavior = Some(behavior);
@@ -203,9 +328,16 @@ pub(crate) fn simulate(scenario: &Scenario, seed: u64, progress: &(dyn Fn(f64) +
         patches: None,
         wheel_state: Some(wheel_state),
         runs: Some(run_truth),
-        notes: vec!["testbed: per-run soil drawn with the class scatter (bin re-prepared each run)".to_owned()],
+        notes: vec![
+            "testbed: per-run soil drawn with the class scatter (bin re-prepared each run)"
+                .to_owned(),
+        ],
     };
-    Ok(Simulation { log, truth, summary })
+    Ok(Simulation {
+        log,
+        truth,
+        summary,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -225,10 +357,28 @@ fn push_sample(
     torque_bias: f64,
     force_bias: f64,
 ) {
-    torque.push(TorqueSample { t, torque_nm: torque_reading(torque_nm, torque_bias, tb.torque_noise_nm * normal(rng), tb.torque_range_nm, 12) });
-    encoders.push(EncoderSample { t, angle_rad: [f64::NAN, angle_rad, f64::NAN, f64::NAN] });
+    torque.push(TorqueSample {
+        t,
+        torque_nm: torque_reading(
+            torque_nm,
+            torque_bias,
+            tb.torque_noise_nm * normal(rng),
+            tb.torque_range_nm,
+            12,
+        ),
+    });
+    encoders.push(EncoderSample {
+        t,
+        angle_rad: [f64::NAN, angle_rad, f64::NAN, f64::NAN],
+    });
     let z = sinkage_m + tb.sinkage_noise_m * normal(rng);
-    sink_abs.push(AbsSinkageSample { t, sinkage_m: Some(z) });
+    sink_abs.push(AbsSinkageSample {
+        t,
+        sinkage_m: Some(z),
+    });
     sink_rel.push(SinkageSample { t, sinkage_m: z });
-    dp.push(DrawbarPullSample { t, force_n: dp_n + force_bias + tb.force_noise_n * normal(rng) });
+    dp.push(DrawbarPullSample {
+        t,
+        force_n: dp_n + force_bias + tb.force_noise_n * normal(rng),
+    });
 }

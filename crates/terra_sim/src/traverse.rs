@@ -40,6 +40,8 @@ const DIG_RECOVERY_M: f64 = 0.05;
 /// DP/W the three driving wheels must deliver in normal driving (rolling
 /// resistance of the rover), which sets their slip.
 const DRIVE_DPW: f64 = 0.06;
+/// Travel over which the RF axle-path slope is smoothed, m.
+const CLIMB_SMOOTHING_M: f64 = 0.02;
 /// Damping ratio of the compliant-contact (grass) torque response.
 const COMPLIANCE_DAMPING: f64 = 0.45;
 
@@ -84,6 +86,7 @@ struct PatchPhysics {
 }
 
 type PhysicsCache = HashMap<(PatchIndex, u8), Arc<PatchPhysics>>;
+type CacheEntry = ((PatchIndex, u8), Arc<PatchPhysics>);
 
 /// Per-class nominal physics for the non-instrumented wheels.
 struct ClassNominal {
@@ -92,7 +95,12 @@ struct ClassNominal {
 }
 
 /// Run the traverse. `progress(fraction)` is called now and then.
-pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn Fn(f64) + Sync)) -> Result<TraverseRecord> {
+pub(crate) fn run(
+    scenario: &Scenario,
+    world: &World,
+    seed: u64,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<TraverseRecord> {
     let geom = RoverGeometry::from_scenario(scenario);
     let wheel = geom.wheel();
     let static_loads = geom.static_wheel_loads_n();
@@ -126,10 +134,19 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
     }
     keys.sort();
     keys.dedup();
-    let built: Vec<Result<((PatchIndex, u8), Arc<PatchPhysics>)>> = keys
+    let built: Vec<Result<CacheEntry>> = keys
         .par_iter()
         .map(|&(patch, class)| {
-            let phys = build_physics(scenario, world, seed, patch, class, &geom, rf_load0, &vib_params)?;
+            let phys = build_physics(
+                scenario,
+                world,
+                seed,
+                patch,
+                class,
+                &geom,
+                rf_load0,
+                &vib_params,
+            )?;
             Ok(((patch, class.code()), Arc::new(phys)))
         })
         .collect();
@@ -165,6 +182,8 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
     let mut samples = Vec::with_capacity(max_steps / STEPS_PER_SAMPLE + 1);
     let mut steps = Vec::with_capacity(max_steps);
     let mut grouser_pos = 0.0f64;
+    let mut prev_axle_rf: Option<f64> = None;
+    let mut axle_slope = 0.0f64;
     let progress_every = 4000;
 
     let mut k = 0usize;
@@ -172,7 +191,12 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
         let t_s = k as f64 * dt;
         let cmd = schedule.command_at(t_s);
         // Motor speed control.
-        let targets = [cmd.other_rim_speed_m_per_s, cmd.rf_rim_speed_m_per_s, cmd.other_rim_speed_m_per_s, cmd.other_rim_speed_m_per_s];
+        let targets = [
+            cmd.other_rim_speed_m_per_s,
+            cmd.rf_rim_speed_m_per_s,
+            cmd.other_rim_speed_m_per_s,
+            cmd.other_rim_speed_m_per_s,
+        ];
         for w in 0..4 {
             let target = targets[w] / r;
             omega[w] += (target - omega[w]) * (dt / MOTOR_TAU_S).min(1.0);
@@ -187,7 +211,8 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
         for (n, w) in [FL, RL, RR].into_iter().enumerate() {
             let nom = nominal.get(&classes[w].code());
             let base = nom.map_or(0.05, |c| c.drive_slip);
-            let s = (base + scenario.drive.slip_jitter * jitter[n].step(&mut rng, dt, 0.7)).clamp(-0.1, 0.6);
+            let s = (base + scenario.drive.slip_jitter * jitter[n].step(&mut rng, dt, 0.7))
+                .clamp(-0.1, 0.6);
             v_sum += omega[w] * r * (1.0 - s);
             sinkage_others[w] = nom.map_or(0.0, |c| c.table.at(static_loads[w], s).sinkage_m);
         }
@@ -208,7 +233,16 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
         let phys = match cache.get(&(patch, rf_class.code())) {
             Some(p) => Arc::clone(p),
             None => {
-                let p = Arc::new(build_physics(scenario, world, seed, patch, rf_class, &geom, rf_load0, &vib_params)?);
+                let p = Arc::new(build_physics(
+                    scenario,
+                    world,
+                    seed,
+                    patch,
+                    rf_class,
+                    &geom,
+                    rf_load0,
+                    &vib_params,
+                )?);
                 cache.insert((patch, rf_class.code()), Arc::clone(&p));
                 p
             }
@@ -216,18 +250,31 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
         let spec = scenario.class(rf_class);
         let tspec = spec.map(|c| c.torque.clone()).unwrap_or_default();
         let rim_speed = omega[FR] * r;
-        let slip = if rim_speed > 1e-5 { (1.0 - v / rim_speed).clamp(-1.0, 1.0) } else { 0.0 };
+        let slip = if rim_speed > 1e-5 {
+            (1.0 - v / rim_speed).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
 
         // Pose and loads (sinkage of the RF wheel from the previous step).
         let mut axle = [0.0; 4];
-        let mut contact_angle_rf = 0.0;
         for w in 0..4 {
-            let z = if w == FR { z_dyn + z_extra } else { sinkage_others[w] };
-            let c = wheel_contact(world, grounds[w][0], grounds[w][1], yaw, r, z);
-            axle[w] = c.axle_height_m;
-            if w == FR {
-                contact_angle_rf = c.contact_angle_rad;
+            let z = if w == FR {
+                z_dyn + z_extra
+            } else {
+                sinkage_others[w]
+            };
+            axle[w] = wheel_contact(world, grounds[w][0], grounds[w][1], yaw, r, z).axle_height_m;
+        }
+        // Slope of the RF axle's path, smoothed over a centimetre of travel:
+        // lifting the load over a step costs torque W r dh/dx.
+        if ds > 1e-7 {
+            if let Some(prev) = prev_axle_rf {
+                let slope: f64 = (axle[FR] - prev) / ds;
+                axle_slope +=
+                    (slope.clamp(-3.0, 3.0) - axle_slope) * (ds / CLIMB_SMOOTHING_M).min(1.0);
             }
+            prev_axle_rf = Some(axle[FR]);
         }
         let (pose, pair_pitch) = body_pose(&geom, x_m, y_m, yaw, axle);
         let loads = geom.wheel_loads_n(pose.pitch_rad, pose.roll_rad);
@@ -250,7 +297,12 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
             z_dyn += (0.0 - z_dyn) * (dt / 0.05).min(1.0);
             z_extra = 0.0;
             let s = &spec.map(|c| c.soil.clone());
-            let (ratio, limit_coeff) = s.as_ref().map_or((1.25, 0.9), |s| (s.static_friction_ratio, s.friction_kinetic + s.grouser_interlock));
+            let (ratio, limit_coeff) = s.as_ref().map_or((1.25, 0.9), |s| {
+                (
+                    s.static_friction_ratio,
+                    s.friction_kinetic + s.grouser_interlock,
+                )
+            });
             let t_kin = limit_coeff * load * r_roll_rock;
             let t_static = ratio * t_kin;
             if steady.torque_nm < 0.95 * t_kin {
@@ -298,12 +350,17 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
             };
             spring = out;
             sliding = false;
-            dp_dyn += (steady.drawbar_pull_n - DIG_TORQUE_PER_N_M * load * z_extra / r - dp_dyn) * (dt / tspec.buildup_s).min(1.0);
+            dp_dyn += (steady.drawbar_pull_n - DIG_TORQUE_PER_N_M * load * z_extra / r - dp_dyn)
+                * (dt / tspec.buildup_s).min(1.0);
             let ripple = (std::f64::consts::TAU * grouser_phase).cos();
             torque_true = out * (1.0 + tspec.grouser_ripple * ripple + tspec.fluctuation * fl);
         }
         // Climbing onto a step needs torque to lift the wheel (contact ahead of the axle).
-        let climb = if rim_speed > 1e-5 { load * r * contact_angle_rf.sin() } else { 0.0 };
+        let climb = if rim_speed > 1e-5 && ds > 1e-7 {
+            load * r * axle_slope
+        } else {
+            0.0
+        };
         let torque_total = torque_true + climb;
         torque_acc += torque_total;
 
@@ -318,7 +375,7 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
             excitation: phys.excitation,
         });
 
-        if k % STEPS_PER_SAMPLE == 0 {
+        if k.is_multiple_of(STEPS_PER_SAMPLE) {
             let n = k / STEPS_PER_SAMPLE;
             let occlusion = spec.map_or(1.0, |c: &ClassSpec| c.sinkage_occlusion);
             samples.push(TruthSample {
@@ -327,21 +384,29 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
                 wheel_angle_rad: angle,
                 slip,
                 load_n: load,
-                sinkage_m: if phys.soil.rigid { 0.0 } else { z_dyn + z_extra },
+                sinkage_m: if phys.soil.rigid {
+                    0.0
+                } else {
+                    z_dyn + z_extra
+                },
                 drawbar_pull_n: dp_dyn,
                 torque_nm: torque_total,
-                torque_mean_nm: if n == 0 { torque_total } else { torque_acc / STEPS_PER_SAMPLE as f64 },
+                torque_mean_nm: if n == 0 {
+                    torque_total
+                } else {
+                    torque_acc / STEPS_PER_SAMPLE as f64
+                },
                 class: rf_class,
                 right_pair_rel_pitch_rad: pair_pitch[1] - pose.pitch_rad,
                 occlusion,
             });
             torque_acc = 0.0;
         }
-        if k % progress_every == 0 {
+        if k.is_multiple_of(progress_every) {
             progress((travelled / distance).min(1.0));
         }
         k += 1;
-        let at_sample_boundary = k % STEPS_PER_SAMPLE == 0;
+        let at_sample_boundary = k.is_multiple_of(STEPS_PER_SAMPLE);
         if (travelled >= distance && at_sample_boundary) || k >= max_steps {
             break;
         }
@@ -350,7 +415,13 @@ pub(crate) fn run(scenario: &Scenario, world: &World, seed: u64, progress: &(dyn
     // Trim physics steps past the last sample so every stream ends together.
     steps.truncate((samples.len() - 1) * STEPS_PER_SAMPLE + 1);
     progress(1.0);
-    Ok(TraverseRecord { samples, steps, step_dt_s: dt, end, schedule })
+    Ok(TraverseRecord {
+        samples,
+        steps,
+        step_dt_s: dt,
+        end,
+        schedule,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -367,11 +438,27 @@ fn build_physics(
     // Invariant: world classes come from the scenario's [[class]] list.
     let spec = scenario.class(class).or_else(|| scenario.classes.first());
     let Some(spec) = spec else {
-        return Err(crate::SimError::WheelModel { class: class.to_string(), message: "class not defined".into() });
+        return Err(crate::SimError::WheelModel {
+            class: class.to_string(),
+            message: "class not defined".into(),
+        });
     };
     let soil = true_soil(spec, world.scatter_at(patch), geom.wheel_width_m);
     let table = SteadyTable::new(&soil, &geom.wheel(), load_n)?;
-    let base = vib_params.iter().find(|(c, _)| *c == class).map_or_else(ExcitationParams::default, |(_, p)| *p);
-    let excitation = crate::vibration::scatter_excitation(base, scenario.sensors.vibration.excitation_scatter, seed, patch, class);
-    Ok(PatchPhysics { soil, table, excitation })
+    let base = vib_params
+        .iter()
+        .find(|(c, _)| *c == class)
+        .map_or_else(ExcitationParams::default, |(_, p)| *p);
+    let excitation = crate::vibration::scatter_excitation(
+        base,
+        scenario.sensors.vibration.excitation_scatter,
+        seed,
+        patch,
+        class,
+    );
+    Ok(PatchPhysics {
+        soil,
+        table,
+        excitation,
+    })
 }

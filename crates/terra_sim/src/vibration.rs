@@ -80,8 +80,14 @@ pub(crate) struct StepRecord {
 }
 
 /// Structural modes `(frequency_hz, quality factor, gain)` of the strut and wheel.
-const MODES: [(f64, f64, f64); 6] =
-    [(190.0, 6.0, 0.5), (640.0, 9.0, 1.0), (1480.0, 12.0, 0.8), (3150.0, 14.0, 0.6), (5300.0, 10.0, 0.45), (8900.0, 8.0, 0.3)];
+const MODES: [(f64, f64, f64); 6] = [
+    (190.0, 6.0, 0.5),
+    (640.0, 9.0, 1.0),
+    (1480.0, 12.0, 0.8),
+    (3150.0, 14.0, 0.6),
+    (5300.0, 10.0, 0.45),
+    (8900.0, 8.0, 0.3),
+];
 /// Fraction of the excitation reaching the microphone directly (not through a mode).
 const DIRECT_PATH: f64 = 0.25;
 /// Nominal contact speed used to normalise excitation levels, m/s.
@@ -98,7 +104,12 @@ pub(crate) fn blended_class_params(scenario: &Scenario) -> Vec<(TerrainClass, Ex
     let n = scenario.classes.len().max(1) as f64;
     // Blend in the log domain for positive scale parameters.
     let mean_log = |f: &dyn Fn(&crate::scenario::VibrationClassSpec) -> f64| {
-        scenario.classes.iter().map(|c| f(&c.vibration).max(1e-9).ln()).sum::<f64>() / n
+        scenario
+            .classes
+            .iter()
+            .map(|c| f(&c.vibration).max(1e-9).ln())
+            .sum::<f64>()
+            / n
     };
     let blend = |own: f64, mean: f64| ((1.0 - o) * own.max(1e-9).ln() + o * mean).exp() as f32;
     let m_bb = mean_log(&|v| v.broadband_level);
@@ -130,8 +141,15 @@ pub(crate) fn blended_class_params(scenario: &Scenario) -> Vec<(TerrainClass, Ex
 }
 
 /// Per-patch log-normal scatter of the excitation (local compaction, moisture, shells).
-pub(crate) fn scatter_excitation(base: ExcitationParams, cv: f64, seed: u64, patch: PatchIndex, class: TerrainClass) -> ExcitationParams {
-    let key = mix64((patch.forward as u32 as u64) << 32 | patch.right as u32 as u64) ^ u64::from(class.code());
+pub(crate) fn scatter_excitation(
+    base: ExcitationParams,
+    cv: f64,
+    seed: u64,
+    patch: PatchIndex,
+    class: TerrainClass,
+) -> ExcitationParams {
+    let key = mix64((patch.forward as u32 as u64) << 32 | patch.right as u32 as u64)
+        ^ u64::from(class.code());
     let mut rng = stream(seed, "vibration.patch", key);
     let mut f = |x: f32, scale: f64| (f64::from(x) * (cv * scale * normal(&mut rng)).exp()) as f32;
     ExcitationParams {
@@ -193,12 +211,18 @@ pub(crate) fn synthesize(
             let frac = (g.floor() - prev_grousers) / (g - prev_grousers).max(1e-12);
             events.push(Impact {
                 t_s: t0 - dt_s + frac.clamp(0.0, 1.0) * dt_s,
-                amplitude: f64::from(e.grouser_level) * (0.7 + 0.3 * f64::from(s.rf_torque_nm).abs()) * (0.3 * normal(&mut erng)).exp(),
+                amplitude: f64::from(e.grouser_level)
+                    * (0.7 + 0.3 * f64::from(s.rf_torque_nm).abs())
+                    * (0.3 * normal(&mut erng)).exp(),
                 duration_s: 2.0 * f64::from(e.impact_duration_s),
             });
         }
         if s.sliding && !prev_sliding {
-            events.push(Impact { t_s: t0, amplitude: 2.5 * f64::from(e.impact_level), duration_s: f64::from(e.impact_duration_s) });
+            events.push(Impact {
+                t_s: t0,
+                amplitude: 2.5 * f64::from(e.impact_level),
+                duration_s: f64::from(e.impact_duration_s),
+            });
         }
         prev_grousers = g;
         prev_sliding = s.sliding;
@@ -233,7 +257,12 @@ pub(crate) fn synthesize(
             let mut current_step = usize::MAX;
             let mut tone = [(0.0f64, 0.0f64, 1.0f64, 0.0f64, 0.0f64); RF_TONES.len() + 2];
             let mut bb_scale = 0.0;
-            for (i, ((x_bb, _), x_dir)) in bb.iter_mut().zip(imp.iter()).zip(dir.iter_mut()).enumerate() {
+            for (i, ((x_bb, _), x_dir)) in bb
+                .iter_mut()
+                .zip(imp.iter())
+                .zip(dir.iter_mut())
+                .enumerate()
+            {
                 let n = n0 + i;
                 let k = step_of(n);
                 let s = &steps[k];
@@ -258,7 +287,8 @@ pub(crate) fn synthesize(
                         tone[RF_TONES.len() + j] = (phase.sin(), phase.cos(), w.cos(), w.sin(), a);
                     }
                     let speed = f64::from(s.ground_speed_m_per_s) + f64::from(s.slip_speed_m_per_s);
-                    bb_scale = f64::from(s.excitation.broadband_level) * (speed / NOMINAL_SPEED_M_PER_S).sqrt();
+                    bb_scale = f64::from(s.excitation.broadband_level)
+                        * (speed / NOMINAL_SPEED_M_PER_S).sqrt();
                 }
                 *x_bb = (bb_scale * normal(&mut rng)) as f32;
                 let mut d = 0.0;
@@ -269,7 +299,9 @@ pub(crate) fn synthesize(
                     tn.1 = cs;
                 }
                 let t = n as f64 / fs;
-                d += vib.hum * ((std::f64::consts::TAU * 60.0 * t).sin() + 0.3 * (std::f64::consts::TAU * 180.0 * t).sin());
+                d += vib.hum
+                    * ((std::f64::consts::TAU * 60.0 * t).sin()
+                        + 0.3 * (std::f64::consts::TAU * 180.0 * t).sin());
                 d += vib.mic_noise * normal(&mut rng);
                 *x_dir = d as f32;
             }
@@ -289,7 +321,10 @@ pub(crate) fn synthesize(
 
     // 3. Serial filters: broadband low-pass, structural modes.
     let mut mrng = stream(seed, "vibration.modes", 0);
-    let modes: Vec<(f64, f64, f64)> = MODES.iter().map(|&(f, q, g)| (f * (1.0 + 0.04 * normal(&mut mrng)), q, g)).collect();
+    let modes: Vec<(f64, f64, f64)> = MODES
+        .iter()
+        .map(|&(f, q, g)| (f * (1.0 + 0.04 * normal(&mut mrng)), q, g))
+        .collect();
     let mut lp = 0.0f64;
     let mut state = vec![[0.0f64; 2]; modes.len()];
     let mut coeffs = vec![(0.0f64, 0.0f64, 0.0f64); modes.len()];
@@ -321,7 +356,9 @@ pub(crate) fn synthesize(
         }
         // The direct signal (tones, hum, mic noise) is already in full-scale units.
         let value = y * scale + f64::from(direct[n]);
-        out[n] = (value * f64::from(i16::MAX)).round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
+        out[n] = (value * f64::from(i16::MAX))
+            .round()
+            .clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
     }
     out
 }

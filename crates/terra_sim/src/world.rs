@@ -67,14 +67,22 @@ impl Feature {
         let v = -dx * self.sin_a + dy * self.cos_a;
         if self.shape == FeatureShape::Bands {
             // A band across the path: half-width along u, modulated along v.
-            let wobble: f64 = self.harmonics.iter().map(|(k, a, p)| a * (k * v + p).sin()).sum();
+            let wobble: f64 = self
+                .harmonics
+                .iter()
+                .map(|(k, a, p)| a * (k * v + p).sin())
+                .sum();
             return self.half_len_m * (1.0 + wobble) - u.abs();
         }
         let (un, vn) = (u / self.half_len_m, v / self.half_wid_m);
         let rho = (un * un + vn * vn).sqrt();
         let theta = vn.atan2(un);
         let radius = if self.polygon.is_empty() {
-            1.0 + self.harmonics.iter().map(|(k, a, p)| a * (k * theta + p).cos()).sum::<f64>()
+            1.0 + self
+                .harmonics
+                .iter()
+                .map(|(k, a, p)| a * (k * theta + p).cos())
+                .sum::<f64>()
         } else {
             let n = self.polygon.len();
             let f = (theta + std::f64::consts::PI) / std::f64::consts::TAU * n as f64;
@@ -86,8 +94,17 @@ impl Feature {
     }
 
     fn bbox(&self) -> [f64; 4] {
-        let r = if self.shape == FeatureShape::Bands { f64::INFINITY } else { 1.6 * self.half_len_m.max(self.half_wid_m) };
-        [self.center_m[0] - r.min(1e3), self.center_m[0] + r.min(1e3), self.center_m[1] - r.min(1e3), self.center_m[1] + r.min(1e3)]
+        let r = if self.shape == FeatureShape::Bands {
+            f64::INFINITY
+        } else {
+            1.6 * self.half_len_m.max(self.half_wid_m)
+        };
+        [
+            self.center_m[0] - r.min(1e3),
+            self.center_m[0] + r.min(1e3),
+            self.center_m[1] - r.min(1e3),
+            self.center_m[1] + r.min(1e3),
+        ]
     }
 }
 
@@ -99,24 +116,44 @@ impl World {
         let rows = (t.length_m / res).round() as usize;
         let cols = (t.width_m / res).round() as usize;
         let origin = [-TERRAIN_BEHIND_START_M, -t.width_m / 2.0];
-        let geometry = GridGeometry { origin_m: origin, resolution_m: res, rows, cols };
+        let geometry = GridGeometry {
+            origin_m: origin,
+            resolution_m: res,
+            rows,
+            cols,
+        };
         // Invariant: validate() checked the background class exists.
         let background = t.background.unwrap_or(TerrainClass::Sand);
         let track_y_m = track_y_m(scenario);
-        let track_x = [scenario.rover_wheelbase_m() / 2.0, scenario.drive.distance_m + scenario.rover_wheelbase_m() / 2.0];
+        let track_x = [
+            scenario.rover_wheelbase_m() / 2.0,
+            scenario.drive.distance_m + scenario.rover_wheelbase_m() / 2.0,
+        ];
 
         let mut rng = stream(seed, "world.features", 0);
         let mut codes = vec![background.code(); rows * cols];
         let mut features: Vec<Feature> = Vec::new();
-        let cell_center = |i: usize, j: usize| (origin[0] + (i as f64 + 0.5) * res, origin[1] + (j as f64 + 0.5) * res);
+        let cell_center = |i: usize, j: usize| {
+            (
+                origin[0] + (i as f64 + 0.5) * res,
+                origin[1] + (j as f64 + 0.5) * res,
+            )
+        };
         let track_samples: Vec<f64> = {
             let n = ((track_x[1] - track_x[0]) / res).ceil() as usize;
-            (0..n).map(|k| track_x[0] + (k as f64 + 0.5) * res).collect()
+            (0..n)
+                .map(|k| track_x[0] + (k as f64 + 0.5) * res)
+                .collect()
         };
         let geometry_c = geometry;
-        let code_at = |codes: &[u8], x: f64, y: f64| geometry_c.cell_of(x, y).map(|(i, j)| codes[i * cols + j]);
+        let code_at = |codes: &[u8], x: f64, y: f64| {
+            geometry_c.cell_of(x, y).map(|(i, j)| codes[i * cols + j])
+        };
         let coverage = |codes: &[u8], class: TerrainClass| {
-            let hits = track_samples.iter().filter(|&&x| code_at(codes, x, track_y_m) == Some(class.code())).count();
+            let hits = track_samples
+                .iter()
+                .filter(|&&x| code_at(codes, x, track_y_m) == Some(class.code()))
+                .count();
             hits as f64 / track_samples.len().max(1) as f64
         };
         for (layer_index, layer) in t.features.iter().enumerate() {
@@ -127,7 +164,15 @@ impl World {
             while coverage(&codes, layer.class) < layer.path_fraction && attempts < 400 {
                 attempts += 1;
                 let current = coverage(&codes, layer.class);
-                let mut f = place_feature(&mut rng, layer, track_x, track_y_m, t.width_m, relief, relief_scatter);
+                let mut f = place_feature(
+                    &mut rng,
+                    layer,
+                    track_x,
+                    track_y_m,
+                    t.width_m,
+                    relief,
+                    relief_scatter,
+                );
                 // Shrink a feature that would overshoot the target by much.
                 let mut trial = codes.clone();
                 paint(&mut trial, &f, &geometry, cols);
@@ -151,10 +196,20 @@ impl World {
             let mut off_rng = stream(seed, "world.off_track", layer_index as u64);
             let count = (layer.off_track_per_m2 * area).round() as usize;
             for _ in 0..count {
-                let mut f = place_feature(&mut off_rng, layer, [origin[0], origin[0] + t.length_m], 0.0, t.width_m, relief, relief_scatter);
+                let mut f = place_feature(
+                    &mut off_rng,
+                    layer,
+                    [origin[0], origin[0] + t.length_m],
+                    0.0,
+                    t.width_m,
+                    relief,
+                    relief_scatter,
+                );
                 f.center_m[1] = uniform(&mut off_rng, origin[1], origin[1] + t.width_m);
                 let reach = f.half_len_m.max(f.half_wid_m) * 1.6;
-                if (f.center_m[1] - track_y_m).abs() < reach + 0.05 || f.shape == FeatureShape::Bands {
+                if (f.center_m[1] - track_y_m).abs() < reach + 0.05
+                    || f.shape == FeatureShape::Bands
+                {
                     continue;
                 }
                 paint(&mut codes, &f, &geometry, cols);
@@ -172,7 +227,11 @@ impl World {
             .iter()
             .map(|c| {
                 let mut r = stream(seed, "world.class_roughness", u64::from(c.name.code()));
-                (c.name, ValueNoise::new(&mut r, origin, extent, c.geometry.roughness_wavelength_m), c.geometry.roughness_m)
+                (
+                    c.name,
+                    ValueNoise::new(&mut r, origin, extent, c.geometry.roughness_wavelength_m),
+                    c.geometry.roughness_m,
+                )
             })
             .collect();
         let ripple_phase = ValueNoise::new(&mut hrng, origin, extent, 1.5);
@@ -181,15 +240,18 @@ impl World {
             for j in 0..cols {
                 let (x, y) = cell_center(i, j);
                 let code = codes[i * cols + j];
-                let mut h = t.undulation_m * undulation.at(x, y) + t.roughness_m * roughness.at(x, y);
-                if let Some((_, noise, amp)) = class_noise.iter().find(|(c, _, _)| c.code() == code) {
+                let mut h =
+                    t.undulation_m * undulation.at(x, y) + t.roughness_m * roughness.at(x, y);
+                if let Some((_, noise, amp)) = class_noise.iter().find(|(c, _, _)| c.code() == code)
+                {
                     h += amp * noise.at(x, y);
                 }
                 if let Some(spec) = TerrainClass::from_code(code).and_then(|c| scenario.class(c)) {
                     let g = &spec.geometry;
                     if g.ripple_amplitude_m > 0.0 {
                         let along = x * g.ripple_heading_rad.cos() + y * g.ripple_heading_rad.sin();
-                        let phase = std::f64::consts::TAU * along / g.ripple_wavelength_m + 1.5 * ripple_phase.at(x, y);
+                        let phase = std::f64::consts::TAU * along / g.ripple_wavelength_m
+                            + 1.5 * ripple_phase.at(x, y);
                         // Asymmetric (wind-blown) ripple profile.
                         h += g.ripple_amplitude_m * (phase.sin() + 0.25 * (2.0 * phase).sin());
                     }
@@ -202,11 +264,19 @@ impl World {
         // overlapping features of one class lift to the higher of the two.
         let mut lift_m = vec![0.0f32; rows * cols];
         for f in &features {
-            let Some(spec) = scenario.class(f.class) else { continue };
+            let Some(spec) = scenario.class(f.class) else {
+                continue;
+            };
             let face = spec.geometry.face_width_m;
             let [x0, x1, y0, y1] = f.bbox();
-            let (i0, i1) = (((x0 - origin[0]) / res).floor().max(0.0) as usize, (((x1 - origin[0]) / res).ceil().max(0.0) as usize).min(rows));
-            let (j0, j1) = (((y0 - origin[1]) / res).floor().max(0.0) as usize, (((y1 - origin[1]) / res).ceil().max(0.0) as usize).min(cols));
+            let (i0, i1) = (
+                ((x0 - origin[0]) / res).floor().max(0.0) as usize,
+                (((x1 - origin[0]) / res).ceil().max(0.0) as usize).min(rows),
+            );
+            let (j0, j1) = (
+                ((y0 - origin[1]) / res).floor().max(0.0) as usize,
+                (((y1 - origin[1]) / res).ceil().max(0.0) as usize).min(cols),
+            );
             for i in i0..i1 {
                 for j in j0..j1 {
                     let (x, y) = cell_center(i, j);
@@ -262,7 +332,7 @@ impl World {
         for (_, n) in &mut fractions {
             *n /= track_samples.len().max(1) as f64;
         }
-        fractions.sort_by(|a, b| a.0.cmp(&b.0));
+        fractions.sort_by_key(|a| a.0);
         world.track_fractions = fractions;
         world
     }
@@ -270,29 +340,35 @@ impl World {
     /// Surface height at world `(x, y)`, m (positive up), bilinear; clamps at the edges.
     pub fn height_at(&self, x_m: f64, y_m: f64) -> f64 {
         let g = &self.geometry;
-        let fx = ((x_m - g.origin_m[0]) / g.resolution_m - 0.5).clamp(0.0, (g.rows - 1) as f64 - 1e-9);
-        let fy = ((y_m - g.origin_m[1]) / g.resolution_m - 0.5).clamp(0.0, (g.cols - 1) as f64 - 1e-9);
+        let fx =
+            ((x_m - g.origin_m[0]) / g.resolution_m - 0.5).clamp(0.0, (g.rows - 1) as f64 - 1e-9);
+        let fy =
+            ((y_m - g.origin_m[1]) / g.resolution_m - 0.5).clamp(0.0, (g.cols - 1) as f64 - 1e-9);
         let (i, j) = (fx as usize, fy as usize);
         let (tx, ty) = (fx - i as f64, fy - j as f64);
         let c = g.cols;
         let h = |a: usize, b: usize| f64::from(self.height_m[a * c + b]);
         let j1 = (j + 1).min(c - 1);
         let i1 = (i + 1).min(g.rows - 1);
-        (h(i, j) * (1.0 - ty) + h(i, j1) * ty) * (1.0 - tx) + (h(i1, j) * (1.0 - ty) + h(i1, j1) * ty) * tx
+        (h(i, j) * (1.0 - ty) + h(i, j1) * ty) * (1.0 - tx)
+            + (h(i1, j) * (1.0 - ty) + h(i1, j1) * ty) * tx
     }
 
     /// Class at world `(x, y)`; the nearest edge cell outside the terrain.
     pub fn class_at(&self, x_m: f64, y_m: f64) -> TerrainClass {
         let g = &self.geometry;
-        let i = (((x_m - g.origin_m[0]) / g.resolution_m).floor().max(0.0) as usize).min(g.rows - 1);
-        let j = (((y_m - g.origin_m[1]) / g.resolution_m).floor().max(0.0) as usize).min(g.cols - 1);
+        let i =
+            (((x_m - g.origin_m[0]) / g.resolution_m).floor().max(0.0) as usize).min(g.rows - 1);
+        let j =
+            (((y_m - g.origin_m[1]) / g.resolution_m).floor().max(0.0) as usize).min(g.cols - 1);
         // Invariant: codes are written from TerrainClass::code only.
         TerrainClass::from_code(self.class_codes[i * g.cols + j]).unwrap_or(TerrainClass::Sand)
     }
 
     /// The scatter draws of the patch containing `(x, y)` (clamped to the terrain).
     pub(crate) fn scatter_at(&self, patch: PatchIndex) -> &PatchScatter {
-        let i = ((patch.forward - self.patch_origin.forward).max(0) as usize).min(self.patch_rows - 1);
+        let i =
+            ((patch.forward - self.patch_origin.forward).max(0) as usize).min(self.patch_rows - 1);
         let j = ((patch.right - self.patch_origin.right).max(0) as usize).min(self.patch_cols - 1);
         &self.scatter[i * self.patch_cols + j]
     }
@@ -314,7 +390,9 @@ impl World {
         let half = terra_core::grid::PATCH_SIZE_M / 2.0;
         let mut counts = [0u32; 256];
         let mut any = false;
-        let steps = (terra_core::grid::PATCH_SIZE_M / g.resolution_m).round().max(1.0) as usize;
+        let steps = (terra_core::grid::PATCH_SIZE_M / g.resolution_m)
+            .round()
+            .max(1.0) as usize;
         for a in 0..steps {
             for b in 0..steps {
                 let x = cx - half + (a as f64 + 0.5) * g.resolution_m;
@@ -355,7 +433,10 @@ fn place_feature(
     let cx = uniform(rng, x_lo, x_hi);
     let (cy, angle) = match layer.shape {
         FeatureShape::Bands => (0.0, uniform(rng, -0.35, 0.35)),
-        _ => (track_y_m + uniform(rng, -0.3, 0.3) * wid, uniform(rng, -0.6, 0.6)),
+        _ => (
+            track_y_m + uniform(rng, -0.3, 0.3) * wid,
+            uniform(rng, -0.6, 0.6),
+        ),
     };
     let (amp, kmax) = match layer.shape {
         FeatureShape::Blobs => (0.12, 4),
@@ -371,7 +452,11 @@ fn place_feature(
             } else {
                 amp * normal(rng) / k.sqrt()
             };
-            let freq = if layer.shape == FeatureShape::Bands { k * std::f64::consts::TAU / terrain_width_m } else { k };
+            let freq = if layer.shape == FeatureShape::Bands {
+                k * std::f64::consts::TAU / terrain_width_m
+            } else {
+                k
+            };
             (freq, a, uniform(rng, 0.0, std::f64::consts::TAU))
         })
         .collect();
@@ -387,7 +472,11 @@ fn place_feature(
         shape: layer.shape,
         center_m: [cx, cy],
         half_len_m: len / 2.0,
-        half_wid_m: if layer.shape == FeatureShape::Bands { terrain_width_m } else { wid / 2.0 },
+        half_wid_m: if layer.shape == FeatureShape::Bands {
+            terrain_width_m
+        } else {
+            wid / 2.0
+        },
         cos_a: angle.cos(),
         sin_a: angle.sin(),
         harmonics,
@@ -403,8 +492,14 @@ fn rng_index(rng: &mut SimRng, n: usize) -> usize {
 fn paint(codes: &mut [u8], f: &Feature, g: &GridGeometry, cols: usize) {
     let [x0, x1, y0, y1] = f.bbox();
     let res = g.resolution_m;
-    let (i0, i1) = (((x0 - g.origin_m[0]) / res).floor().max(0.0) as usize, (((x1 - g.origin_m[0]) / res).ceil().max(0.0) as usize).min(g.rows));
-    let (j0, j1) = (((y0 - g.origin_m[1]) / res).floor().max(0.0) as usize, (((y1 - g.origin_m[1]) / res).ceil().max(0.0) as usize).min(g.cols));
+    let (i0, i1) = (
+        ((x0 - g.origin_m[0]) / res).floor().max(0.0) as usize,
+        (((x1 - g.origin_m[0]) / res).ceil().max(0.0) as usize).min(g.rows),
+    );
+    let (j0, j1) = (
+        ((y0 - g.origin_m[1]) / res).floor().max(0.0) as usize,
+        (((y1 - g.origin_m[1]) / res).ceil().max(0.0) as usize).min(g.cols),
+    );
     for i in i0..i1 {
         for j in j0..j1 {
             let x = g.origin_m[0] + (i as f64 + 0.5) * res;
