@@ -39,10 +39,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Invariant: clap requires --scenario unless --list.
     let name = args.scenario.context("--scenario is required")?;
     let scenario = terra_sim::Scenario::load(&name).context("loading the scenario")?;
-    let out = args
-        .out
-        .unwrap_or_else(|| std::path::PathBuf::from("logs").join(format!("{}-{}", scenario.name, args.seed)));
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    let out = args.out.unwrap_or_else(|| {
+        std::path::PathBuf::from("logs").join(format!("{}-{}", scenario.name, args.seed))
+    });
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
     bar.set_style(
         ProgressStyle::with_template("simulating {msg} [{bar:40}] {percent:>3}% {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -55,9 +59,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })
     .with_context(|| format!("simulating scenario {name}"))?;
     bar.set_message("writing");
-    sim.write(&out).with_context(|| format!("writing the log to {}", out.display()))?;
+    sim.write(&out)
+        .with_context(|| format!("writing the log to {}", out.display()))?;
     bar.finish_and_clear();
-    println!("wrote {} ({:.1} s wall)", out.display(), started.elapsed().as_secs_f64());
+    println!(
+        "wrote {} ({:.1} s wall)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
     println!("{}", sim.summary);
     Ok(())
 }
