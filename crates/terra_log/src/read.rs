@@ -313,18 +313,53 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-fn json_error(path: &Path, e: &serde_json::Error) -> LogError {
+fn json_error(path: &Path, text: &str, e: &serde_json::Error) -> LogError {
+    let full = e.to_string();
+    // The position is in the error's own fields; drop serde's repeat of it.
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let bare = full.strip_suffix(&suffix).unwrap_or(&full);
+    // Only a type/value error sits at a key; syntax and EOF errors do not.
+    let key = (e.classify() == serde_json::error::Category::Data)
+        .then(|| json_key_near(text, e.line(), e.column()))
+        .flatten();
+    let message = match key {
+        Some(key) if !bare.contains(&format!("`{key}`")) => format!("key {key:?}: {bare}"),
+        _ => bare.to_owned(),
+    };
     LogError::Json {
         path: path.to_owned(),
         line: e.line(),
         column: e.column(),
-        message: e.to_string(),
+        message,
     }
+}
+
+/// The JSON key nearest before `(line, column)` (1-based), looking back at
+/// most a few lines: in our pretty-printed files that is the key whose value
+/// failed to parse (or the array holding it).
+fn json_key_near(text: &str, line: usize, column: usize) -> Option<String> {
+    const MAX_LINES_BACK: usize = 20;
+    let lines: Vec<&str> = text.lines().collect();
+    let last = line.checked_sub(1)?.min(lines.len().checked_sub(1)?);
+    for i in (last.saturating_sub(MAX_LINES_BACK)..=last).rev() {
+        let l = lines[i];
+        // On the error line, only what precedes the error position counts.
+        let upto = if i + 1 == line {
+            l.get(..column.min(l.len())).unwrap_or(l)
+        } else {
+            l
+        };
+        if let Some(end) = upto.rfind("\":") {
+            let start = upto[..end].rfind('"')?;
+            return Some(upto[start + 1..end].to_owned());
+        }
+    }
+    None
 }
 
 fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     let text = read_text(path)?;
-    serde_json::from_str(&text).map_err(|e| json_error(path, &e))
+    serde_json::from_str(&text).map_err(|e| json_error(path, &text, &e))
 }
 
 /// Parse a manifest: check `format` and `version` first (so a newer file
@@ -335,7 +370,8 @@ fn read_versioned_json<T: DeserializeOwned>(
     supported: u32,
 ) -> Result<T> {
     let text = read_text(path)?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| json_error(path, &e))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| json_error(path, &text, &e))?;
     let found = value.get("format").and_then(|v| v.as_str());
     if found != Some(format) {
         return Err(LogError::WrongFormat {
@@ -360,7 +396,7 @@ fn read_versioned_json<T: DeserializeOwned>(
         }
         Some(_) => {}
     }
-    serde_json::from_str(&text).map_err(|e| json_error(path, &e))
+    serde_json::from_str(&text).map_err(|e| json_error(path, &text, &e))
 }
 
 fn read_behavior(path: &Path) -> Result<Vec<BehaviorInterval>> {

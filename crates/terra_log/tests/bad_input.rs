@@ -175,6 +175,7 @@ fn manifest_problems() -> TestResult {
         matches!(err, LogError::Json { .. }) && err.to_string().contains("line"),
         "{err}"
     );
+    assert!(err.to_string().contains("\"wheel_radius_m\""), "{err}");
 
     // Wrong format name.
     let dir = fresh()?;
