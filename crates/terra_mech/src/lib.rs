@@ -59,6 +59,7 @@
 #![deny(missing_docs)]
 
 pub mod bekker;
+pub mod bounds;
 pub mod cras;
 mod error;
 mod geometry;

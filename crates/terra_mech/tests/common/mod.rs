@@ -2,7 +2,12 @@
 //! the stresses of eqs. 4-5 to 4-9 written out again from the thesis and
 //! integrated by adaptive Gauss-Kronrod (7-15) quadrature, with the
 //! equilibrium found by plain bisection. Shares no code with the crate.
-#![allow(dead_code, clippy::excessive_precision, clippy::needless_range_loop, clippy::collapsible_if)]
+#![allow(
+    dead_code,
+    clippy::excessive_precision,
+    clippy::needless_range_loop,
+    clippy::collapsible_if
+)]
 
 pub mod lp;
 

@@ -1,0 +1,752 @@
+//! BAS and BRS — DP/W bounds under the Bekker model (4.2.4.2, 4.2.4.3).
+//!
+//! Minimize and maximize DP/W (eqs. 4-2, 4-3) over the parameter box
+//! (Tables 4-3, 4-4) subject to the measured torque(s), load(s) and
+//! sinkage as *equality* constraints, with the `basin` crate's SLSQP (the
+//! algorithm family of the thesis's `fmincon` SQP). As in the thesis,
+//! every random start (at least ten, seeded) is first projected onto the
+//! equality constraints (nearest feasible point, also by SLSQP) before the
+//! DP/W optimization runs from it.
+//!
+//! Variables are scaled to [0, 1]: the seven terrain parameters of Table 4-2
+//! (friction linear in tan phi, as in Tables 4-3/4-4) and, for the angles,
+//! theta1 / (pi/2) and the rear ratio f = -theta2 / theta1 in [0, 1]. The
+//! last substitution turns the thesis's coupled bound
+//! `-theta1 <= theta2 <= 0` into a plain box.
+//!
+//! For BAS the forces are linear in (k, c) once the other parameters are
+//! fixed, so exactly feasible points can also be sampled directly
+//! ("elimination" candidates): they seed extra SLSQP runs and, when no
+//! projected start is feasible, decide feasibility before the answer
+//! [`BoundsOutcome::NoMatchingTerrain`] is given.
+//!
+//! The reported bound is the most extreme DP/W over every *feasible* point
+//! found (projected starts, SLSQP optima, elimination candidates), so a
+//! start that converges badly can only make a bound looser in the sense of
+//! not improving it, never report an infeasible value.
+
+use std::cell::RefCell;
+use std::convert::Infallible;
+
+use basin::{DenseMatrix, Executor, SelectedFirstOrderState, Slsqp, State};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::bekker::{StressModel, check_slip};
+use crate::cras::AbsoluteSinkageMeasurement;
+use crate::error::{MechError, Result, check_finite};
+use crate::geometry::WheelGeometry;
+use crate::params::{BekkerBox, BekkerParams, TABLE_4_2_BOX};
+
+/// Minimum number of random starts (the thesis used ten).
+pub const MIN_STARTS: usize = 10;
+
+/// Settings of the bound optimizations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundsConfig {
+    /// Random starts per problem (>= [`MIN_STARTS`]); each is projected onto
+    /// the equality constraints, then used for both the min and the max.
+    pub starts: usize,
+    /// Seed of the start generator (ChaCha8).
+    pub seed: u64,
+    /// Parameter box searched (Table 4-2 by default).
+    pub param_box: BekkerBox,
+    /// Largest scaled equality residual accepted as "reproduces the
+    /// measurement" (load residual / W, torque residual / (r W), sinkage
+    /// residual / r).
+    pub feasibility_tolerance: f64,
+    /// SLSQP iteration limit per run.
+    pub max_iterations: u64,
+    /// BAS only: exactly feasible candidates sampled by eliminating (k, c).
+    pub elimination_samples: usize,
+}
+
+impl Default for BoundsConfig {
+    fn default() -> Self {
+        Self {
+            starts: 12,
+            seed: 0x7e44a,
+            param_box: TABLE_4_2_BOX,
+            feasibility_tolerance: 1e-7,
+            max_iterations: 200,
+            elimination_samples: 256,
+        }
+    }
+}
+
+/// Torque and load measured at one slip ratio.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlipMeasurement {
+    /// Slip ratio i (eq. 4-1).
+    pub slip: f64,
+    /// Torque T [N m].
+    pub torque_nm: f64,
+    /// Load W [N].
+    pub load_n: f64,
+}
+
+/// BRS input (4.2.4.2, eq. 4-17): torques and loads at two slips and the
+/// relative sinkage between them. DP/W is bounded at `second`'s slip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RelativeSinkageMeasurement {
+    /// The first slip (the thesis's slip1; the testbed's lower slip).
+    pub first: SlipMeasurement,
+    /// The second slip (slip2), at which DP/W is bounded.
+    pub second: SlipMeasurement,
+    /// z_rel = r (cos theta1,slip1 - cos theta1,slip2) = z(second) - z(first) [m].
+    pub relative_sinkage_m: f64,
+}
+
+/// Contact angles at one slip of an optimum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactAngles {
+    /// Front angle theta1 [rad].
+    pub theta1_rad: f64,
+    /// Rear angle theta2 [rad].
+    pub theta2_rad: f64,
+}
+
+/// One bound and the terrain that attains it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundOptimum {
+    /// DP/W at the optimum.
+    pub dp_per_w: f64,
+    /// Bekker parameters at the optimum.
+    pub params: BekkerParams,
+    /// Contact angles at each measured slip (BAS: one; BRS: first, second).
+    pub angles: [Option<ContactAngles>; 2],
+    /// Largest scaled equality residual there.
+    pub max_residual: f64,
+}
+
+/// Lower and upper DP/W bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DpwBounds {
+    /// Minimum DP/W over the model terrains matching the measurement.
+    pub lower: BoundOptimum,
+    /// Maximum DP/W over the model terrains matching the measurement.
+    pub upper: BoundOptimum,
+    /// Random starts whose projection reproduced the measurement.
+    pub feasible_starts: usize,
+    /// Random starts tried.
+    pub starts: usize,
+}
+
+/// Why no bound exists.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NoMatch {
+    /// Smallest largest-scaled-residual reached by any start (how far the
+    /// model is from reproducing the measurement).
+    pub best_residual: f64,
+    /// Starts tried (projections plus elimination samples).
+    pub attempts: usize,
+}
+
+/// Result of a bound computation: bounds, or an explicit statement that no
+/// terrain in the model matches the measurements (the thesis's bentonite
+/// case, 4.4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "outcome", rename_all = "snake_case")]
+// One outcome per solve (milliseconds of work): its size is irrelevant and a
+// Box would only make matching on it clumsier.
+#[allow(clippy::large_enum_variant)]
+pub enum BoundsOutcome {
+    /// Bounds were found.
+    Bounded(DpwBounds),
+    /// No terrain in the model's parameter box reproduces these
+    /// measurements; there is no bound to report.
+    NoMatchingTerrain(NoMatch),
+}
+
+impl BoundsOutcome {
+    /// The bounds, if feasible.
+    pub fn bounds(&self) -> Option<&DpwBounds> {
+        match self {
+            BoundsOutcome::Bounded(b) => Some(b),
+            BoundsOutcome::NoMatchingTerrain(_) => None,
+        }
+    }
+
+    /// True when some terrain in the model matches the measurements.
+    pub fn is_feasible(&self) -> bool {
+        matches!(self, BoundsOutcome::Bounded(_))
+    }
+}
+
+/// One slip's equality constraints.
+#[derive(Debug, Clone, Copy)]
+struct SlipTarget {
+    slip: f64,
+    torque_nm: f64,
+    load_n: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    /// theta1 known from absolute sinkage. u = [7 params, f].
+    Bas { theta1: f64, target: SlipTarget },
+    /// u = [7 params, t1a, t1b, fa, fb].
+    Brs {
+        first: SlipTarget,
+        second: SlipTarget,
+        relative_sinkage_m: f64,
+    },
+}
+
+/// The scaled optimization problem shared by projections and bound runs.
+struct Formulation {
+    wheel: WheelGeometry,
+    param_box: BekkerBox,
+    kind: Kind,
+}
+
+/// Objective (DP/W) and scaled equality residuals at a point.
+#[derive(Debug, Clone)]
+struct Eval {
+    dp_per_w: f64,
+    residuals: Vec<f64>,
+}
+
+impl Eval {
+    fn max_residual(&self) -> f64 {
+        self.residuals.iter().fold(0.0, |m, r| m.max(r.abs()))
+    }
+}
+
+const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
+
+impl Formulation {
+    fn dim(&self) -> usize {
+        match self.kind {
+            Kind::Bas { .. } => 8,
+            Kind::Brs { .. } => 11,
+        }
+    }
+
+    fn n_eq(&self) -> usize {
+        match self.kind {
+            Kind::Bas { .. } => 2,
+            Kind::Brs { .. } => 5,
+        }
+    }
+
+    fn params(&self, u: &[f64]) -> BekkerParams {
+        let mut t = [0.0; 7];
+        for (ti, ui) in t.iter_mut().zip(u) {
+            *ti = ui.clamp(0.0, 1.0);
+        }
+        self.param_box.lerp(&t)
+    }
+
+    /// Contact angles at each slip.
+    fn angles(&self, u: &[f64]) -> [Option<ContactAngles>; 2] {
+        let c = |t1: f64, f: f64| ContactAngles {
+            theta1_rad: t1,
+            theta2_rad: -f.clamp(0.0, 1.0) * t1,
+        };
+        match self.kind {
+            Kind::Bas { theta1, .. } => [Some(c(theta1, u[7])), None],
+            Kind::Brs { .. } => [
+                Some(c(u[7].clamp(0.0, 1.0) * HALF_PI, u[9])),
+                Some(c(u[8].clamp(0.0, 1.0) * HALF_PI, u[10])),
+            ],
+        }
+    }
+
+    fn slip_residuals(
+        &self,
+        p: &BekkerParams,
+        a: ContactAngles,
+        t: SlipTarget,
+        out: &mut Vec<f64>,
+    ) -> f64 {
+        let model = StressModel::bekker(p, &self.wheel, t.slip);
+        let f = model.forces(a.theta1_rad, a.theta2_rad);
+        out.push((f.load_n - t.load_n) / t.load_n);
+        out.push((f.torque_nm - t.torque_nm) / (self.wheel.radius_m * t.load_n));
+        f.drawbar_pull_n / t.load_n
+    }
+
+    fn evaluate(&self, u: &[f64]) -> Eval {
+        let p = self.params(u);
+        let angles = self.angles(u);
+        let mut residuals = Vec::with_capacity(self.n_eq());
+        let dp_per_w = match (self.kind, angles) {
+            (Kind::Bas { target, .. }, [Some(a), _]) => {
+                self.slip_residuals(&p, a, target, &mut residuals)
+            }
+            (
+                Kind::Brs {
+                    first,
+                    second,
+                    relative_sinkage_m,
+                },
+                [Some(a1), Some(a2)],
+            ) => {
+                self.slip_residuals(&p, a1, first, &mut residuals);
+                let dpw = self.slip_residuals(&p, a2, second, &mut residuals);
+                let r = self.wheel.radius_m;
+                let z = r * (a1.theta1_rad.cos() - a2.theta1_rad.cos());
+                residuals.push((z - relative_sinkage_m) / r);
+                dpw
+            }
+            // Invariant: angles() returns Some for every slip of the kind.
+            _ => f64::NAN,
+        };
+        Eval {
+            dp_per_w,
+            residuals,
+        }
+    }
+
+    /// Central-difference gradient of DP/W and Jacobian of the residuals
+    /// (one-sided at the box faces).
+    fn derivatives(&self, u: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+        const H: f64 = 1e-6;
+        let n = self.dim();
+        let m = self.n_eq();
+        let mut grad = vec![0.0; n];
+        let mut jac = vec![vec![0.0; n]; m];
+        let mut up = u.to_vec();
+        for j in 0..n {
+            let hi = (u[j] + H).min(1.0);
+            let lo = (u[j] - H).max(0.0);
+            up[j] = hi;
+            let eh = self.evaluate(&up);
+            up[j] = lo;
+            let el = self.evaluate(&up);
+            up[j] = u[j];
+            let d = hi - lo;
+            grad[j] = (eh.dp_per_w - el.dp_per_w) / d;
+            for (row, (rh, rl)) in jac.iter_mut().zip(eh.residuals.iter().zip(&el.residuals)) {
+                row[j] = (rh - rl) / d;
+            }
+        }
+        (grad, jac)
+    }
+
+    fn optimum(&self, u: &[f64], e: &Eval) -> BoundOptimum {
+        BoundOptimum {
+            dp_per_w: e.dp_per_w,
+            params: self.params(u),
+            angles: self.angles(u),
+            max_residual: e.max_residual(),
+        }
+    }
+}
+
+/// What an SLSQP run minimizes.
+#[derive(Debug, Clone)]
+enum Goal {
+    /// Nearest point to `target` (projection onto the equality constraints).
+    Project(Vec<f64>),
+    /// `sign * DP/W`.
+    Bound(f64),
+}
+
+/// Last point with its DP/W gradient and residual Jacobian.
+type DerivativeCache = (Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
+
+/// Adapter between a [`Formulation`] and `basin`'s problem traits, caching
+/// the finite-difference derivatives of the last point.
+struct SlsqpProblem<'a> {
+    form: &'a Formulation,
+    goal: Goal,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    cache: RefCell<Option<DerivativeCache>>,
+}
+
+impl<'a> SlsqpProblem<'a> {
+    fn new(form: &'a Formulation, goal: Goal) -> Self {
+        let n = form.dim();
+        Self {
+            form,
+            goal,
+            lower: vec![0.0; n],
+            upper: vec![1.0; n],
+            cache: RefCell::new(None),
+        }
+    }
+
+    fn derivatives(&self, u: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+        if let Some((x, g, j)) = self.cache.borrow().as_ref()
+            && x.as_slice() == u
+        {
+            return (g.clone(), j.clone());
+        }
+        let (g, j) = self.form.derivatives(u);
+        *self.cache.borrow_mut() = Some((u.to_vec(), g.clone(), j.clone()));
+        (g, j)
+    }
+}
+
+impl basin::Constraints for SlsqpProblem<'_> {
+    type Set = basin::ConstraintSet<
+        basin::BoxBounds<Vec<f64>>,
+        basin::NoLinearConstraints,
+        basin::NonlinearBlocks<basin::NonlinearBlock, basin::NoNonlinearBlock>,
+    >;
+    fn constraints(&self) -> <Self::Set as basin::ConstraintDescription>::Borrowed<'_> {
+        basin::ConstraintSet::new()
+            .with_bounds(basin::BoxBounds::new(Some(&self.lower), Some(&self.upper)))
+            .with_nonlinear_equalities(self.form.n_eq())
+    }
+}
+
+impl basin::CostFunction for SlsqpProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    type Error = Infallible;
+    fn cost(&self, u: &Vec<f64>) -> std::result::Result<f64, Infallible> {
+        Ok(match &self.goal {
+            Goal::Project(t) => u.iter().zip(t).map(|(a, b)| (a - b) * (a - b)).sum(),
+            Goal::Bound(sign) => sign * self.form.evaluate(u).dp_per_w,
+        })
+    }
+}
+
+impl basin::Gradient for SlsqpProblem<'_> {
+    type Gradient = Vec<f64>;
+    fn gradient(&self, u: &Vec<f64>) -> std::result::Result<Vec<f64>, Infallible> {
+        Ok(match &self.goal {
+            Goal::Project(t) => u.iter().zip(t).map(|(a, b)| 2.0 * (a - b)).collect(),
+            Goal::Bound(sign) => self.derivatives(u).0.iter().map(|g| sign * g).collect(),
+        })
+    }
+}
+
+impl basin::NonlinearEqualityValues for SlsqpProblem<'_> {
+    type Param = Vec<f64>;
+    type Values = Vec<f64>;
+    type Error = Infallible;
+    fn nonlinear_equalities(
+        &self,
+        u: &Self::Param,
+    ) -> std::result::Result<Self::Values, basin::ConstraintSolveError<Self::Error>> {
+        Ok(self.form.evaluate(u).residuals)
+    }
+}
+
+impl basin::ConstraintJacobian for SlsqpProblem<'_> {
+    type Param = Vec<f64>;
+    type Jacobian = DenseMatrix;
+    type Error = Infallible;
+    fn constraint_jacobian(
+        &self,
+        u: &Self::Param,
+    ) -> std::result::Result<Self::Jacobian, basin::ConstraintSolveError<Self::Error>> {
+        let (_, jac) = self.derivatives(u);
+        let n = self.form.dim();
+        let flat: Vec<f64> = jac.iter().flatten().copied().collect();
+        Ok(DenseMatrix::from_row_slice(jac.len(), n, &flat))
+    }
+}
+
+/// Run SLSQP for `goal` from `u0`; the final point (clipped to the box),
+/// or `None` if the solver errored.
+fn run_slsqp(form: &Formulation, goal: Goal, u0: &[f64], max_iter: u64) -> Option<Vec<f64>> {
+    let problem = SlsqpProblem::new(form, goal);
+    let start: Vec<f64> = u0.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+    let result = Executor::new(
+        problem,
+        Slsqp::new().with_absolute_accuracy_tolerance(1e-10),
+        SelectedFirstOrderState::new(start),
+    )
+    .max_iter(max_iter)
+    .run_with_solver()
+    .ok()?;
+    let u: Vec<f64> = result
+        .state
+        .param()
+        .iter()
+        .map(|v| v.clamp(0.0, 1.0))
+        .collect();
+    u.iter().all(|v| v.is_finite()).then_some(u)
+}
+
+/// Running extremes over feasible points.
+struct Extremes<'a> {
+    form: &'a Formulation,
+    tol: f64,
+    lower: Option<BoundOptimum>,
+    upper: Option<BoundOptimum>,
+    best_residual: f64,
+}
+
+impl<'a> Extremes<'a> {
+    fn new(form: &'a Formulation, tol: f64) -> Self {
+        Self {
+            form,
+            tol,
+            lower: None,
+            upper: None,
+            best_residual: f64::INFINITY,
+        }
+    }
+
+    /// Offer a point; returns its evaluation if feasible.
+    fn offer(&mut self, u: &[f64]) -> Option<Eval> {
+        let e = self.form.evaluate(u);
+        let r = e.max_residual();
+        if !r.is_finite() || !e.dp_per_w.is_finite() {
+            return None;
+        }
+        self.best_residual = self.best_residual.min(r);
+        if r > self.tol {
+            return None;
+        }
+        if self.lower.is_none_or(|l| e.dp_per_w < l.dp_per_w) {
+            self.lower = Some(self.form.optimum(u, &e));
+        }
+        if self.upper.is_none_or(|h| e.dp_per_w > h.dp_per_w) {
+            self.upper = Some(self.form.optimum(u, &e));
+        }
+        Some(e)
+    }
+}
+
+fn check_config(c: &BoundsConfig) -> Result<()> {
+    if c.starts < MIN_STARTS {
+        return Err(MechError::InvalidParameter {
+            name: "BoundsConfig::starts",
+            value: c.starts as f64,
+            expected: "at least 10 random starts (MIN_STARTS, as in the thesis)",
+        });
+    }
+    check_finite("feasibility_tolerance", c.feasibility_tolerance)?;
+    if c.feasibility_tolerance <= 0.0 {
+        return Err(MechError::InvalidParameter {
+            name: "feasibility_tolerance",
+            value: c.feasibility_tolerance,
+            expected: "a positive scaled residual, e.g. 1e-7",
+        });
+    }
+    c.param_box.lower.validate()?;
+    c.param_box.upper.validate()?;
+    Ok(())
+}
+
+fn check_target(t: &SlipMeasurement) -> Result<SlipTarget> {
+    check_slip(t.slip)?;
+    check_finite("torque_nm", t.torque_nm)?;
+    check_finite("load_n", t.load_n)?;
+    if t.load_n <= 0.0 {
+        return Err(MechError::NonPositiveLoad { load_n: t.load_n });
+    }
+    if t.torque_nm < 0.0 {
+        return Err(MechError::NegativeTorque {
+            torque_nm: t.torque_nm,
+        });
+    }
+    Ok(SlipTarget {
+        slip: t.slip,
+        torque_nm: t.torque_nm,
+        load_n: t.load_n,
+    })
+}
+
+/// The multistart driver shared by BAS and BRS.
+fn solve(form: &Formulation, config: &BoundsConfig, extra_starts: &[Vec<f64>]) -> BoundsOutcome {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut ext = Extremes::new(form, config.feasibility_tolerance);
+    let mut feasible_starts = 0;
+    let n = form.dim();
+    let run_from = |u: &[f64], ext: &mut Extremes| {
+        for sign in [1.0, -1.0] {
+            let mut from = u.to_vec();
+            // A bound run that stops short of feasibility (iteration limit on
+            // a flat or degenerate optimum) is projected back onto the
+            // equality constraints and, if that improves the bound, resumed
+            // once from there.
+            for _ in 0..2 {
+                let Some(opt) = run_slsqp(form, Goal::Bound(sign), &from, config.max_iterations)
+                else {
+                    break;
+                };
+                if ext.offer(&opt).is_some() {
+                    break;
+                }
+                let Some(back) = run_slsqp(
+                    form,
+                    Goal::Project(opt.clone()),
+                    &opt,
+                    config.max_iterations,
+                ) else {
+                    break;
+                };
+                if ext.offer(&back).is_none() {
+                    break;
+                }
+                from = back;
+            }
+        }
+    };
+    for _ in 0..config.starts {
+        let u0: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+        let Some(projected) =
+            run_slsqp(form, Goal::Project(u0.clone()), &u0, config.max_iterations)
+        else {
+            continue;
+        };
+        if ext.offer(&projected).is_some() {
+            feasible_starts += 1;
+            run_from(&projected, &mut ext);
+        }
+    }
+    for u in extra_starts {
+        if ext.offer(u).is_some() {
+            run_from(u, &mut ext);
+        }
+    }
+    match (ext.lower, ext.upper) {
+        (Some(lower), Some(upper)) => BoundsOutcome::Bounded(DpwBounds {
+            lower,
+            upper,
+            feasible_starts,
+            starts: config.starts,
+        }),
+        _ => BoundsOutcome::NoMatchingTerrain(NoMatch {
+            best_residual: ext.best_residual,
+            attempts: config.starts + extra_starts.len(),
+        }),
+    }
+}
+
+/// BAS elimination candidates: for random (n, c1, c2, phi, K, f), solve the
+/// two linear equations for (k, c) and keep solutions inside the box.
+/// Returns the feasible points (scaled), best-for-min and best-for-max first.
+fn elimination_candidates(
+    form: &Formulation,
+    theta1: f64,
+    t: SlipTarget,
+    config: &BoundsConfig,
+) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0xe11a_11a7);
+    let lo = BekkerBox::to_array(&config.param_box.lower);
+    let hi = BekkerBox::to_array(&config.param_box.upper);
+    let mut found: Vec<(f64, Vec<f64>)> = Vec::new();
+    for _ in 0..config.elimination_samples {
+        let mut u: Vec<f64> = (0..8).map(|_| rng.random::<f64>()).collect();
+        let p = form.params(&u);
+        let theta2 = -u[7] * theta1;
+        let model = StressModel::bekker(&p, &form.wheel, t.slip);
+        let ints = model.integrals(theta1, theta2);
+        let (lk, lc, dk, dc, tk, tc) = ints.linear_coefficients(&model);
+        let det = lk * tc - lc * tk;
+        if det.abs() < 1e-300 || !det.is_finite() {
+            continue;
+        }
+        let k = (t.load_n * tc - lc * t.torque_nm) / det;
+        let c = (lk * t.torque_nm - tk * t.load_n) / det;
+        if !(lo[0]..=hi[0]).contains(&k) || !(lo[4]..=hi[4]).contains(&c) {
+            continue;
+        }
+        u[0] = (k - lo[0]) / (hi[0] - lo[0]);
+        u[4] = if hi[4] > lo[4] {
+            (c - lo[4]) / (hi[4] - lo[4])
+        } else {
+            0.0
+        };
+        found.push(((dk * k + dc * c) / t.load_n, u));
+    }
+    if found.is_empty() {
+        return Vec::new();
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Best two for the min, best two for the max, then a spread of others.
+    let mut picked = Vec::new();
+    let last = found.len() - 1;
+    for idx in [0, 1.min(last), last, last.saturating_sub(1), last / 2] {
+        let u = &found[idx].1;
+        if !picked.contains(u) {
+            picked.push(u.clone());
+        }
+    }
+    picked
+}
+
+/// BAS — Bekker model with absolute sinkage (4.2.4.3, eq. 4-18, Table 4-4).
+///
+/// theta1 comes from the sinkage (eq. 4-19); the search runs over the seven
+/// terrain parameters and theta2 in [-theta1, 0].
+///
+/// # Errors
+/// Invalid measurement (NaN, load <= 0, torque < 0, sinkage outside
+/// [0, r)) or configuration. "No terrain matches" is *not* an error: it
+/// is [`BoundsOutcome::NoMatchingTerrain`].
+///
+/// # Example
+/// ```
+/// use terra_mech::bounds::{bas_bounds, BoundsConfig, BoundsOutcome};
+/// use terra_mech::cras::AbsoluteSinkageMeasurement;
+/// use terra_mech::{wheel_state, BekkerModel, BekkerParams, TORTOISE_WHEEL};
+/// // Measure a mid-box soil with the forward model, then bound DP/W.
+/// let truth = wheel_state(&BekkerModel::new(BekkerParams::table_4_2_centre()), &TORTOISE_WHEEL, 35.0, 0.5)?;
+/// let m = AbsoluteSinkageMeasurement { torque_nm: truth.torque_nm, load_n: 35.0, sinkage_m: truth.sinkage_m, slip: 0.5 };
+/// match bas_bounds(&m, &TORTOISE_WHEEL, &BoundsConfig::default())? {
+///     BoundsOutcome::Bounded(b) => {
+///         assert!(b.lower.dp_per_w <= truth.dp_per_w() + 1e-6);
+///         assert!(b.upper.dp_per_w >= truth.dp_per_w() - 1e-6);
+///     }
+///     BoundsOutcome::NoMatchingTerrain(_) => unreachable!("the truth is in the box"),
+/// }
+/// # Ok::<(), terra_mech::MechError>(())
+/// ```
+pub fn bas_bounds(
+    m: &AbsoluteSinkageMeasurement,
+    wheel: &WheelGeometry,
+    config: &BoundsConfig,
+) -> Result<BoundsOutcome> {
+    check_config(config)?;
+    let theta1 = m.theta1_rad(wheel)?;
+    let target = check_target(&SlipMeasurement {
+        slip: m.slip,
+        torque_nm: m.torque_nm,
+        load_n: m.load_n,
+    })?;
+    let form = Formulation {
+        wheel: *wheel,
+        param_box: config.param_box,
+        kind: Kind::Bas { theta1, target },
+    };
+    let extra = elimination_candidates(&form, theta1, target, config);
+    Ok(solve(&form, config, &extra))
+}
+
+/// BRS — Bekker model with relative sinkage (4.2.4.2, eq. 4-17, Table 4-3).
+///
+/// The search runs over the seven terrain parameters and both slips'
+/// contact angles; DP/W is that of the `second` slip.
+///
+/// # Errors
+/// Invalid measurements or configuration; infeasibility is
+/// [`BoundsOutcome::NoMatchingTerrain`].
+pub fn brs_bounds(
+    m: &RelativeSinkageMeasurement,
+    wheel: &WheelGeometry,
+    config: &BoundsConfig,
+) -> Result<BoundsOutcome> {
+    check_config(config)?;
+    wheel.validate()?;
+    let first = check_target(&m.first)?;
+    let second = check_target(&m.second)?;
+    check_finite("relative_sinkage_m", m.relative_sinkage_m)?;
+    if m.relative_sinkage_m.abs() >= wheel.radius_m {
+        return Err(MechError::SinkageOutOfRange {
+            sinkage_m: m.relative_sinkage_m,
+            radius_m: wheel.radius_m,
+        });
+    }
+    let form = Formulation {
+        wheel: *wheel,
+        param_box: config.param_box,
+        kind: Kind::Brs {
+            first,
+            second,
+            relative_sinkage_m: m.relative_sinkage_m,
+        },
+    };
+    Ok(solve(&form, config, &[]))
+}
