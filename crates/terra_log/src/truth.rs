@@ -218,6 +218,16 @@ pub mod files {
     pub const WHEEL_STATE: &str = "wheel_state.npy";
     /// Testbed run truth.
     pub const RUNS: &str = "runs.json";
+    /// Every file name above.
+    pub const ALL: [&str; 7] = [
+        MANIFEST,
+        POSES,
+        HEIGHT_FIELD,
+        CLASS_RASTER,
+        PATCHES,
+        WHEEL_STATE,
+        RUNS,
+    ];
 }
 
 impl GroundTruth {

@@ -24,8 +24,10 @@ pub(crate) const BEHAVIOR_HEADER: &str = "t_start_s,t_end_s,behavior,state,comma
 
 /// Write a complete log: the sensor part into `dir` and, if given, the truth
 /// part into `dir/truth/`. Creates `dir` if needed. Validates first and
-/// writes nothing if the log is invalid. Files of streams the log does not
-/// have are not removed: write into a fresh folder.
+/// writes nothing if the log is invalid. Overwriting an older log is safe:
+/// files the format defines but this log lacks (a stream it does not have,
+/// a stale `truth/` when `truth` is `None`) are removed, so the folder holds
+/// exactly this log. Other files are left alone.
 ///
 /// # Errors
 /// [`LogError::Invalid`] if the log breaks a rule of the format (see
@@ -36,9 +38,31 @@ pub fn write_log(dir: &Path, log: &SensorLog, truth: Option<&GroundTruth>) -> Re
         validate_ground_truth(dir, truth)?;
     }
     write_sensor_log(dir, log)?;
-    if let Some(truth) = truth {
-        write_ground_truth(dir, truth)?;
+    match truth {
+        Some(truth) => write_ground_truth(dir, truth),
+        None => remove_truth(dir),
     }
+}
+
+/// Remove a file if it exists.
+fn remove_if_present(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(LogError::io(path, e)),
+        _ => Ok(()),
+    }
+}
+
+/// Remove the truth files the format defines, and `truth/` if then empty.
+fn remove_truth(dir: &Path) -> Result<()> {
+    let tdir = dir.join(TRUTH_DIR);
+    if !tdir.is_dir() {
+        return Ok(());
+    }
+    for name in files::ALL {
+        remove_if_present(&tdir.join(name))?;
+    }
+    // Fails harmlessly when the user keeps other files there.
+    let _ = std::fs::remove_dir(&tdir);
     Ok(())
 }
 
@@ -56,6 +80,11 @@ pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
     }
     std::fs::create_dir_all(dir).map_err(|e| LogError::io(dir, e))?;
     write_json(&dir.join(MANIFEST_FILE), &log.manifest)?;
+    for kind in StreamKind::ALL {
+        if !log.has_stream(kind) {
+            remove_if_present(&dir.join(kind.file_name()))?;
+        }
+    }
     let path = |kind: StreamKind| dir.join(kind.file_name());
     let t = crate::secs::secs_f64;
 
@@ -158,6 +187,11 @@ pub fn write_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
     if let Some(r) = &truth.runs {
         write_json(&tdir.join(files::RUNS), r)?;
         listed.push(files::RUNS);
+    }
+    for name in files::ALL {
+        if name != files::MANIFEST && !listed.contains(&name) {
+            remove_if_present(&tdir.join(name))?;
+        }
     }
     listed.sort_unstable();
     let manifest = TruthManifest {

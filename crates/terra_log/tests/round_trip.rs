@@ -215,3 +215,24 @@ fn public_types_are_send_and_sync() {
     check::<terra_log::LogError>();
     check::<terra_log::VibrationReader>();
 }
+
+#[test]
+fn overwriting_leaves_exactly_the_new_log() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let (log, truth) = sample::rover_log(10.0);
+    write_log(dir.path(), &log, Some(&truth))?;
+    // Now a log without tilt and without truth into the same folder.
+    let mut smaller = log.clone();
+    smaller.tilt = None;
+    smaller
+        .manifest
+        .sensors
+        .retain(|s| s.stream != StreamKind::Tilt);
+    write_log(dir.path(), &smaller, None)?;
+    assert!(!dir.path().join("tilt.npy").exists());
+    assert!(!dir.path().join("truth").exists());
+    let fresh = tempfile::tempdir()?;
+    write_log(fresh.path(), &smaller, None)?;
+    assert_eq!(files_in(dir.path()), files_in(fresh.path()));
+    Ok(())
+}
