@@ -44,7 +44,8 @@ pub struct Manifest {
     pub seed: u64,
     /// Rover (or testbed wheel) geometry.
     pub rover: RoverGeometry,
-    /// Streams present in the sensor part, in [`StreamKind`] order.
+    /// Streams present in the sensor part, each at most once (conventionally
+    /// in [`StreamKind`] order; any order is accepted).
     pub sensors: Vec<SensorInfo>,
     /// Frame conventions (fixed in v1; recorded for readers outside Rust).
     #[serde(default)]
