@@ -22,6 +22,12 @@
 //!   grousers, and rigid Coulomb contact for rock.
 //! * [`wheel_state`] / [`WheelTerrainModel`] — one call, returning a
 //!   [`WheelState`] (torque_nm, drawbar_pull_n, sinkage_m, angles, DP/W).
+//! * [`cras`] — contact-region bounds on DP/W from torque and absolute
+//!   sinkage (eqs. 4-12 to 4-16, with a documented correction of the
+//!   general-theta2 forms, checked against linear programming).
+//! * [`bounds`] — BAS and BRS bounds (4.2.4.2-3, Tables 4-3, 4-4) by
+//!   seeded multistart SLSQP (`basin`), returning [`BoundsOutcome`]: bounds,
+//!   or explicitly "no terrain in the model matches these measurements".
 //! * [`MechError`] — what went wrong and what to change.
 //!
 //! Slip is eq. 4-1, `i = 1 - v_x / (omega r)`, accepted in [-1, 1]: i = 1
@@ -31,7 +37,8 @@
 //! ## Example
 //! ```
 //! use terra_mech::{
-//!     wheel_state, BekkerModel, BekkerParams, MechError, TruthWheelModel,
+//!     bas_bounds, cras_bounds, wheel_state, AbsoluteSinkageMeasurement, BekkerModel,
+//!     BekkerParams, BoundsConfig, BoundsOutcome, MechError, TruthWheelModel,
 //!     TABLE_4_2_BOX, TORTOISE_WHEEL,
 //! };
 //! // The estimator's model on a mid-box soil, TORTOISE's right-front wheel
@@ -54,6 +61,16 @@
 //! mush.cohesion_pa = 0.0;
 //! let err = wheel_state(&BekkerModel::new(mush), &TORTOISE_WHEEL, 500.0, 0.5);
 //! assert!(matches!(err, Err(MechError::LoadExceedsBearingCapacity { .. })));
+//!
+//! // From measured torque and absolute sinkage back to DP/W bounds.
+//! let m = AbsoluteSinkageMeasurement {
+//!     torque_nm: s.torque_nm, load_n: 35.0, sinkage_m: s.sinkage_m, slip: 0.5,
+//! };
+//! let loose = cras_bounds(&m, &TORTOISE_WHEEL)?;
+//! if let BoundsOutcome::Bounded(b) = bas_bounds(&m, &TORTOISE_WHEEL, &BoundsConfig::default())? {
+//!     assert!(loose.lower <= b.lower.dp_per_w && b.lower.dp_per_w <= s.dp_per_w() + 1e-6);
+//!     assert!(s.dp_per_w() - 1e-6 <= b.upper.dp_per_w && b.upper.dp_per_w <= loose.upper);
+//! }
 //! # Ok::<(), MechError>(())
 //! ```
 #![deny(missing_docs)]
@@ -69,6 +86,11 @@ mod state;
 mod truth;
 
 pub use bekker::{BekkerModel, ContactForces, RearAngleRule};
+pub use bounds::{
+    BoundOptimum, BoundsConfig, BoundsOutcome, DpwBounds, NoMatch, RelativeSinkageMeasurement,
+    SlipMeasurement, bas_bounds, brs_bounds,
+};
+pub use cras::{AbsoluteSinkageMeasurement, DpwInterval, cras_bounds};
 pub use error::{MechError, Result};
 pub use geometry::{TESTBED_WHEEL, TORTOISE_WHEEL, WheelGeometry};
 pub use params::{BekkerBox, BekkerParams, TABLE_4_2_BOX};

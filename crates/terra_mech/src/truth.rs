@@ -279,3 +279,95 @@ impl WheelTerrainModel for TruthWheelModel {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bekker::BekkerModel;
+    use crate::geometry::{TESTBED_WHEEL, TORTOISE_WHEEL};
+    use crate::params::TABLE_4_2_BOX;
+    use crate::state::wheel_state;
+
+    fn sand() -> BekkerParams {
+        BekkerParams {
+            cohesion_pa: 500.0,
+            ..TABLE_4_2_BOX.centre()
+        }
+    }
+
+    #[test]
+    fn truth_without_extras_is_the_bekker_model() -> Result<()> {
+        let plain = TruthWheelModel::Soil(SoilContact {
+            bekker: sand(),
+            rear_angle: RearAngleRule::Mirror,
+            slip_sinkage_coefficient: 0.0,
+            grouser_shear_efficiency: 1.0,
+        });
+        // The testbed wheel has no grousers, so only slip-sinkage could differ.
+        let a = wheel_state(&plain, &TESTBED_WHEEL, 40.0, 0.5)?;
+        let b = wheel_state(&BekkerModel::new(sand()), &TESTBED_WHEEL, 40.0, 0.5)?;
+        assert!(
+            (a.torque_nm - b.torque_nm).abs() < 1e-12 && (a.sinkage_m - b.sinkage_m).abs() < 1e-15
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn slip_sinkage_and_grousers_change_the_physics() -> Result<()> {
+        let truth = TruthWheelModel::soil(sand());
+        let bekker = BekkerModel::new(sand());
+        let mut last = 0.0;
+        for slip in [0.0, 0.2, 0.5, 0.8, 1.0] {
+            let t = wheel_state(&truth, &TORTOISE_WHEEL, 35.0, slip)?;
+            assert!(t.sinkage_m > last, "sinkage must grow with slip");
+            last = t.sinkage_m;
+        }
+        let t = wheel_state(&truth, &TORTOISE_WHEEL, 35.0, 0.5)?;
+        let b = wheel_state(&bekker, &TORTOISE_WHEEL, 35.0, 0.5)?;
+        assert!(t.sinkage_m > 1.2 * b.sinkage_m);
+        assert!(t.torque_nm > b.torque_nm, "grousers shear at r + h");
+        // Lyasko's factor at a = 1: (1 + i) / (1 - 0.5 i).
+        if let TruthWheelModel::Soil(s) = truth {
+            assert!((s.sinkage_multiplier(0.5) - 1.5 / 0.75).abs() < 1e-12);
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn rock_is_rigid_coulomb_contact() -> Result<()> {
+        let rock = TruthWheelModel::beach_rock();
+        let TruthWheelModel::Rock(params) = rock else {
+            unreachable!()
+        };
+        let w = 35.0;
+        let s = wheel_state(&rock, &TORTOISE_WHEEL, w, 0.5)?;
+        assert_eq!(s.sinkage_m, 0.0);
+        assert_eq!(s.contact, ContactKind::Rigid);
+        let limit = params.traction_limit_coefficient(&TORTOISE_WHEEL);
+        assert!(s.drawbar_pull_n / w <= limit);
+        assert!((s.torque_nm - (s.drawbar_pull_n + 0.02 * w) * 0.11).abs() < 1e-12);
+        // Free rolling: only rolling resistance; braking: negative traction.
+        let free = wheel_state(&rock, &TORTOISE_WHEEL, w, 0.0)?;
+        assert!((free.dp_per_w() + 0.02).abs() < 1e-12 && free.torque_nm == 0.0);
+        assert!(wheel_state(&rock, &TORTOISE_WHEEL, w, -0.3)?.torque_nm < 0.0);
+        // Without grousers there is no interlock.
+        let smooth = wheel_state(&rock, &TESTBED_WHEEL, w, 0.5)?;
+        assert!(smooth.drawbar_pull_n < s.drawbar_pull_n);
+        assert!(params.static_traction_limit_n(&TORTOISE_WHEEL, w) > limit * w);
+        Ok(())
+    }
+
+    #[test]
+    fn invalid_truth_parameters_are_errors() {
+        let mut bad = TruthWheelModel::beach_rock();
+        if let TruthWheelModel::Rock(r) = &mut bad {
+            r.slip_saturation = 0.0;
+        }
+        assert!(wheel_state(&bad, &TORTOISE_WHEEL, 30.0, 0.5).is_err());
+        let mut bad = TruthWheelModel::soil(sand());
+        if let TruthWheelModel::Soil(s) = &mut bad {
+            s.grouser_shear_efficiency = 2.0;
+        }
+        assert!(wheel_state(&bad, &TORTOISE_WHEEL, 30.0, 0.5).is_err());
+    }
+}
