@@ -64,13 +64,13 @@ impl RearAngleRule {
 /// Net forces on the wheel for given contact angles (eqs. 4-2 to 4-4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactForces {
-    /// Vertical load carried by the soil, W [N] (eq. 4-2).
+    /// Vertical load carried by the soil, W \[N\] (eq. 4-2).
     pub load_n: f64,
-    /// Drawbar pull DP [N] (eq. 4-3).
+    /// Drawbar pull DP \[N\] (eq. 4-3).
     pub drawbar_pull_n: f64,
-    /// Wheel torque T [N m] (eq. 4-4).
+    /// Wheel torque T \[N m\] (eq. 4-4).
     pub torque_nm: f64,
-    /// Angle of maximum normal stress theta_m [rad] (eq. 4-7).
+    /// Angle of maximum normal stress theta_m \[rad\] (eq. 4-7).
     pub theta_m_rad: f64,
 }
 

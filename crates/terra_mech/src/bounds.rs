@@ -80,9 +80,9 @@ impl Default for BoundsConfig {
 pub struct SlipMeasurement {
     /// Slip ratio i (eq. 4-1).
     pub slip: f64,
-    /// Torque T [N m].
+    /// Torque T \[N m\].
     pub torque_nm: f64,
-    /// Load W [N].
+    /// Load W \[N\].
     pub load_n: f64,
 }
 
@@ -94,16 +94,16 @@ pub struct RelativeSinkageMeasurement {
     pub first: SlipMeasurement,
     /// The second slip (slip2), at which DP/W is bounded.
     pub second: SlipMeasurement,
-    /// z_rel = r (cos theta1,slip1 - cos theta1,slip2) = z(second) - z(first) [m].
+    /// z_rel = r (cos theta1,slip1 - cos theta1,slip2) = z(second) - z(first) \[m\].
     pub relative_sinkage_m: f64,
 }
 
 /// Contact angles at one slip of an optimum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactAngles {
-    /// Front angle theta1 [rad].
+    /// Front angle theta1 \[rad\].
     pub theta1_rad: f64,
-    /// Rear angle theta2 [rad].
+    /// Rear angle theta2 \[rad\].
     pub theta2_rad: f64,
 }
 

@@ -33,11 +33,11 @@ use crate::geometry::WheelGeometry;
 /// BAS take.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AbsoluteSinkageMeasurement {
-    /// Measured wheel torque T [N m] (>= 0 for a driven, slipping wheel).
+    /// Measured wheel torque T \[N m\] (>= 0 for a driven, slipping wheel).
     pub torque_nm: f64,
-    /// Vertical load W [N] (> 0).
+    /// Vertical load W \[N\] (> 0).
     pub load_n: f64,
-    /// Absolute sinkage z_abs [m], in [0, r).
+    /// Absolute sinkage z_abs \[m\], in [0, r).
     pub sinkage_m: f64,
     /// Slip ratio i at which torque and sinkage were measured (eq. 4-1).
     pub slip: f64,

@@ -18,7 +18,7 @@ pub enum MechError {
     /// The vertical load must be positive.
     #[error("wheel load {load_n} N is not positive; pass the vertical load on the wheel (> 0 N)")]
     NonPositiveLoad {
-        /// The offending load [N].
+        /// The offending load \[N\].
         load_n: f64,
     },
     /// Slip ratio outside the modelled range.
@@ -47,9 +47,9 @@ pub enum MechError {
          use a wider wheel, or a stiffer soil (larger k or c)"
     )]
     LoadExceedsBearingCapacity {
-        /// Requested load [N].
+        /// Requested load \[N\].
         load_n: f64,
-        /// Largest load the soil supports for theta1 in (0, pi/2] [N].
+        /// Largest load the soil supports for theta1 in (0, pi/2] \[N\].
         max_load_n: f64,
     },
     /// Sinkage must lie in [0, r).
@@ -57,9 +57,9 @@ pub enum MechError {
         "sinkage {sinkage_m} m is outside [0, wheel radius {radius_m} m); check the sinkage sensor"
     )]
     SinkageOutOfRange {
-        /// The offending sinkage [m].
+        /// The offending sinkage \[m\].
         sinkage_m: f64,
-        /// Wheel radius [m].
+        /// Wheel radius \[m\].
         radius_m: f64,
     },
     /// A torque measurement with the wrong sign for driving.
@@ -67,7 +67,7 @@ pub enum MechError {
         "torque {torque_nm} N m is negative; the bounds assume a driving (slipping, i > 0) wheel with T >= 0"
     )]
     NegativeTorque {
-        /// The offending torque [N m].
+        /// The offending torque \[N m\].
         torque_nm: f64,
     },
     /// The numerical optimizer failed in a way that is not "infeasible".

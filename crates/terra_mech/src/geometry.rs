@@ -11,13 +11,13 @@ use crate::error::{MechError, Result, check_finite};
 /// (the estimator's Bekker model of Ch. 4 ignores them, as the thesis did).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WheelGeometry {
-    /// Rim radius r [m].
+    /// Rim radius r \[m\].
     pub radius_m: f64,
-    /// Wheel width b [m].
+    /// Wheel width b \[m\].
     pub width_m: f64,
     /// Number of grousers around the rim (0 for a smooth wheel).
     pub grouser_count: u32,
-    /// Radial grouser height [m] (0 for a smooth wheel).
+    /// Radial grouser height \[m\] (0 for a smooth wheel).
     pub grouser_height_m: f64,
 }
 
@@ -79,7 +79,7 @@ impl WheelGeometry {
         self.grouser_count > 0 && self.grouser_height_m > 0.0
     }
 
-    /// Rim-to-rim spacing between neighbouring grousers [m] (infinite for
+    /// Rim-to-rim spacing between neighbouring grousers \[m\] (infinite for
     /// a wheel without grousers).
     pub fn grouser_spacing_m(&self) -> f64 {
         if self.grouser_count == 0 {
@@ -89,13 +89,13 @@ impl WheelGeometry {
         }
     }
 
-    /// Wheel sinkage [m] for front contact angle `theta1_rad` (eq. 4-14
+    /// Wheel sinkage \[m\] for front contact angle `theta1_rad` (eq. 4-14
     /// inverted: z = r (1 - cos theta1)).
     pub fn sinkage_from_theta1(&self, theta1_rad: f64) -> f64 {
         self.radius_m * (1.0 - theta1_rad.cos())
     }
 
-    /// Front contact angle theta1 [rad] from absolute sinkage (eqs. 4-14,
+    /// Front contact angle theta1 \[rad\] from absolute sinkage (eqs. 4-14,
     /// 4-19: theta1 = acos(1 - z / r)).
     ///
     /// # Errors

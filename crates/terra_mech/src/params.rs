@@ -11,19 +11,19 @@ use crate::error::{MechError, Result, check_finite};
 /// wheel width). Unit Pa/m^n, so 1000 kPa/m^n is `1.0e6`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BekkerParams {
-    /// Lumped sinkage modulus k_c/b + k_phi [Pa/m^n] (eq. 4-5).
+    /// Lumped sinkage modulus k_c/b + k_phi \[Pa/m^n\] (eq. 4-5).
     pub k_pa_per_m_n: f64,
-    /// Sinkage exponent n [-] (eq. 4-5).
+    /// Sinkage exponent n \[-\] (eq. 4-5).
     pub n: f64,
-    /// Wheel slip coefficient c_1 [-] (eq. 4-7).
+    /// Wheel slip coefficient c_1 \[-\] (eq. 4-7).
     pub c1: f64,
-    /// Wheel slip coefficient c_2 [-] (eq. 4-7).
+    /// Wheel slip coefficient c_2 \[-\] (eq. 4-7).
     pub c2: f64,
-    /// Soil cohesion c [Pa] (eq. 4-8).
+    /// Soil cohesion c \[Pa\] (eq. 4-8).
     pub cohesion_pa: f64,
-    /// Angle of internal friction phi [rad] (eq. 4-8).
+    /// Angle of internal friction phi \[rad\] (eq. 4-8).
     pub friction_angle_rad: f64,
-    /// Shear deformation modulus K [m] (eq. 4-8).
+    /// Shear deformation modulus K \[m\] (eq. 4-8).
     pub shear_modulus_m: f64,
 }
 

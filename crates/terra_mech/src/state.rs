@@ -23,23 +23,23 @@ pub enum ContactKind {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct WheelState {
-    /// Motor torque on the wheel, T [N m] (eq. 4-4).
+    /// Motor torque on the wheel, T \[N m\] (eq. 4-4).
     pub torque_nm: f64,
-    /// Drawbar pull, DP [N] (eq. 4-3).
+    /// Drawbar pull, DP \[N\] (eq. 4-3).
     pub drawbar_pull_n: f64,
     /// Sinkage of the rim's lowest point below the undisturbed surface,
-    /// z = r (1 - cos theta1) [m]; 0 on rigid ground.
+    /// z = r (1 - cos theta1) \[m\]; 0 on rigid ground.
     pub sinkage_m: f64,
-    /// Vertical load carried, W [N] (eq. 4-2; equals the requested load to
+    /// Vertical load carried, W \[N\] (eq. 4-2; equals the requested load to
     /// solver precision).
     pub load_n: f64,
     /// Slip ratio i (eq. 4-1).
     pub slip: f64,
-    /// Front contact angle theta1 [rad] (0 on rigid ground).
+    /// Front contact angle theta1 \[rad\] (0 on rigid ground).
     pub theta1_rad: f64,
-    /// Rear contact angle theta2 [rad] (<= 0; 0 on rigid ground).
+    /// Rear contact angle theta2 \[rad\] (<= 0; 0 on rigid ground).
     pub theta2_rad: f64,
-    /// Angle of maximum normal stress theta_m [rad] (eq. 4-7).
+    /// Angle of maximum normal stress theta_m \[rad\] (eq. 4-7).
     pub theta_m_rad: f64,
     /// Deformable or rigid contact.
     pub contact: ContactKind,
@@ -56,7 +56,7 @@ impl WheelState {
 /// slip. Implemented by [`crate::BekkerModel`] (the estimator's model) and
 /// [`crate::TruthWheelModel`] (the simulator's richer physics).
 pub trait WheelTerrainModel {
-    /// Steady state of `wheel` carrying `load_n` [N] at slip ratio `slip`
+    /// Steady state of `wheel` carrying `load_n` \[N\] at slip ratio `slip`
     /// (eq. 4-1, in [-1, 1]).
     ///
     /// # Errors
@@ -65,7 +65,7 @@ pub trait WheelTerrainModel {
     fn wheel_state(&self, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<WheelState>;
 }
 
-/// Steady state of `wheel` on `model` at load `load_n` [N] and slip `slip`:
+/// Steady state of `wheel` on `model` at load `load_n` \[N\] and slip `slip`:
 /// the call the simulator makes. Same as
 /// [`WheelTerrainModel::wheel_state`].
 ///

@@ -83,9 +83,9 @@ pub struct RockContact {
 pub struct StickSlip {
     /// mu_static / mu_kinetic (>= 1).
     pub static_friction_ratio: f64,
-    /// Tangential contact stiffness (grouser bending plus rock) [N/m].
+    /// Tangential contact stiffness (grouser bending plus rock) \[N/m\].
     pub tangential_stiffness_n_per_m: f64,
-    /// Stribeck sliding speed below which friction rises to static [m/s].
+    /// Stribeck sliding speed below which friction rises to static \[m/s\].
     pub stribeck_speed_m_per_s: f64,
 }
 
@@ -213,14 +213,14 @@ impl RockContact {
     }
 
     /// Peak static (sticking) tangential force before the contact breaks
-    /// loose [N]: `static_friction_ratio` times the kinetic limit, or the
+    /// loose \[N\]: `static_friction_ratio` times the kinetic limit, or the
     /// kinetic limit without stick-slip.
     pub fn static_traction_limit_n(&self, wheel: &WheelGeometry, load_n: f64) -> f64 {
         let ratio = self.stick_slip.map_or(1.0, |s| s.static_friction_ratio);
         ratio * self.traction_limit_coefficient(wheel) * load_n
     }
 
-    /// Rolling radius on rock [m]: the wheel rides on its grouser tips.
+    /// Rolling radius on rock \[m\]: the wheel rides on its grouser tips.
     pub fn rolling_radius_m(&self, wheel: &WheelGeometry) -> f64 {
         if wheel.has_grousers() {
             wheel.radius_m + wheel.grouser_height_m
