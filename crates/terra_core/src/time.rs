@@ -28,7 +28,8 @@ impl Timestamp {
 
     /// In seconds.
     pub fn as_secs_f64(self) -> f64 {
-        self.0 as f64 * 1e-9
+        // Divide (not multiply by 1e-9) so whole seconds convert exactly.
+        self.0 as f64 / 1e9
     }
 
     /// In nanoseconds.
