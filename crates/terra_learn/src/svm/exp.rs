@@ -21,8 +21,22 @@ pub(crate) const EXP_LOWER_LIMIT: f64 = -708.0;
 
 /// `exp(x)` for `x <= 0` (larger `x` is clamped to 0 by the caller's domain:
 /// the RBF argument `-gamma |x-s|²` is never positive).
+#[cfg(test)]
+fn exp_nonpositive(x: f64) -> f64 {
+    exp_nonpositive_with::<false>(x)
+}
+
+/// `a * b + c`, fused when `FMA` (only use `FMA = true` inside functions
+/// compiled with the `fma` target feature: elsewhere `mul_add` is a slow
+/// libm call).
 #[inline(always)]
-pub(crate) fn exp_nonpositive(x: f64) -> f64 {
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// [`exp_nonpositive`], with fused multiply-adds when `FMA`.
+#[inline(always)]
+pub(crate) fn exp_nonpositive_with<const FMA: bool>(x: f64) -> f64 {
     let xc = if x < EXP_LOWER_LIMIT {
         EXP_LOWER_LIMIT
     } else {
@@ -33,19 +47,19 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     let r = (xc - k * LN2_HI) - k * LN2_LO;
     // Horner form of sum_{n=0}^{13} r^n / n!.
     let mut p = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    p = madd::<FMA>(p, r, 1.0 / 479_001_600.0);
+    p = madd::<FMA>(p, r, 1.0 / 39_916_800.0);
+    p = madd::<FMA>(p, r, 1.0 / 3_628_800.0);
+    p = madd::<FMA>(p, r, 1.0 / 362_880.0);
+    p = madd::<FMA>(p, r, 1.0 / 40_320.0);
+    p = madd::<FMA>(p, r, 1.0 / 5_040.0);
+    p = madd::<FMA>(p, r, 1.0 / 720.0);
+    p = madd::<FMA>(p, r, 1.0 / 120.0);
+    p = madd::<FMA>(p, r, 1.0 / 24.0);
+    p = madd::<FMA>(p, r, 1.0 / 6.0);
+    p = madd::<FMA>(p, r, 0.5);
+    p = madd::<FMA>(p, r, 1.0);
+    p = madd::<FMA>(p, r, 1.0);
     // k is in [-1022, 0], so the biased exponent k + 1023 is in [1, 1023].
     let biased = t
         .to_bits()
@@ -73,6 +87,12 @@ mod tests {
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert_eq!(exp_nonpositive(-800.0), 0.0);
         assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+        // The fused variant (software fma here) agrees as closely.
+        for i in 0..=1000 {
+            let x = -700.0 * f64::from(i) / 1000.0;
+            let want = x.exp();
+            assert!(((exp_nonpositive_with::<true>(x) - want) / want).abs() < 1e-15);
+        }
     }
 
     proptest! {

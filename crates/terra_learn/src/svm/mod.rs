@@ -32,6 +32,7 @@ mod format;
 mod model;
 mod params;
 mod predict;
+mod rbf;
 mod select;
 mod train;
 

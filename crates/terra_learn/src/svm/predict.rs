@@ -22,9 +22,9 @@ use ndarray::linalg::general_mat_mul;
 use ndarray::{Array2, ArrayView2, ArrayViewMut2, s};
 use rayon::prelude::*;
 
-use super::exp::exp_nonpositive;
 use super::model::ModelParts;
 use super::params::{Kernel, SvmKind};
+use super::rbf::RbfTables;
 
 /// Rows per parallel work item: the kernel block is `ROW_BLOCK x n_sv`
 /// doubles (1.2 MB for 2400 support vectors, so it stays in L2/L3).
@@ -42,6 +42,8 @@ enum Path {
         monomials: Monomials,
         w: Array2<f64>,
     },
+    /// Fused RBF tiles (the `rbf` module).
+    Rbf(RbfTables),
     /// Kernel block against every support vector.
     Kernel,
 }
@@ -141,8 +143,6 @@ pub(crate) struct Engine {
     pairs: Vec<(usize, usize)>,
     /// Coefficient of support vector `s` in pair `p`: `n_sv x n_pairs`.
     pair_coef: Array2<f64>,
-    /// `|s|²` per support vector (RBF).
-    sv_sq_norms: Vec<f64>,
     path: Path,
 }
 
@@ -179,7 +179,6 @@ impl Engine {
             }
         };
         let sv = &parts.support_vectors;
-        let sv_sq_norms = sv.outer_iter().map(|r| r.dot(&r)).collect();
         let n = sv.ncols();
         let path = match parts.kernel {
             Kernel::Linear => Path::Linear {
@@ -214,12 +213,12 @@ impl Engine {
                 }
                 Path::Monomial { monomials, w }
             }
+            Kernel::Rbf { gamma } => Path::Rbf(RbfTables::new(sv.view(), &pair_coef, gamma)),
             _ => Path::Kernel,
         };
         Self {
             pairs,
             pair_coef,
-            sv_sq_norms,
             path,
         }
     }
@@ -283,6 +282,24 @@ impl Engine {
                         },
                     );
             }
+            Path::Rbf(tables) => {
+                let n_features = x.ncols();
+                // Invariant: `x` is in standard layout (as_standard_layout above).
+                let x_slice = x.as_slice().expect("standard-layout input is contiguous");
+                out_slice
+                    .par_chunks_mut(ROW_BLOCK * n_pairs)
+                    .enumerate()
+                    .for_each(|(b, chunk)| {
+                        let r0 = b * ROW_BLOCK;
+                        let rows = chunk.len() / n_pairs;
+                        tables.sums(&x_slice[r0 * n_features..(r0 + rows) * n_features], chunk);
+                        for row in chunk.chunks_mut(n_pairs) {
+                            for (v, r) in row.iter_mut().zip(rho) {
+                                *v -= r;
+                            }
+                        }
+                    });
+            }
             Path::Kernel => {
                 let kernel = parts.kernel;
                 out_slice
@@ -299,15 +316,6 @@ impl Engine {
                                     .expect("buffer holds rows * n_sv values");
                             general_mat_mul(1.0, &xb, &sv.t(), 0.0, &mut g);
                             match kernel {
-                                Kernel::Rbf { gamma } => {
-                                    let xx: Vec<f64> = xb.outer_iter().map(|r| r.dot(&r)).collect();
-                                    rbf_block(
-                                        &mut buf[..rows * n_sv],
-                                        &xx,
-                                        &self.sv_sq_norms,
-                                        -gamma,
-                                    );
-                                }
                                 Kernel::Polynomial {
                                     degree,
                                     gamma,
@@ -322,7 +330,8 @@ impl Engine {
                                         *v = (gamma * *v + coef0).tanh();
                                     }
                                 }
-                                Kernel::Linear => {}
+                                // Linear and RBF models take Path::Linear / Path::Rbf.
+                                Kernel::Linear | Kernel::Rbf { .. } => {}
                             }
                             let kb = ArrayView2::from_shape((rows, n_sv), &buf[..rows * n_sv])
                                 .expect("buffer holds rows * n_sv values");
@@ -447,42 +456,6 @@ fn powi_u32(base: f64, exponent: u32) -> f64 {
         t /= 2;
     }
     ret
-}
-
-/// In place: `g[i, s] <- exp(neg_gamma * max(xx[i] + ss[s] - 2 g[i, s], 0))`.
-fn rbf_block(g: &mut [f64], xx: &[f64], ss: &[f64], neg_gamma: f64) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above),
-            // which is the only requirement of `rbf_block_avx2`.
-            #[allow(unsafe_code)]
-            unsafe {
-                rbf_block_avx2(g, xx, ss, neg_gamma);
-            }
-            return;
-        }
-    }
-    rbf_block_generic(g, xx, ss, neg_gamma);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn rbf_block_avx2(g: &mut [f64], xx: &[f64], ss: &[f64], neg_gamma: f64) {
-    rbf_block_generic(g, xx, ss, neg_gamma);
-}
-
-#[inline(always)]
-fn rbf_block_generic(g: &mut [f64], xx: &[f64], ss: &[f64], neg_gamma: f64) {
-    let n_sv = ss.len();
-    for (row, &x2) in g.chunks_exact_mut(n_sv).zip(xx) {
-        for (v, &s2) in row.iter_mut().zip(ss) {
-            let d = x2 + s2 - 2.0 * *v;
-            let d = if d > 0.0 { d } else { 0.0 };
-            *v = exp_nonpositive(neg_gamma * d);
-        }
-    }
 }
 
 /// LIBSVM's `sigmoid_predict`.
