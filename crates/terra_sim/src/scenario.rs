@@ -22,6 +22,14 @@ pub const BUILTINS: [(&str, &str); 3] = [
     ("mars", include_str!("../scenarios/mars.toml")),
 ];
 
+/// Longest traverse a scenario may ask for, s of rover time (memory: the
+/// 44.1 kHz vibration is held in memory).
+pub const MAX_TRAVERSE_S: f64 = 2400.0;
+/// Longest testbed experiment, s.
+pub const MAX_TESTBED_S: f64 = 50_000.0;
+/// Largest number of lattice cells of one height-noise field.
+const MAX_NOISE_CELLS: f64 = 2e7;
+
 /// What kind of experiment a scenario describes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -878,6 +886,12 @@ impl Scenario {
                 0.1,
             )?;
             v.positive(&k("geometry.ripple_wavelength_m"), g.ripple_wavelength_m)?;
+            v.range(
+                &k("geometry.ripple_heading_rad"),
+                g.ripple_heading_rad,
+                -7.0,
+                7.0,
+            )?;
             let vb = &c.vibration;
             v.range(
                 &k("vibration.broadband_level"),
@@ -1117,6 +1131,45 @@ impl Scenario {
             1.0,
         )?;
         v.range("drive.slip_jitter", d.slip_jitter, 0.0, 0.5)?;
+        let efficiency = match d.behavior {
+            BehaviorKind::Normal => 1.0,
+            BehaviorKind::IncrementalSlip => 53.25 / 60.0,
+            BehaviorKind::StopAndSpin => 10.0 / 15.0,
+        };
+        let duration_s = d.distance_m / (d.speed_m_per_s * efficiency);
+        if duration_s > MAX_TRAVERSE_S {
+            return Err(v.err(
+                "drive.distance_m",
+                d.distance_m,
+                &format!(
+                    "a traverse of at most {MAX_TRAVERSE_S} s at drive.speed_m_per_s \
+                     (this one takes about {duration_s:.0} s)"
+                ),
+            ));
+        }
+        // Noise lattices must stay small.
+        let too_fine = |w: f64| (t.length_m / w) * (t.width_m / w) > MAX_NOISE_CELLS;
+        let expected = "a longer wavelength (at most 2e7 noise cells over the terrain)";
+        if too_fine(t.roughness_wavelength_m) {
+            return Err(v.err(
+                "terrain.roughness_wavelength_m",
+                t.roughness_wavelength_m,
+                expected,
+            ));
+        }
+        if too_fine(t.undulation_wavelength_m) {
+            return Err(v.err(
+                "terrain.undulation_wavelength_m",
+                t.undulation_wavelength_m,
+                expected,
+            ));
+        }
+        for (i, c) in self.classes.iter().enumerate() {
+            if too_fine(c.geometry.roughness_wavelength_m) {
+                let key = format!("class[{i}].geometry.roughness_wavelength_m");
+                return Err(v.err(&key, c.geometry.roughness_wavelength_m, expected));
+            }
+        }
         Ok(())
     }
 
@@ -1157,6 +1210,11 @@ impl Scenario {
         }
         if tb.repeats == 0 || tb.repeats > 100 {
             return Err(v.err("testbed.repeats", tb.repeats, "an integer in [1, 100]"));
+        }
+        let run_s = (tb.bin_length_m - tb.wheel_diameter_m) / tb.carriage_speed_m_per_s + 4.0;
+        let total_s = run_s * (tb.combos.len() * 2 * tb.repeats as usize) as f64;
+        if total_s > MAX_TESTBED_S {
+            return Err(v.err("testbed.repeats", tb.repeats, &format!("fewer runs: at most {MAX_TESTBED_S} s of testbed time (this plan takes about {total_s:.0} s)")));
         }
         if tb.combos.is_empty() {
             return Err(v.err("testbed.combos", "[]", "at least one [[testbed.combos]]"));
@@ -1346,6 +1404,33 @@ mod tests {
     fn not_toml_at_all() {
         let e = err_of("this is = = not toml");
         assert!(e.contains("bad.toml") && e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn mutated_values_never_panic() {
+        // Every numeric value of every built-in, replaced by hostile values:
+        // loading returns Ok or a named error, never panics.
+        for (name, text) in BUILTINS {
+            let lines: Vec<&str> = text.lines().collect();
+            for (i, line) in lines.iter().enumerate() {
+                let Some((key, value)) = line.split_once('=') else {
+                    continue;
+                };
+                let value = value.trim();
+                if value.starts_with('"') || key.trim_start().starts_with('#') {
+                    continue;
+                }
+                for bad in ["-1.0", "0", "1e12", "nan", "-inf", "\"x\"", "[1.0]"] {
+                    let mut mutated = lines.clone();
+                    let new_line = format!("{key}= {bad}");
+                    mutated[i] = &new_line;
+                    let text = mutated.join("\n");
+                    if let Err(e) = Scenario::from_toml_str(&text, name) {
+                        assert!(e.to_string().contains(name), "{e}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -257,24 +257,37 @@ fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
     (i, t)
 }
 
-/// One steady-state evaluation of the truth model.
+/// One steady-state evaluation of the truth model. A soil too weak to
+/// carry the load (a weak per-patch scatter draw) sinks the wheel as far
+/// as it goes: the state at the largest load it carries, with forces scaled
+/// up to the requested load.
 pub(crate) fn steady_state(
     soil: &TrueSoil,
     wheel: &WheelGeometry,
     load_n: f64,
     slip: f64,
 ) -> Result<Steady> {
-    let s = soil
-        .model
-        .wheel_state(wheel, load_n, slip.clamp(-1.0, 1.0))
-        .map_err(|e| SimError::WheelModel {
-            class: soil.class.to_string(),
-            message: e.to_string(),
-        })?;
-    Ok(Steady {
-        torque_nm: s.torque_nm,
-        drawbar_pull_n: s.drawbar_pull_n,
-        sinkage_m: s.sinkage_m,
+    let slip = slip.clamp(-1.0, 1.0);
+    let mut first_error = None;
+    for fraction in [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3] {
+        match soil.model.wheel_state(wheel, load_n * fraction, slip) {
+            Ok(s) => {
+                let scale = 1.0 / fraction;
+                return Ok(Steady {
+                    torque_nm: s.torque_nm * scale,
+                    drawbar_pull_n: s.drawbar_pull_n * scale,
+                    sinkage_m: s.sinkage_m,
+                });
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    let message = first_error.map_or_else(|| "no steady state".to_string(), |e| e.to_string());
+    Err(SimError::WheelModel {
+        class: soil.class.to_string(),
+        message,
     })
 }
 
