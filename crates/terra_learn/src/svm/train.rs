@@ -28,6 +28,14 @@ use super::model::{ModelParts, SvmModel};
 use super::params::{Kernel, SvmKind, SvmParams};
 use crate::data::Dataset;
 
+/// Wide data (at least this many features) is trained on a precomputed
+/// Gram matrix: LIBSVM's sparse kernel evaluations cost O(features) each,
+/// a lookup costs O(1), and we compute the whole matrix with one GEMM.
+const GRAM_MIN_FEATURES: usize = 32;
+/// ... as long as the Gram rows (16 bytes per entry in libsvm-rs nodes) fit
+/// comfortably in memory: 4000² entries = 256 MB.
+const GRAM_MAX_SAMPLES: usize = 4000;
+
 /// Number of probability cross-validation folds (LIBSVM's fixed 5).
 const PROBABILITY_FOLDS: usize = 5;
 
@@ -48,6 +56,17 @@ impl Fit<Dataset> for SvmParams {
 /// Train; `strict_weights` rejects weights of absent classes (off inside
 /// cross-validation folds, where a rare class may be missing).
 pub(crate) fn train(params: &SvmParams, data: &Dataset, strict_weights: bool) -> Result<SvmModel> {
+    let use_gram = data.n_features() >= GRAM_MIN_FEATURES && data.n_samples() <= GRAM_MAX_SAMPLES;
+    train_with(params, data, strict_weights, use_gram)
+}
+
+/// [`train`] with an explicit choice of the precomputed-Gram path.
+pub(crate) fn train_with(
+    params: &SvmParams,
+    data: &Dataset,
+    strict_weights: bool,
+    use_gram: bool,
+) -> Result<SvmModel> {
     params.check()?;
     if data.n_samples() == 0 {
         return Err(SvmError::EmptyData);
@@ -73,9 +92,16 @@ pub(crate) fn train(params: &SvmParams, data: &Dataset, strict_weights: bool) ->
         Vec::new()
     };
     let x = data.features();
-    let instances: Vec<Vec<SvmNode>> = x.outer_iter().map(sparse_row).collect();
+    let instances: Vec<Vec<SvmNode>> = if use_gram {
+        gram_instances(x, params.kernel)
+    } else {
+        x.outer_iter().map(sparse_row).collect()
+    };
     let labels: Vec<f64> = data.labels().iter().map(|&l| f64::from(l)).collect();
     let mut param = libsvm_parameter(params, weights);
+    if use_gram {
+        param.kernel_type = KernelType::Precomputed;
+    }
     param.probability = params.probability && params.kind == SvmKind::OneClass;
     let problem = SvmProblem { labels, instances };
     libsvm_rs::check_parameter(&problem, &param)
@@ -97,6 +123,13 @@ pub(crate) fn train(params: &SvmParams, data: &Dataset, strict_weights: bool) ->
         )));
     }
     let mut parts = parts_from_libsvm(&model, data.n_features(), params.kernel, params.kind)?;
+    if use_gram {
+        // Support vectors of a precomputed-kernel model are Gram rows: take
+        // the feature rows they stand for (sv_indices are 1-based).
+        for (r, &i) in model.sv_indices.iter().enumerate() {
+            parts.support_vectors.row_mut(r).assign(&x.row(i - 1));
+        }
+    }
     if !platt.is_empty() {
         parts.prob_a = platt.iter().map(|p| p.0).collect();
         parts.prob_b = platt.iter().map(|p| p.1).collect();
@@ -280,6 +313,41 @@ fn binary_probability(
     libsvm_rs::probability::sigmoid_train(&dec, y)
 }
 
+/// Precomputed-kernel rows in LIBSVM's layout: `0:serial` (1-based), then
+/// `j:K(x_i, x_j)` for every training sample `j` (no entry skipped: LIBSVM
+/// looks kernel values up by position).
+fn gram_instances(x: ArrayView2<'_, f64>, kernel: Kernel) -> Vec<Vec<SvmNode>> {
+    let g = x.dot(&x.t());
+    let sq: Vec<f64> = (0..x.nrows()).map(|i| g[[i, i]]).collect();
+    (0..x.nrows())
+        .into_par_iter()
+        .map(|i| {
+            let mut row = Vec::with_capacity(x.nrows() + 1);
+            row.push(SvmNode {
+                index: 0,
+                value: (i + 1) as f64,
+            });
+            for (j, &dot) in g.row(i).iter().enumerate() {
+                let value = match kernel {
+                    Kernel::Linear => dot,
+                    Kernel::Polynomial {
+                        degree,
+                        gamma,
+                        coef0,
+                    } => (gamma * dot + coef0).powi(degree as i32),
+                    Kernel::Rbf { gamma } => (-gamma * (sq[i] + sq[j] - 2.0 * dot)).exp(),
+                    Kernel::Sigmoid { gamma, coef0 } => (gamma * dot + coef0).tanh(),
+                };
+                row.push(SvmNode {
+                    index: j as i32 + 1,
+                    value,
+                });
+            }
+            row
+        })
+        .collect()
+}
+
 /// Convert a `libsvm-rs` model to our dense parts.
 pub(crate) fn parts_from_libsvm(
     model: &libsvm_rs::SvmModel,
@@ -289,7 +357,8 @@ pub(crate) fn parts_from_libsvm(
 ) -> Result<ModelParts> {
     let n_sv = model.sv.len();
     let mut sv = Array2::zeros((n_sv, n_features));
-    for (r, nodes) in model.sv.iter().enumerate() {
+    let precomputed = model.param.kernel_type == KernelType::Precomputed;
+    for (r, nodes) in model.sv.iter().enumerate().filter(|_| !precomputed) {
         for node in nodes {
             let c = node.index as usize - 1;
             if c >= n_features {
@@ -362,5 +431,64 @@ pub fn to_libsvm_rs(model: &SvmModel) -> libsvm_rs::SvmModel {
         sv_indices: Vec::new(),
         label: parts.labels.clone(),
         n_sv: parts.n_sv_per_class.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn gram_path_reproduces_the_sparse_path() -> Result<()> {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let n = 90;
+        let x = Array2::from_shape_fn((n, 40), |(i, _)| {
+            rng.random_range(-1.0..1.0) + (i % 3) as f64 * 0.3
+        });
+        let y: Vec<i32> = (0..n).map(|i| (i % 3) as i32).collect();
+        let data = Dataset::new(x, y)?;
+        for kernel in [
+            Kernel::Rbf { gamma: 0.05 },
+            Kernel::Linear,
+            Kernel::Polynomial {
+                degree: 2,
+                gamma: 0.1,
+                coef0: 1.0,
+            },
+        ] {
+            let params = SvmParams::c_svc(kernel).c(2.0).probability(true).seed(3);
+            let sparse = train_with(&params, &data, true, false)?;
+            let gram = train_with(&params, &data, true, true)?;
+            assert_eq!(
+                sparse.parts().n_sv_per_class,
+                gram.parts().n_sv_per_class,
+                "{kernel:?}"
+            );
+            let a = sparse.decision_values(data.features())?;
+            let b = gram.decision_values(data.features())?;
+            let worst = a
+                .iter()
+                .zip(b.iter())
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-6,
+                "{kernel:?}: decision values differ by {worst}"
+            );
+            let pa = sparse.predict_probabilities(data.features())?;
+            let pb = gram.predict_probabilities(data.features())?;
+            let worst = pa
+                .iter()
+                .zip(pb.iter())
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-6, "{kernel:?}: probabilities differ by {worst}");
+        }
+        let one = SvmParams::one_class(Kernel::Rbf { gamma: 0.05 }).nu(0.2);
+        let a = train_with(&one, &data, true, false)?.decision_values(data.features())?;
+        let b = train_with(&one, &data, true, true)?.decision_values(data.features())?;
+        assert!(a.iter().zip(b.iter()).all(|(p, q)| (p - q).abs() < 1e-6));
+        Ok(())
     }
 }
