@@ -33,11 +33,16 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::bekker::{StressModel, check_slip};
+use crate::bekker::{ContactIntegrals, StressModel, check_slip};
 use crate::cras::AbsoluteSinkageMeasurement;
 use crate::error::{MechError, Result, check_finite};
 use crate::geometry::WheelGeometry;
 use crate::params::{BekkerBox, BekkerParams, TABLE_4_2_BOX};
+
+/// SLSQP's composite accuracy on the scaled problem (objective change and
+/// constraint violation). 1e-8 converges the flat maxima in about half the
+/// iterations 1e-10 needs, with bounds equal to about 1e-5 in DP/W.
+const SLSQP_ACCURACY: f64 = 1e-8;
 
 /// Minimum number of random starts (the thesis used ten).
 pub const MIN_STARTS: usize = 10;
@@ -254,27 +259,49 @@ impl Formulation {
         }
     }
 
-    fn slip_residuals(
+    /// One slip's residuals (pushed to `out`) and DP/W, reusing the
+    /// unit-shape integrals `ints` when given (they do not depend on k, c
+    /// or phi). Returns DP/W and the integrals used.
+    fn slip_block(
         &self,
         p: &BekkerParams,
         a: ContactAngles,
         t: SlipTarget,
+        ints: Option<&ContactIntegrals>,
         out: &mut Vec<f64>,
-    ) -> f64 {
+    ) -> (f64, ContactIntegrals) {
         let model = StressModel::bekker(p, &self.wheel, t.slip);
-        let f = model.forces(a.theta1_rad, a.theta2_rad);
+        let ints = match ints {
+            Some(i) => *i,
+            None => model.integrals(a.theta1_rad, a.theta2_rad),
+        };
+        let f = ints.forces(&model, a.theta1_rad);
         out.push((f.load_n - t.load_n) / t.load_n);
         out.push((f.torque_nm - t.torque_nm) / (self.wheel.radius_m * t.load_n));
-        f.drawbar_pull_n / t.load_n
+        (f.drawbar_pull_n / t.load_n, ints)
     }
 
     fn evaluate(&self, u: &[f64]) -> Eval {
+        self.evaluate_reusing(u, None).0
+    }
+
+    /// Evaluate at `u`, optionally reusing per-slip integrals computed at a
+    /// point that differs from `u` only in k, c or phi.
+    fn evaluate_reusing(
+        &self,
+        u: &[f64],
+        reuse: Option<&[ContactIntegrals; 2]>,
+    ) -> (Eval, [ContactIntegrals; 2]) {
         let p = self.params(u);
         let angles = self.angles(u);
         let mut residuals = Vec::with_capacity(self.n_eq());
+        let mut used = [ContactIntegrals::default(); 2];
         let dp_per_w = match (self.kind, angles) {
             (Kind::Bas { target, .. }, [Some(a), _]) => {
-                self.slip_residuals(&p, a, target, &mut residuals)
+                let (dpw, i0) =
+                    self.slip_block(&p, a, target, reuse.map(|r| &r[0]), &mut residuals);
+                used[0] = i0;
+                dpw
             }
             (
                 Kind::Brs {
@@ -284,8 +311,10 @@ impl Formulation {
                 },
                 [Some(a1), Some(a2)],
             ) => {
-                self.slip_residuals(&p, a1, first, &mut residuals);
-                let dpw = self.slip_residuals(&p, a2, second, &mut residuals);
+                let (_, i0) = self.slip_block(&p, a1, first, reuse.map(|r| &r[0]), &mut residuals);
+                let (dpw, i1) =
+                    self.slip_block(&p, a2, second, reuse.map(|r| &r[1]), &mut residuals);
+                used = [i0, i1];
                 let r = self.wheel.radius_m;
                 let z = r * (a1.theta1_rad.cos() - a2.theta1_rad.cos());
                 residuals.push((z - relative_sinkage_m) / r);
@@ -294,28 +323,35 @@ impl Formulation {
             // Invariant: angles() returns Some for every slip of the kind.
             _ => f64::NAN,
         };
-        Eval {
-            dp_per_w,
-            residuals,
-        }
+        (
+            Eval {
+                dp_per_w,
+                residuals,
+            },
+            used,
+        )
     }
 
     /// Central-difference gradient of DP/W and Jacobian of the residuals
-    /// (one-sided at the box faces).
+    /// (one-sided at the box faces). Steps in k, c and phi (u[0], u[4],
+    /// u[5]) reuse the base point's integrals.
     fn derivatives(&self, u: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
         const H: f64 = 1e-6;
+        const INTEGRAL_FREE: [usize; 3] = [0, 4, 5];
         let n = self.dim();
         let m = self.n_eq();
         let mut grad = vec![0.0; n];
         let mut jac = vec![vec![0.0; n]; m];
+        let (_, base) = self.evaluate_reusing(u, None);
         let mut up = u.to_vec();
         for j in 0..n {
+            let reuse = INTEGRAL_FREE.contains(&j).then_some(&base);
             let hi = (u[j] + H).min(1.0);
             let lo = (u[j] - H).max(0.0);
             up[j] = hi;
-            let eh = self.evaluate(&up);
+            let (eh, _) = self.evaluate_reusing(&up, reuse);
             up[j] = lo;
-            let el = self.evaluate(&up);
+            let (el, _) = self.evaluate_reusing(&up, reuse);
             up[j] = u[j];
             let d = hi - lo;
             grad[j] = (eh.dp_per_w - el.dp_per_w) / d;
@@ -356,6 +392,7 @@ struct SlsqpProblem<'a> {
     lower: Vec<f64>,
     upper: Vec<f64>,
     cache: RefCell<Option<DerivativeCache>>,
+    eval_cache: RefCell<Option<(Vec<f64>, Eval)>>,
 }
 
 impl<'a> SlsqpProblem<'a> {
@@ -367,7 +404,21 @@ impl<'a> SlsqpProblem<'a> {
             lower: vec![0.0; n],
             upper: vec![1.0; n],
             cache: RefCell::new(None),
+            eval_cache: RefCell::new(None),
         }
+    }
+
+    /// Evaluation at `u`, cached: SLSQP asks for the cost and the
+    /// constraints at the same point separately.
+    fn evaluate(&self, u: &[f64]) -> Eval {
+        if let Some((x, e)) = self.eval_cache.borrow().as_ref()
+            && x.as_slice() == u
+        {
+            return e.clone();
+        }
+        let e = self.form.evaluate(u);
+        *self.eval_cache.borrow_mut() = Some((u.to_vec(), e.clone()));
+        e
     }
 
     fn derivatives(&self, u: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
@@ -402,7 +453,7 @@ impl basin::CostFunction for SlsqpProblem<'_> {
     fn cost(&self, u: &Vec<f64>) -> std::result::Result<f64, Infallible> {
         Ok(match &self.goal {
             Goal::Project(t) => u.iter().zip(t).map(|(a, b)| (a - b) * (a - b)).sum(),
-            Goal::Bound(sign) => sign * self.form.evaluate(u).dp_per_w,
+            Goal::Bound(sign) => sign * self.evaluate(u).dp_per_w,
         })
     }
 }
@@ -425,7 +476,7 @@ impl basin::NonlinearEqualityValues for SlsqpProblem<'_> {
         &self,
         u: &Self::Param,
     ) -> std::result::Result<Self::Values, basin::ConstraintSolveError<Self::Error>> {
-        Ok(self.form.evaluate(u).residuals)
+        Ok(self.evaluate(u).residuals)
     }
 }
 
@@ -451,7 +502,7 @@ fn run_slsqp(form: &Formulation, goal: Goal, u0: &[f64], max_iter: u64) -> Optio
     let start: Vec<f64> = u0.iter().map(|v| v.clamp(0.0, 1.0)).collect();
     let result = Executor::new(
         problem,
-        Slsqp::new().with_absolute_accuracy_tolerance(1e-10),
+        Slsqp::new().with_absolute_accuracy_tolerance(SLSQP_ACCURACY),
         SelectedFirstOrderState::new(start),
     )
     .max_iter(max_iter)
@@ -547,14 +598,26 @@ fn check_target(t: &SlipMeasurement) -> Result<SlipTarget> {
     })
 }
 
-/// The multistart driver shared by BAS and BRS.
-fn solve(form: &Formulation, config: &BoundsConfig, extra_starts: &[Vec<f64>]) -> BoundsOutcome {
+/// Which bound(s) an extra start is run for: `[min, max]`.
+type Directions = [bool; 2];
+
+/// The multistart driver. `extra_starts` are feasible points (BAS
+/// elimination candidates) offered as candidates and used as SLSQP starts
+/// for the bounds they are marked for.
+fn solve(
+    form: &Formulation,
+    config: &BoundsConfig,
+    extra_starts: &[(Vec<f64>, Directions)],
+) -> BoundsOutcome {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut ext = Extremes::new(form, config.feasibility_tolerance);
     let mut feasible_starts = 0;
     let n = form.dim();
-    let run_from = |u: &[f64], ext: &mut Extremes| {
-        for sign in [1.0, -1.0] {
+    let run_from = |u: &[f64], directions: Directions, ext: &mut Extremes| {
+        for (sign, wanted) in [1.0, -1.0].into_iter().zip(directions) {
+            if !wanted {
+                continue;
+            }
             let mut from = u.to_vec();
             // A bound run that stops short of feasibility (iteration limit on
             // a flat or degenerate optimum) is projected back onto the
@@ -592,12 +655,12 @@ fn solve(form: &Formulation, config: &BoundsConfig, extra_starts: &[Vec<f64>]) -
         };
         if ext.offer(&projected).is_some() {
             feasible_starts += 1;
-            run_from(&projected, &mut ext);
+            run_from(&projected, [true, true], &mut ext);
         }
     }
-    for u in extra_starts {
-        if ext.offer(u).is_some() {
-            run_from(u, &mut ext);
+    for (u, directions) in extra_starts {
+        if ext.offer(u).is_some() && directions.iter().any(|d| *d) {
+            run_from(u, *directions, &mut ext);
         }
     }
     match (ext.lower, ext.upper) {
@@ -616,13 +679,14 @@ fn solve(form: &Formulation, config: &BoundsConfig, extra_starts: &[Vec<f64>]) -
 
 /// BAS elimination candidates: for random (n, c1, c2, phi, K, f), solve the
 /// two linear equations for (k, c) and keep solutions inside the box.
-/// Returns the feasible points (scaled), best-for-min and best-for-max first.
+/// Returns every feasible point (scaled); the two lowest-DP/W ones are
+/// marked as starts for the min, the two highest for the max.
 fn elimination_candidates(
     form: &Formulation,
     theta1: f64,
     t: SlipTarget,
     config: &BoundsConfig,
-) -> Vec<Vec<f64>> {
+) -> Vec<(Vec<f64>, Directions)> {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0xe11a_11a7);
     let lo = BekkerBox::to_array(&config.param_box.lower);
     let hi = BekkerBox::to_array(&config.param_box.upper);
@@ -651,20 +715,13 @@ fn elimination_candidates(
         };
         found.push(((dk * k + dc * c) / t.load_n, u));
     }
-    if found.is_empty() {
-        return Vec::new();
-    }
     found.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // Best two for the min, best two for the max, then a spread of others.
-    let mut picked = Vec::new();
-    let last = found.len() - 1;
-    for idx in [0, 1.min(last), last, last.saturating_sub(1), last / 2] {
-        let u = &found[idx].1;
-        if !picked.contains(u) {
-            picked.push(u.clone());
-        }
-    }
-    picked
+    let len = found.len();
+    found
+        .into_iter()
+        .enumerate()
+        .map(|(i, (_, u))| (u, [i < 2, i + 2 >= len]))
+        .collect()
 }
 
 /// BAS — Bekker model with absolute sinkage (4.2.4.3, eq. 4-18, Table 4-4).
