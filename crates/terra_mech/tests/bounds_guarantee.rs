@@ -95,13 +95,28 @@ fn eliminate(
 
 #[test]
 fn bas_bounds_enclose_every_matching_sample() -> Result<(), MechError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(70);
+    bas_guarantee(70, 6, 8000)
+}
+
+/// The bigger version: 40 measurements at slips 0.33 / 0.5 / 0.67, 40 000
+/// samples each (about a minute in release mode).
+#[test]
+#[ignore = "slow; run with --ignored --release"]
+fn bas_guarantee_large() -> Result<(), MechError> {
+    bas_guarantee(700, 40, 40_000)
+}
+
+fn bas_guarantee(
+    seed: u64,
+    measurement_count: usize,
+    samples_per_measurement: usize,
+) -> Result<(), MechError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let config = BoundsConfig::default();
-    let samples_per_measurement = 8000;
     let (mut kept_total, mut measurements) = (0usize, 0usize);
-    let mut tightest_gap = f64::INFINITY;
-    for _ in 0..6 {
-        let g = generate(&mut rng, 0.5)?;
+    for case in 0..measurement_count {
+        let slip = [0.5, 0.33, 0.67][case % 3];
+        let g = generate(&mut rng, slip)?;
         let m = g.measurement;
         let outcome = bas_bounds(&m, &TORTOISE_WHEEL, &config)?;
         let BoundsOutcome::Bounded(b) = outcome else {
@@ -145,9 +160,6 @@ fn bas_bounds_enclose_every_matching_sample() -> Result<(), MechError> {
                     g.params
                 );
             }
-        }
-        if kept > 0 {
-            tightest_gap = tightest_gap.min((smin - lo).min(hi - smax));
         }
         eprintln!(
             "BAS: truth {:.4} in [{lo:.4}, {hi:.4}]; {kept}/{samples_per_measurement} samples match, \
@@ -285,11 +297,22 @@ fn eliminate_unboxed(
 
 #[test]
 fn brs_bounds_enclose_every_matching_sample() -> Result<(), MechError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(71);
+    brs_guarantee(71, 3, 1500)
+}
+
+/// The bigger version: 20 measurements, 6000 Newton-polished samples each.
+#[test]
+#[ignore = "slow; run with --ignored --release"]
+fn brs_guarantee_large() -> Result<(), MechError> {
+    brs_guarantee(710, 20, 6000)
+}
+
+fn brs_guarantee(seed: u64, measurement_count: usize, samples: usize) -> Result<(), MechError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let config = BoundsConfig::default();
     let wheel = TORTOISE_WHEEL;
     let mut kept_total = 0usize;
-    for _ in 0..3 {
+    for _ in 0..measurement_count {
         let params = TABLE_4_2_BOX.lerp(&random_unit7(&mut rng));
         let rear_ratio = rng.random::<f64>();
         let load_n = 15.0 + 60.0 * rng.random::<f64>();
@@ -318,7 +341,7 @@ fn brs_bounds_enclose_every_matching_sample() -> Result<(), MechError> {
         };
         let (lo, hi) = (b.lower.dp_per_w, b.upper.dp_per_w);
         assert!(lo <= s2.dp_per_w() + 1e-6 && s2.dp_per_w() <= hi + 1e-6);
-        let (mut kept, samples) = (0, 1500);
+        let mut kept = 0;
         let (mut smin, mut smax) = (f64::INFINITY, f64::NEG_INFINITY);
         for _ in 0..samples {
             let p = TABLE_4_2_BOX.lerp(&random_unit7(&mut rng));
