@@ -177,6 +177,34 @@ impl BoundsOutcome {
     pub fn is_feasible(&self) -> bool {
         matches!(self, BoundsOutcome::Bounded(_))
     }
+
+    /// The flat summary other tools read (`feasible`, `lower`, `upper`
+    /// DP/W; bounds absent when infeasible).
+    pub fn summary(&self) -> BoundsSummary {
+        match self {
+            BoundsOutcome::Bounded(b) => BoundsSummary {
+                feasible: true,
+                lower: Some(b.lower.dp_per_w),
+                upper: Some(b.upper.dp_per_w),
+            },
+            BoundsOutcome::NoMatchingTerrain(_) => BoundsSummary {
+                feasible: false,
+                lower: None,
+                upper: None,
+            },
+        }
+    }
+}
+
+/// Flat view of a [`BoundsOutcome`] (see [`BoundsOutcome::summary`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundsSummary {
+    /// Whether any model terrain matches the measurements.
+    pub feasible: bool,
+    /// Lower DP/W bound (None when infeasible).
+    pub lower: Option<f64>,
+    /// Upper DP/W bound (None when infeasible).
+    pub upper: Option<f64>,
 }
 
 /// One slip's equality constraints.

@@ -87,8 +87,8 @@ mod truth;
 
 pub use bekker::{BekkerModel, ContactForces, RearAngleRule};
 pub use bounds::{
-    BoundOptimum, BoundsConfig, BoundsOutcome, DpwBounds, NoMatch, RelativeSinkageMeasurement,
-    SlipMeasurement, bas_bounds, brs_bounds,
+    BoundOptimum, BoundsConfig, BoundsOutcome, BoundsSummary, DpwBounds, NoMatch,
+    RelativeSinkageMeasurement, SlipMeasurement, bas_bounds, brs_bounds,
 };
 pub use cras::{AbsoluteSinkageMeasurement, DpwInterval, cras_bounds};
 pub use error::{MechError, Result};
