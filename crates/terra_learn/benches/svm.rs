@@ -94,7 +94,7 @@ fn color_data() -> (Dataset, Array2<f64>) {
     let mut rng = SplitMix(2);
     let parts: Vec<Array2<f64>> = (0..3).map(|c| color_rows(&mut rng, 400, c)).collect();
     let x = ndarray::concatenate![ndarray::Axis(0), parts[0], parts[1], parts[2]];
-    let y: Vec<i32> = (0..1200).map(|i| (i / 400) as i32 + 1).collect();
+    let y: Vec<i32> = (0..1200).map(|i: i32| i / 400 + 1).collect();
     let tests: Vec<Array2<f64>> = (0..3).map(|c| color_rows(&mut rng, 100_000, c)).collect();
     let test = ndarray::concatenate![ndarray::Axis(0), tests[0], tests[1], tests[2]];
     (Dataset::new(x, y).unwrap(), test)

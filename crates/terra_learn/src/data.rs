@@ -131,6 +131,7 @@ pub fn check_finite(x: ArrayView2<'_, f64>) -> Result<(), DatasetError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use ndarray::array;

@@ -229,6 +229,7 @@ impl KMeans {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use ndarray::array;

@@ -92,6 +92,7 @@ pub fn std_dev_confidence_interval(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
 

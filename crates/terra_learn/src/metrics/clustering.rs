@@ -166,6 +166,7 @@ fn hungarian(cost: &[Vec<i64>]) -> Vec<usize> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use proptest::prelude::*;

@@ -107,10 +107,10 @@ impl RocCurve {
         })
     }
 
-    /// Area under the curve, P(A) (trapezoids; ties count one half, so for
-    /// a complete curve this is P(score of a positive > score of a negative)
-    /// + 0.5 P(equal)). For a curve ending before (1, 1) it is the area
-    /// under the part that exists.
+    /// Area under the curve, P(A), by trapezoids. Ties count one half, so
+    /// for a complete curve this is the probability that a positive scores
+    /// above a negative, plus half the probability that they tie. For a
+    /// curve ending before (1, 1) it is the area under the part that exists.
     pub fn auc(&self) -> f64 {
         self.points
             .windows(2)
@@ -215,6 +215,7 @@ pub fn roc_unclassified_sweep(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use proptest::prelude::*;

@@ -214,10 +214,13 @@ fn m_step(
     let (n, d) = x.dim();
     let k = resp.ncols();
     let nk = resp.sum_axis(Axis(0));
-    if let Some(component) = nk.iter().position(|&m| !(m > MIN_COMPONENT_MASS)) {
+    if let Some(component) = nk
+        .iter()
+        .position(|&m| m.partial_cmp(&MIN_COMPONENT_MASS) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(GmmError::EmptyComponent { component });
     }
-    let means = resp.t().dot(&x) / &nk.view().insert_axis(Axis(1));
+    let means = resp.t().dot(&x) / nk.view().insert_axis(Axis(1));
     let mut covariances = Vec::with_capacity(k);
     for c in 0..k {
         let mut cov = Array2::<f64>::zeros((d, d));
@@ -464,6 +467,7 @@ pub fn select_n_components(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use ndarray::array;

@@ -13,8 +13,8 @@ const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 split in a high part with trailing zero bits (so `k * LN2_HI` is
 /// exact for |k| < 2^11) and the remainder (fdlibm's constants).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-01;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// Below this the result would be subnormal; we return 0 there (an absolute
 /// error below 3e-308, far under any decision-value tolerance).
 pub(crate) const EXP_LOWER_LIMIT: f64 = -708.0;
@@ -70,6 +70,7 @@ pub(crate) fn exp_nonpositive_with<const FMA: bool>(x: f64) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use proptest::prelude::*;

@@ -451,7 +451,7 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
     let nr_class = nr_class.ok_or_else(|| missing("nr_class"))?;
     let total_sv = total_sv.ok_or_else(|| missing("total_sv"))?;
     let rho = rho.ok_or_else(|| missing("rho"))?;
-    if nr_class < 2 || nr_class > 65_535 {
+    if !(2..=65_535).contains(&nr_class) {
         return Err(parse_error(
             sv_header_line,
             format!("nr_class {nr_class} outside 2..=65535"),
@@ -549,6 +549,7 @@ pub fn read_model<R: BufRead>(reader: R) -> Result<SvmModel> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
 

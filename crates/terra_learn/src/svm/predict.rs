@@ -507,6 +507,9 @@ impl Coupling {
         }
     }
 
+    // Index loops mirror LIBSVM's multiclass_probability line by line, so
+    // that the floating-point operations happen in the same order.
+    #[allow(clippy::needless_range_loop)]
     fn probabilities(
         &mut self,
         pairs: &[(usize, usize)],
@@ -518,8 +521,7 @@ impl Coupling {
         let k = self.k;
         for (idx, &(i, j)) in pairs.iter().enumerate() {
             let pr = sigmoid_predict(dec[idx], a[idx], b[idx])
-                .max(MIN_PAIR_PROBABILITY)
-                .min(1.0 - MIN_PAIR_PROBABILITY);
+                .clamp(MIN_PAIR_PROBABILITY, 1.0 - MIN_PAIR_PROBABILITY);
             self.r[i * k + j] = pr;
             self.r[j * k + i] = 1.0 - pr;
         }
@@ -580,6 +582,7 @@ impl Coupling {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
 

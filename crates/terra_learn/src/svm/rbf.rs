@@ -122,16 +122,14 @@ impl RbfTables {
         self.sums_generic::<true>(rows, out);
     }
 
+    // Fixed-length lane loops (not iterators) are what LLVM vectorizes here.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn sums_generic<const FMA: bool>(&self, rows: &[f64], out: &mut [f64]) {
         let n = self.n_features;
         let np = self.n_pairs;
         let nsv = self.n_sv_padded;
-        let n_rows = if n == 0 {
-            out.len() / np.max(1)
-        } else {
-            rows.len() / n
-        };
+        let n_rows = rows.len().checked_div(n).unwrap_or(out.len() / np.max(1));
         // Feature-major tile of the input rows: xt[f * TILE_ROWS + r].
         let mut xt = vec![0.0; n * TILE_ROWS];
         let mut partial = vec![0.0f64; TILE_ROWS * np * LANES];
@@ -201,6 +199,7 @@ impl RbfTables {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};

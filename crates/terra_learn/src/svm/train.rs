@@ -435,6 +435,7 @@ pub fn to_libsvm_rs(model: &SvmModel) -> libsvm_rs::SvmModel {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // in tests a panic is the failure report
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};

@@ -390,10 +390,10 @@ fn predict(args: &[String]) -> Result<()> {
             .with_context(|| format!("reading {test_file}"))?;
         (x, Some(sparse.labels.clone()))
     };
-    if let Some(t) = &truth {
-        if t.len() != x.nrows() {
-            bail!("{} labels for {} rows", t.len(), x.nrows());
-        }
+    if let Some(t) = &truth
+        && t.len() != x.nrows()
+    {
+        bail!("{} labels for {} rows", t.len(), x.nrows());
     }
     if x.ncols() < model.n_features() && npy {
         bail!(
