@@ -40,6 +40,10 @@ const DIG_RECOVERY_M: f64 = 0.05;
 /// DP/W the three driving wheels must deliver in normal driving (rolling
 /// resistance of the rover), which sets their slip.
 const DRIVE_DPW: f64 = 0.06;
+/// Ground speed at which the full torque fluctuation of a class is met, m/s.
+const ROLLING_FLUCTUATION_SPEED_M_PER_S: f64 = 0.015;
+/// Share of the torque fluctuation left when the wheel spins in place.
+const SPIN_FLUCTUATION_SHARE: f64 = 0.3;
 /// Travel over which the RF axle-path slope is smoothed, m.
 const CLIMB_SMOOTHING_M: f64 = 0.02;
 /// Damping ratio of the compliant-contact (grass) torque response.
@@ -282,7 +286,12 @@ pub(crate) fn run(
         let steady = phys.table.at(load, slip);
         let braked = cmd.rf_rim_speed_m_per_s == 0.0;
 
-        let fl = fluct.step(&mut rng, dt, tspec.fluctuation_time_s);
+        // Soil inhomogeneity is met by rolling onto new ground: a spinning
+        // wheel in place sees only a fraction of it (rolling contact vs. pure
+        // spin, 2.2.4).
+        let rolling = (v / ROLLING_FLUCTUATION_SPEED_M_PER_S).min(1.0);
+        let fl = fluct.step(&mut rng, dt, tspec.fluctuation_time_s)
+            * (SPIN_FLUCTUATION_SHARE + (1.0 - SPIN_FLUCTUATION_SHARE) * rolling);
         grouser_pos += rim_speed * dt / (std::f64::consts::TAU * r) * f64::from(geom.grouser_count);
         let grouser_phase = grouser_pos.fract();
         let torque_true;

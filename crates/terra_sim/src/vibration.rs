@@ -362,3 +362,37 @@ pub(crate) fn synthesize(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn full_overlap_makes_class_excitation_identical() -> crate::Result<()> {
+        let mut s = Scenario::builtin("beach")?;
+        s.sensors.vibration.class_overlap = 1.0;
+        let p = blended_class_params(&s);
+        for w in p.windows(2) {
+            let (a, b) = (w[0].1, w[1].1);
+            assert!((a.broadband_level - b.broadband_level).abs() < 1e-5);
+            assert!((a.broadband_corner_hz - b.broadband_corner_hz).abs() < 1e-2);
+        }
+        s.sensors.vibration.class_overlap = 0.0;
+        let p = blended_class_params(&s);
+        let rock = p
+            .iter()
+            .find(|(c, _)| *c == TerrainClass::Rock)
+            .map(|x| x.1)
+            .unwrap_or_default();
+        let grass = p
+            .iter()
+            .find(|(c, _)| *c == TerrainClass::BeachGrass)
+            .map(|x| x.1)
+            .unwrap_or_default();
+        assert!(
+            rock.broadband_corner_hz > grass.broadband_corner_hz
+                && rock.impact_duration_s < grass.impact_duration_s
+        );
+        Ok(())
+    }
+}

@@ -344,3 +344,18 @@ fn mars_drift_first_appears_well_into_the_traverse() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn every_builtin_simulates_for_several_seeds() -> TestResult {
+    for name in ["beach", "mars", "testbed"] {
+        let mut scenario = Scenario::builtin(name)?;
+        scenario.drive.distance_m = 0.25;
+        for seed in [21, 22, 23] {
+            let sim = simulate(&scenario, seed)?;
+            let dir = tempfile::tempdir()?;
+            sim.write(dir.path())?;
+            assert!(sim.summary.duration_s > 5.0, "{name} seed {seed}");
+        }
+    }
+    Ok(())
+}
