@@ -156,17 +156,17 @@ impl StressModel {
             0.0
         };
         let mut visit = |theta: f64, w: f64| {
-            // eq. 4-6
-            let theta_star = if theta >= theta_m {
-                theta
+            let (sin_t, cos_t) = theta.sin_cos();
+            // eq. 4-6: theta* = theta ahead of theta_m, mapped linearly behind.
+            let cos_star = if theta >= theta_m {
+                cos_t
             } else {
-                theta1 - rear_slope * (theta - theta2)
+                (theta1 - rear_slope * (theta - theta2)).cos()
             };
             // eq. 4-5 shape (without k); max(0) guards round-off at the edges.
-            let defl = (r * (theta_star.cos() - cos1)).max(0.0);
+            let defl = (r * (cos_star - cos1)).max(0.0);
             let s = if defl > 0.0 { defl.powf(n) } else { 0.0 };
             // eq. 4-9
-            let (sin_t, cos_t) = theta.sin_cos();
             let j = rs * (theta1 - theta - one_minus_i * (sin1 - sin_t));
             let e = shear_mobilisation(j, kk);
             let ws = w * s;

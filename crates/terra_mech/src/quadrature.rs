@@ -7,14 +7,14 @@
 //! the kink `theta_m` (eq. 4-6) and map each panel with the quintic
 //! "smootherstep" `s(u) = 10u^3 - 15u^4 + 6u^5`, whose first two
 //! derivatives vanish at both ends. The integrand then behaves like
-//! `u^(3n+2)` at the ends, and a 32-point rule is accurate to about 1e-12
+//! `u^(3n+2)` at the ends, and a 24-point rule is accurate to about 1e-10
 //! relative (checked against adaptive Gauss-Kronrod in
 //! `tests/forward_accuracy.rs`).
 
 use std::sync::OnceLock;
 
 /// Nodes per panel.
-pub(crate) const NODES_PER_PANEL: usize = 32;
+pub(crate) const NODES_PER_PANEL: usize = 24;
 
 /// Graded nodes on [0, 1]: `(s(u_k), s'(u_k) w_k)` pairs.
 fn graded_rule() -> &'static [(f64, f64); NODES_PER_PANEL] {
@@ -33,7 +33,7 @@ fn graded_rule() -> &'static [(f64, f64); NODES_PER_PANEL] {
 }
 
 /// Gauss-Legendre nodes and weights on [-1, 1] by Newton iteration on the
-/// Legendre polynomial (Golub-Welsch accuracy is not needed for N = 32).
+/// Legendre polynomial (Golub-Welsch accuracy is not needed for N = 24).
 pub(crate) fn gauss_legendre<const N: usize>() -> [(f64, f64); N] {
     let mut out = [(0.0, 0.0); N];
     let n = N as f64;
@@ -93,9 +93,9 @@ mod tests {
         // int_0^1 x^0.578 dx = 1/1.578
         let mut sum = 0.0;
         for_each_node(0.0, 1.0, |x, w| sum += w * x.powf(0.578));
-        assert!((sum - 1.0 / 1.578).abs() < 1e-12, "{sum}");
+        assert!((sum - 1.0 / 1.578).abs() < 1e-10, "{sum}");
         let mut sum = 0.0;
         for_each_node(0.0, 1.0, |x, w| sum += w * (1.0 - x).powf(0.578));
-        assert!((sum - 1.0 / 1.578).abs() < 1e-12, "{sum}");
+        assert!((sum - 1.0 / 1.578).abs() < 1e-10, "{sum}");
     }
 }
