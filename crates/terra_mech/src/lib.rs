@@ -30,6 +30,16 @@
 //!   or explicitly "no terrain in the model matches these measurements".
 //! * [`MechError`] — what went wrong and what to change.
 //!
+//! Accuracy and guarantees (measured by this crate's tests): forces agree
+//! with an independent adaptive Gauss-Kronrod quadrature to 1.4e-10
+//! relative and equilibrium torque, drawbar pull and sinkage to 2e-11
+//! (`tests/forward_accuracy.rs`); the CRAS closed forms equal a simplex
+//! solution of the discretized LPs to 1e-13 (`tests/cras_lp.rs`); BAS and
+//! BRS bounds enclose every densely sampled in-box terrain that reproduces
+//! the measurement (`tests/bounds_guarantee.rs`). The simulator's truth
+//! lies partly outside the estimator's model, so on simulated data the
+//! bounds can miss, as they did for the thesis in 4.4.1.
+//!
 //! Slip is eq. 4-1, `i = 1 - v_x / (omega r)`, accepted in [-1, 1]: i = 1
 //! is Stop-and-Spin; i < 0 (braking, a towed wheel) uses an antisymmetric
 //! extension of eq. 4-8 documented in [`bekker::forces_at_angles`].
@@ -67,7 +77,9 @@
 //!     torque_nm: s.torque_nm, load_n: 35.0, sinkage_m: s.sinkage_m, slip: 0.5,
 //! };
 //! let loose = cras_bounds(&m, &TORTOISE_WHEEL)?;
-//! if let BoundsOutcome::Bounded(b) = bas_bounds(&m, &TORTOISE_WHEEL, &BoundsConfig::default())? {
+//! let outcome = bas_bounds(&m, &TORTOISE_WHEEL, &BoundsConfig::default())?;
+//! assert!(outcome.is_feasible()); // the soil is inside the Table 4-2 box
+//! if let BoundsOutcome::Bounded(b) = outcome {
 //!     assert!(loose.lower <= b.lower.dp_per_w && b.lower.dp_per_w <= s.dp_per_w() + 1e-6);
 //!     assert!(s.dp_per_w() - 1e-6 <= b.upper.dp_per_w && b.upper.dp_per_w <= loose.upper);
 //! }
