@@ -1,1 +1,65 @@
-//! `terra_eval` — see ARCHITECTURE.md. Not built yet.
+//! # terra_eval — the thesis's tables and figures, regenerated
+//!
+//! Brief overview: every thesis result we reproduce has an experiment here
+//! that makes its data sets with the simulator (`terra_sim`), computes
+//! features from the **sensor part** of each log with the same crates the
+//! rover uses (`terra_signal`, `terra_learn`), scores them against the
+//! **truth part**, and writes JSON results, a markdown table with our
+//! numbers beside the thesis's, and PNG figures (`plotters`, text in the
+//! DejaVu Sans file under `assets/`, so no system fonts are needed).
+//!
+//! Place in the data flow (ARCHITECTURE.md, layer 3): on top of everything.
+//! **Boundary:** the only crate that reads `terra_log::GroundTruth`. The two
+//! paths are separate modules: [`sensors`] reads only `SensorLog` (features),
+//! [`truth`] reads only `GroundTruth` (labels); [`data::Traverse`] carries
+//! both side by side, read back from disk by `terra_log::read_sensor_log` and
+//! `terra_log::read_ground_truth`.
+//!
+//! Experiments:
+//! * [`vibration`] — Fig. 2-4 (per-class ROC, leave-one-traverse-out; the
+//!   fraction classified vs. confidence curve) and Fig. 2-5 (PCA).
+//! * [`torque`] — Table 2-2 (k-means maximum classification accuracy, mean
+//!   and 95 % CI over traverses, per behavior) and Figs. 2-6, 2-7.
+//!
+//! Supporting modules: [`output`] (result folders, JSON, markdown),
+//! [`plot`] (figures), [`pca`] (principal components with nalgebra).
+//!
+//! ## Example
+//! ```
+//! use terra_core::{TerrainClass, Timestamp};
+//! use terra_eval::truth::{label_over, TruthLabel};
+//! use terra_log::WheelStateSample;
+//!
+//! // The truth path: which class was under the right-front wheel in [0, 1) s?
+//! let wheel: Vec<WheelStateSample> = (0..27)
+//!     .map(|k| WheelStateSample {
+//!         t: Timestamp::from_secs_f64(k as f64 / 26.7),
+//!         slip: 0.0, load_n: 29.4, sinkage_m: 0.01, drawbar_pull_n: 1.0, torque_nm: 0.5,
+//!         class: Some(TerrainClass::Sand),
+//!     })
+//!     .collect();
+//! let label = label_over(&wheel, Timestamp::ZERO, Timestamp::from_secs_f64(1.0));
+//! assert_eq!(label, TruthLabel::Pure(TerrainClass::Sand));
+//! ```
+//! Running a full experiment (a few minutes in release):
+//! ```no_run
+//! use terra_eval::{output::OutputDir, vibration};
+//! let mut out = OutputDir::create(&OutputDir::default_path(vibration::NAME))?;
+//! let report = vibration::run(&vibration::VibrationConfig::default(), &mut out)?;
+//! println!("{}", vibration::markdown(&report));
+//! # Ok::<(), terra_eval::EvalError>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod data;
+mod error;
+pub mod output;
+pub mod pca;
+pub mod plot;
+mod progress;
+pub mod sensors;
+pub mod torque;
+pub mod truth;
+pub mod vibration;
+
+pub use error::{EvalError, Result};

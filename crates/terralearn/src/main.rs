@@ -31,6 +31,9 @@ enum Command {
     /// LIBSVM-compatible SVM training and prediction.
     #[command(subcommand)]
     Svm(cmd::svm::SvmCommand),
+    /// Regenerate a thesis table or figure on simulated data (ours beside the thesis's).
+    #[command(subcommand)]
+    Experiment(cmd::experiment::ExperimentCommand),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Log(command) => cmd::log::run(command),
         Command::Features(command) => cmd::features::run(command),
         Command::Svm(command) => cmd::svm::run(command),
+        Command::Experiment(command) => cmd::experiment::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

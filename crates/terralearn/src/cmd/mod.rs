@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod experiment;
 pub mod features;
 pub mod log;
 pub mod simulate;

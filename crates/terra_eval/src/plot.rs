@@ -1,0 +1,211 @@
+//! PNG figures with `plotters`, text rendered with the DejaVu Sans file
+//! committed in `assets/` (no system fonts needed).
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::error::{EvalError, Result};
+
+static FONT: Once = Once::new();
+const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT_NAME: &str = "sans-serif";
+
+fn register_font() {
+    FONT.call_once(|| {
+        // A bad font file would be a build-time asset bug; plotting then
+        // reports its own error when it finds no font.
+        let _ = plotters::style::register_font(FONT_NAME, FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+/// Colour of series `i` (a fixed palette, so figures are reproducible).
+pub fn color(i: usize) -> RGBColor {
+    const PALETTE: [RGBColor; 6] = [
+        RGBColor(214, 154, 30),  // sand: ochre
+        RGBColor(40, 140, 60),   // beach grass: green
+        RGBColor(70, 90, 200),   // rock: blue
+        RGBColor(200, 50, 50),   // red
+        RGBColor(120, 60, 160),  // purple
+        RGBColor(90, 90, 90),    // grey
+    ];
+    PALETTE[i % PALETTE.len()]
+}
+
+/// One named series of points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// Palette index ([`color`]).
+    pub color: usize,
+    /// Points `(x, y)`.
+    pub points: Vec<(f64, f64)>,
+    /// Draw dashed-looking (thin, lighter) instead of solid.
+    pub is_secondary: bool,
+}
+
+/// Axes of a chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axes {
+    /// Chart title.
+    pub title: String,
+    /// X axis label (with unit).
+    pub x_desc: String,
+    /// Y axis label (with unit).
+    pub y_desc: String,
+    /// X range.
+    pub x: (f64, f64),
+    /// Y range.
+    pub y: (f64, f64),
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> EvalError {
+    EvalError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// A line chart (ROC curves, classified-vs-confidence), optionally with
+/// the chance diagonal `y = x`.
+///
+/// # Errors
+/// [`EvalError::Plot`].
+pub fn line_chart(path: &Path, axes: &Axes, series: &[Series], chance_diagonal: bool) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (800, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&axes.title, (FONT_NAME, 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(axes.x_desc.as_str())
+        .y_desc(axes.y_desc.as_str())
+        .label_style((FONT_NAME, 15))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    if chance_diagonal {
+        let lo = axes.x.0.max(axes.y.0);
+        let hi = axes.x.1.min(axes.y.1);
+        chart
+            .draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.3)))
+            .map_err(|e| plot_err(path, e))?
+            .label("chance")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.3)));
+    }
+    for s in series {
+        let c = color(s.color);
+        let style = if s.is_secondary {
+            c.mix(0.55).stroke_width(2)
+        } else {
+            c.stroke_width(3)
+        };
+        chart
+            .draw_series(LineSeries::new(s.points.clone(), style))
+            .map_err(|e| plot_err(path, e))?
+            .label(s.name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font((FONT_NAME, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))?;
+    Ok(())
+}
+
+/// One scatter panel: groups of points (one colour each).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScatterPanel {
+    /// Axes (ranges are recomputed from the data when `x.0 >= x.1`).
+    pub axes: Axes,
+    /// Groups: legend name, palette index, points.
+    pub groups: Vec<(String, usize, Vec<(f64, f64)>)>,
+}
+
+fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+/// Scatter panels side by side in one PNG.
+///
+/// # Errors
+/// [`EvalError::Plot`].
+pub fn scatter_panels(path: &Path, title: &str, panels: &[ScatterPanel]) -> Result<()> {
+    register_font();
+    let n = panels.len().max(1);
+    let root = BitMapBackend::new(path, (560 * n as u32, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let root = root
+        .titled(title, (FONT_NAME, 24))
+        .map_err(|e| plot_err(path, e))?;
+    let areas = root.split_evenly((1, n));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let mut x = panel.axes.x;
+        let mut y = panel.axes.y;
+        if x.0 >= x.1 {
+            x = data_range(panel.groups.iter().flat_map(|g| g.2.iter().map(|p| p.0)));
+        }
+        if y.0 >= y.1 {
+            y = data_range(panel.groups.iter().flat_map(|g| g.2.iter().map(|p| p.1)));
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.axes.title, (FONT_NAME, 18))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .map_err(|e| plot_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.axes.x_desc.as_str())
+            .y_desc(panel.axes.y_desc.as_str())
+            .label_style((FONT_NAME, 13))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        for (name, ci, points) in &panel.groups {
+            let c = color(*ci);
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite())
+                        .map(move |&p| Circle::new(p, 3, c.mix(0.6).filled())),
+                )
+                .map_err(|e| plot_err(path, e))?
+                .label(format!("{name} ({})", points.len()))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FONT_NAME, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+    }
+    root.present().map_err(|e| plot_err(path, e))?;
+    Ok(())
+}

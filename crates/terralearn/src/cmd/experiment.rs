@@ -1,0 +1,130 @@
+//! `terralearn experiment NAME|all`: regenerate a thesis table or figure on
+//! simulated data and print ours beside the thesis's (`terra_eval`).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use terra_eval::output::OutputDir;
+use terra_eval::{torque, vibration};
+
+/// Flags shared by every experiment.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Common {
+    /// Output folder (default: results/<experiment>; for `all`, one
+    /// sub-folder per experiment under this folder, default results/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Tiny data sets (short traverses, small grid): seconds instead of
+    /// minutes, for smoke tests. Results are not comparable to the thesis.
+    #[arg(long)]
+    pub tiny: bool,
+    /// Override the distance of each traverse, m.
+    #[arg(long)]
+    pub distance_m: Option<f64>,
+    /// Override the seed of the first traverse.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `terralearn experiment ...`
+#[derive(Debug, clap::Subcommand)]
+pub enum ExperimentCommand {
+    /// Fig. 2-4 (vibration classifier ROC, fraction classified vs. confidence) and Fig. 2-5 (PCA).
+    Vibration(Common),
+    /// Table 2-2 (k-means on torque features under induced slip) and Figs. 2-6, 2-7.
+    TorqueClustering(Common),
+    /// Every experiment above.
+    All(Common),
+}
+
+fn vibration_config(c: &Common) -> vibration::VibrationConfig {
+    let mut cfg = if c.tiny {
+        vibration::VibrationConfig::tiny()
+    } else {
+        vibration::VibrationConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.distance_m = d;
+        cfg.tuning_distance_m = cfg.tuning_distance_m.min(d);
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    cfg
+}
+
+fn torque_config(c: &Common) -> torque::TorqueConfig {
+    let mut cfg = if c.tiny {
+        torque::TorqueConfig::tiny()
+    } else {
+        torque::TorqueConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.distance_m = d;
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    cfg
+}
+
+fn open(dir: PathBuf) -> anyhow::Result<OutputDir> {
+    OutputDir::create(&dir).with_context(|| format!("creating the output folder {}", dir.display()))
+}
+
+fn run_vibration(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let report = vibration::run(&vibration_config(c), &mut out)
+        .context("experiment vibration (Fig. 2-4, Fig. 2-5)")?;
+    println!("{}", vibration::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
+fn run_torque(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let report = torque::run(&torque_config(c), &mut out)
+        .context("experiment torque-clustering (Table 2-2, Figs. 2-6, 2-7)")?;
+    println!("{}", torque::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
+fn report_written(out: &OutputDir, started: Instant) {
+    println!(
+        "wrote {} ({} files, {:.1} s)",
+        out.path().display(),
+        out.written().len(),
+        started.elapsed().as_secs_f64()
+    );
+}
+
+/// Run the subcommand.
+pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
+    match command {
+        ExperimentCommand::Vibration(c) => {
+            let dir = c.out.clone().unwrap_or_else(|| OutputDir::default_path(vibration::NAME));
+            run_vibration(&c, dir)
+        }
+        ExperimentCommand::TorqueClustering(c) => {
+            let dir = c.out.clone().unwrap_or_else(|| OutputDir::default_path(torque::NAME));
+            run_torque(&c, dir)
+        }
+        ExperimentCommand::All(c) => {
+            let root = c
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(terra_eval::output::DEFAULT_RESULTS_DIR));
+            run_vibration(&c, root.join(vibration::NAME))?;
+            run_torque(&c, root.join(torque::NAME))
+        }
+    }
+}
