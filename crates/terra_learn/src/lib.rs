@@ -36,7 +36,7 @@
 //!     .fit(&data)?;
 //! let scores = model.decision_function(x.view())?; // + means "known"
 //! let truth: Vec<bool> = data.labels().iter().map(|&l| l == 1).collect();
-//! let roc = RocCurve::from_scores(scores.column(0).as_slice().unwrap_or(&[]), &truth)?;
+//! let roc = RocCurve::from_scores(&scores.column(0).to_vec(), &truth)?;
 //! assert!(roc.auc() > 0.99);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

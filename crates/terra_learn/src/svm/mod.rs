@@ -13,18 +13,38 @@
 //!   text formats.
 //!
 //! # Training and determinism
-//! The SMO solves are `libsvm-rs`'s (a faithful port of LIBSVM 3.x). Its
+//! The SMO solves are `libsvm-rs`'s (a faithful port of LIBSVM 3.x: our
+//! trained models match LIBSVM's to ~1e-13, see the agreement tests). Its
 //! probability cross-validation shuffles folds with a process-global,
 //! never-reseeded RNG; we never let it run: the final model is trained with
-//! probabilities off, and the 5-fold Platt cross-validation is ours, with
-//! folds from a `ChaCha8Rng` seeded by [`SvmParams::seed`]. Same data, same
-//! parameters, same seed ⇒ the same model, whatever ran before.
+//! probabilities off, and the 5-fold Platt cross-validation is ours (the
+//! same algorithm as LIBSVM's `svm_binary_svc_probability`), with folds from
+//! a `ChaCha8Rng` seeded by [`SvmParams::seed`] (stream = class-pair index).
+//! Same data, same parameters, same seed ⇒ the same model, whatever ran
+//! before, on any number of threads. Pairs and folds train in parallel.
+//!
+//! Wide data (≥ 32 features, ≤ 4000 samples) is handed to `libsvm-rs` as a
+//! precomputed Gram matrix computed with one GEMM, which turns each of the
+//! solver's kernel evaluations into a lookup (7x faster than sparse kernel
+//! evaluations on 558 features); the fitted model stores the original
+//! feature rows of its support vectors as usual.
+//!
+//! # Prediction
+//! The engine (private `predict` and `rbf` modules) works on dense rows in
+//! parallel blocks: RBF by a fused register-tiled kernel (dot products,
+//! vectorized `exp`, coefficient sums without storing the kernel matrix;
+//! compiled for baseline x86-64, AVX2+FMA and AVX-512 and picked at run
+//! time), linear by `w` per class pair (eq. D-14), polynomial by monomial
+//! weights (eq. D-18) when `(n+d)!/(n!d!) < n_sv * n`, sigmoid by a GEMM
+//! kernel block. Labels (one-vs-one votes, ties to the lower class index)
+//! and probabilities (Platt sigmoids clipped to [1e-7, 1-1e-7], Wu–Lin–Weng
+//! coupling) follow LIBSVM's code operation by operation.
 //!
 //! # Agreement with LIBSVM
 //! Tested against models, decision values and probabilities of the real
 //! LIBSVM (Python `libsvm-official` 3.37, fixtures in `tests/fixtures`):
 //! labels identical except exact ties, decision values within 1e-9
-//! relative.
+//! relative (measured: ≤ 3e-13), probabilities within 1e-9.
 
 mod error;
 mod exp;
