@@ -18,8 +18,8 @@ use terra_mech::bounds::{
 };
 use terra_mech::cras::{AbsoluteSinkageMeasurement, cras_bounds};
 use terra_mech::{
-    BekkerModel, BekkerParams, MechError, RearAngleRule, TABLE_4_2_BOX, TORTOISE_WHEEL,
-    WheelGeometry, bekker::forces_at_angles, wheel_state,
+    BekkerModel, BekkerParams, MechError, RearAngleRule, TABLE_4_2_BOX, TESTBED_WHEEL,
+    TORTOISE_WHEEL, WheelGeometry, bekker::forces_at_angles, wheel_state,
 };
 
 fn random_unit7(rng: &mut ChaCha8Rng) -> [f64; 7] {
@@ -35,7 +35,11 @@ struct Generated {
     measurement: AbsoluteSinkageMeasurement,
 }
 
-fn generate(rng: &mut ChaCha8Rng, slip: f64) -> Result<Generated, MechError> {
+fn generate(
+    rng: &mut ChaCha8Rng,
+    slip: f64,
+    wheel: &WheelGeometry,
+) -> Result<Generated, MechError> {
     let params = TABLE_4_2_BOX.lerp(&random_unit7(rng));
     let rear_ratio = rng.random::<f64>();
     let load_n = 15.0 + 60.0 * rng.random::<f64>();
@@ -43,7 +47,7 @@ fn generate(rng: &mut ChaCha8Rng, slip: f64) -> Result<Generated, MechError> {
         params,
         rear_angle: RearAngleRule::Ratio(rear_ratio),
     };
-    let s = wheel_state(&model, &TORTOISE_WHEEL, load_n, slip)?;
+    let s = wheel_state(&model, wheel, load_n, slip)?;
     Ok(Generated {
         params,
         rear_ratio,
@@ -116,9 +120,15 @@ fn bas_guarantee(
     let (mut kept_total, mut measurements) = (0usize, 0usize);
     for case in 0..measurement_count {
         let slip = [0.5, 0.33, 0.67][case % 3];
-        let g = generate(&mut rng, slip)?;
+        // Odd cases use the testbed's 4.8 cm wheel (4.3.1).
+        let wheel = if case % 2 == 0 {
+            TORTOISE_WHEEL
+        } else {
+            TESTBED_WHEEL
+        };
+        let g = generate(&mut rng, slip, &wheel)?;
         let m = g.measurement;
-        let outcome = bas_bounds(&m, &TORTOISE_WHEEL, &config)?;
+        let outcome = bas_bounds(&m, &wheel, &config)?;
         let BoundsOutcome::Bounded(b) = outcome else {
             panic!(
                 "in-box terrain {:?} (f = {}) reported infeasible: {outcome:?}",
@@ -131,26 +141,20 @@ fn bas_guarantee(
             "truth {} outside [{lo}, {hi}]",
             g.true_dpw
         );
-        let cras = cras_bounds(&m, &TORTOISE_WHEEL)?;
+        let cras = cras_bounds(&m, &wheel)?;
         assert!(
             cras.lower <= lo + 1e-6 && hi <= cras.upper + 1e-6,
             "BAS must lie inside CRAS"
         );
-        let theta1 = TORTOISE_WHEEL.theta1_from_sinkage(m.sinkage_m)?;
+        let theta1 = wheel.theta1_from_sinkage(m.sinkage_m)?;
         let mut kept = 0;
         let (mut smin, mut smax) = (f64::INFINITY, f64::NEG_INFINITY);
         for _ in 0..samples_per_measurement {
             let p = TABLE_4_2_BOX.lerp(&random_unit7(&mut rng));
             let theta2 = -rng.random::<f64>() * theta1;
-            if let Some((_, _, dpw)) = eliminate(
-                p,
-                &TORTOISE_WHEEL,
-                m.slip,
-                theta1,
-                theta2,
-                g.load_n,
-                m.torque_nm,
-            )? {
+            if let Some((_, _, dpw)) =
+                eliminate(p, &wheel, m.slip, theta1, theta2, g.load_n, m.torque_nm)?
+            {
                 kept += 1;
                 smin = smin.min(dpw);
                 smax = smax.max(dpw);

@@ -66,3 +66,20 @@ proptest! {
         }
     }
 }
+
+/// Public types can cross threads (the learner may compute bounds on a
+/// worker thread).
+#[test]
+fn public_types_are_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<terra_mech::WheelGeometry>();
+    check::<terra_mech::BekkerParams>();
+    check::<terra_mech::BekkerModel>();
+    check::<terra_mech::TruthWheelModel>();
+    check::<terra_mech::WheelState>();
+    check::<terra_mech::MechError>();
+    check::<terra_mech::BoundsConfig>();
+    check::<terra_mech::BoundsOutcome>();
+    check::<terra_mech::AbsoluteSinkageMeasurement>();
+    check::<terra_mech::RelativeSinkageMeasurement>();
+}
