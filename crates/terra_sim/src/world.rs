@@ -510,3 +510,62 @@ fn paint(codes: &mut [u8], f: &Feature, g: &GridGeometry, cols: usize) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outcrops_have_steep_faces_and_mats_stand_proud() -> crate::Result<()> {
+        let s = Scenario::builtin("beach")?;
+        let w = World::generate(&s, 5);
+        let g = &w.geometry;
+        let (mut rock_slope, mut sand_slope) = (0.0f64, 0.0f64);
+        let (mut grass_h, mut grass_n) = (0.0, 0);
+        for i in 1..g.rows - 1 {
+            for j in 1..g.cols - 1 {
+                let h = |a: usize, b: usize| f64::from(w.height_m[a * g.cols + b]);
+                let slope = ((h(i + 1, j) - h(i - 1, j))
+                    .abs()
+                    .max((h(i, j + 1) - h(i, j - 1)).abs()))
+                    / (2.0 * g.resolution_m);
+                let near = |c: TerrainClass| {
+                    (i - 1..=i + 1)
+                        .any(|a| (j - 1..=j + 1).any(|b| w.class_codes[a * g.cols + b] == c.code()))
+                };
+                let code = w.class_codes[i * g.cols + j];
+                if code == TerrainClass::Rock.code() {
+                    rock_slope = rock_slope.max(slope);
+                } else if !near(TerrainClass::Rock) && !near(TerrainClass::BeachGrass) {
+                    sand_slope = sand_slope.max(slope);
+                }
+                let inside = i >= 30 && i + 30 < g.rows && j >= 30 && j + 30 < g.cols;
+                if code == TerrainClass::BeachGrass.code() && inside {
+                    // Compare with open sand around the mat (same undulation).
+                    let around: Vec<f64> = [(i - 30, j), (i + 30, j), (i, j - 30), (i, j + 30)]
+                        .into_iter()
+                        .filter(|&(a, b)| {
+                            w.class_codes[a * g.cols + b] == TerrainClass::Sand.code()
+                        })
+                        .map(|(a, b)| h(a, b))
+                        .collect();
+                    if !around.is_empty() {
+                        grass_h += h(i, j) - around.iter().sum::<f64>() / around.len() as f64;
+                        grass_n += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            rock_slope > 1.0,
+            "outcrop faces should be steeper than 45 deg: {rock_slope}"
+        );
+        assert!(sand_slope < 0.6, "open sand should be gentle: {sand_slope}");
+        assert!(
+            grass_n > 100 && grass_h / f64::from(grass_n) > 0.01,
+            "mats stand above the sand: {} m over {grass_n} cells",
+            grass_h / f64::from(grass_n)
+        );
+        Ok(())
+    }
+}

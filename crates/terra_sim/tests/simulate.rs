@@ -63,6 +63,14 @@ fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
     for ((name, x), (_, y)) in fa.iter().zip(&fb) {
         assert!(x == y, "{name} differs between two runs with the same seed");
     }
+    // Thread count does not change the bytes (parallel work uses per-item streams).
+    let d = tempfile::tempdir()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| simulate(&scenario, 11))?.write(d.path())?;
+    assert!(
+        files_of(d.path()) == fa,
+        "one thread and many threads differ"
+    );
     let differing = fa.iter().zip(&fc).filter(|(x, y)| x.1 != y.1).count();
     assert!(
         differing > 5,
