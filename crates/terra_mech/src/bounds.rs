@@ -144,7 +144,8 @@ pub struct NoMatch {
     /// Smallest largest-scaled-residual reached by any start (how far the
     /// model is from reproducing the measurement).
     pub best_residual: f64,
-    /// Starts tried (projections plus elimination samples).
+    /// Starts tried (random projected starts plus, for BAS, elimination
+    /// samples).
     pub attempts: usize,
 }
 
@@ -636,6 +637,7 @@ fn solve(
     form: &Formulation,
     config: &BoundsConfig,
     extra_starts: &[(Vec<f64>, Directions)],
+    extra_attempts: usize,
 ) -> BoundsOutcome {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut ext = Extremes::new(form, config.feasibility_tolerance);
@@ -700,7 +702,7 @@ fn solve(
         }),
         _ => BoundsOutcome::NoMatchingTerrain(NoMatch {
             best_residual: ext.best_residual,
-            attempts: config.starts + extra_starts.len(),
+            attempts: config.starts + extra_attempts,
         }),
     }
 }
@@ -797,7 +799,7 @@ pub fn bas_bounds(
         kind: Kind::Bas { theta1, target },
     };
     let extra = elimination_candidates(&form, theta1, target, config);
-    Ok(solve(&form, config, &extra))
+    Ok(solve(&form, config, &extra, config.elimination_samples))
 }
 
 /// BRS — Bekker model with relative sinkage (4.2.4.2, eq. 4-17, Table 4-3).
@@ -833,5 +835,5 @@ pub fn brs_bounds(
             relative_sinkage_m: m.relative_sinkage_m,
         },
     };
-    Ok(solve(&form, config, &[]))
+    Ok(solve(&form, config, &[], 0))
 }
