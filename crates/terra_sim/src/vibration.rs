@@ -395,4 +395,46 @@ mod tests {
         );
         Ok(())
     }
+
+    /// Fraction of signal power above roughly 4 kHz (first-difference energy
+    /// ratio), and the RMS, of two seconds rolling on one class.
+    fn brightness(scenario: &Scenario, class: TerrainClass) -> (f64, f64) {
+        let p = blended_class_params(scenario)
+            .into_iter()
+            .find(|(c, _)| *c == class)
+            .map(|x| x.1)
+            .unwrap_or_default();
+        let dt = 1.0 / 427.2;
+        let steps: Vec<StepRecord> = (0..855)
+            .map(|k| StepRecord {
+                rf_omega_rad_per_s: 0.3,
+                other_omega_rad_per_s: 0.3,
+                rf_torque_nm: 0.5,
+                ground_speed_m_per_s: 0.03,
+                slip_speed_m_per_s: 0.0,
+                grouser_count: k as f64 * dt * 0.3 / std::f64::consts::TAU * 20.0,
+                sliding: false,
+                excitation: p,
+            })
+            .collect();
+        let x = synthesize(scenario, 9, &steps, dt, 88_200, 492.0);
+        let x: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+        let power: f64 = x.iter().map(|v| v * v).sum();
+        let diff: f64 = x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+        (diff / power.max(1.0), (power / x.len() as f64).sqrt())
+    }
+
+    #[test]
+    fn rock_rings_brighter_than_sand_and_grass_is_damped() -> crate::Result<()> {
+        let s = Scenario::builtin("beach")?;
+        let (rock, rock_rms) = brightness(&s, TerrainClass::Rock);
+        let (sand, _) = brightness(&s, TerrainClass::Sand);
+        let (grass, grass_rms) = brightness(&s, TerrainClass::BeachGrass);
+        assert!(
+            rock > sand && sand > grass,
+            "HF ratios rock {rock} sand {sand} grass {grass}"
+        );
+        assert!(rock_rms > grass_rms, "rock {rock_rms} grass {grass_rms}");
+        Ok(())
+    }
 }
