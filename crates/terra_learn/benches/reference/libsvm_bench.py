@@ -7,9 +7,13 @@ of log/cos). Usage:
 
     python3 crates/terra_learn/benches/reference/libsvm_bench.py [a] [b] [c]
 
-Prints one line per measurement (best of several runs, seconds).
+Prints one line per measurement: the best of REPEATS runs, in seconds. The
+slow one-row-at-a-time LIBSVM prediction loops run on the first 1/SCALE of
+the test points and are scaled up by SCALE (they are linear in the number of
+points), so that they too can be repeated.
 """
 import math
+import warnings
 import sys
 import time
 
@@ -20,6 +24,8 @@ from libsvm.svm import gen_svm_nodearray, libsvm as clib
 from sklearn.svm import SVC
 
 MASK = (1 << 64) - 1
+REPEATS = 3
+SCALE = 5
 
 
 class SplitMix:
@@ -125,31 +131,33 @@ def report(name, seconds):
 def bench_a():
     x, y, test = novelty_data()
     opts = "-s 0 -t 2 -c 1 -g 1 -w1 1 -w-1 0.05 -q"
-    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), 3)
+    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), REPEATS)
     report("(a) libsvm train 2400x17", t)
     print("    libsvm nSV = %d" % model.get_nr_sv())
-    nodes = [gen_svm_nodearray(list(r))[0] for r in test]
-    t, _ = best(lambda: libsvm_decision_values_c_loop(model, nodes, 1), 1)
-    report("(a) libsvm svm_predict_values 100k (pre-converted rows)", t)
-    t, _ = best(lambda: svmutil.svm_predict(np.zeros(len(test)), sp.csr_matrix(test), model, "-q"), 1)
-    report("(a) libsvm svmutil.svm_predict 100k (end to end)", t)
+    part = test[: len(test) // SCALE]
+    nodes = [gen_svm_nodearray(list(r))[0] for r in part]
+    t, _ = best(lambda: libsvm_decision_values_c_loop(model, nodes, 1), REPEATS)
+    report("(a) libsvm svm_predict_values 100k (pre-converted rows)", SCALE * t)
+    t, _ = best(lambda: svmutil.svm_predict(np.zeros(len(part)), sp.csr_matrix(part), model, "-q"), REPEATS)
+    report("(a) libsvm svmutil.svm_predict 100k (end to end)", SCALE * t)
     clf = SVC(C=1.0, kernel="rbf", gamma=1.0, class_weight={1: 1.0, -1: 0.05})
-    t, _ = best(lambda: clf.fit(x, y), 3)
+    t, _ = best(lambda: clf.fit(x, y), REPEATS)
     report("(a) sklearn SVC.fit 2400x17", t)
     print("    sklearn nSV = %d" % clf.support_.size)
-    t, _ = best(lambda: clf.decision_function(test), 3)
+    t, _ = best(lambda: clf.decision_function(test), REPEATS)
     report("(a) sklearn SVC.decision_function 100k", t)
 
 
 def bench_b():
     x, y, test = color_data()
     opts = "-s 0 -t 0 -c 10 -b 1 -q"
-    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), 3)
+    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), REPEATS)
     report("(b) libsvm train -b 1 3x400x4", t)
     print("    libsvm nSV = %d" % model.get_nr_sv())
-    t, _ = best(lambda: svmutil.svm_predict(np.zeros(len(test)), sp.csr_matrix(test), model, "-b 1 -q"), 1)
-    report("(b) libsvm svmutil.svm_predict -b 1 300k (end to end)", t)
-    nodes = [gen_svm_nodearray(list(r))[0] for r in test]
+    part = test[: len(test) // SCALE]
+    t, _ = best(lambda: svmutil.svm_predict(np.zeros(len(part)), sp.csr_matrix(part), model, "-b 1 -q"), REPEATS)
+    report("(b) libsvm svmutil.svm_predict -b 1 300k (end to end)", SCALE * t)
+    nodes = [gen_svm_nodearray(list(r))[0] for r in part]
     import ctypes
     prob = (ctypes.c_double * 3)()
 
@@ -157,27 +165,28 @@ def bench_b():
         for xi in nodes:
             clib.svm_predict_probability(model, xi, prob)
 
-    t, _ = best(c_loop, 1)
-    report("(b) libsvm svm_predict_probability 300k (pre-converted)", t)
+    t, _ = best(c_loop, REPEATS)
+    report("(b) libsvm svm_predict_probability 300k (pre-converted)", SCALE * t)
     clf = SVC(C=10.0, kernel="linear", probability=True, random_state=0)
-    t, _ = best(lambda: clf.fit(x, y), 3)
+    t, _ = best(lambda: clf.fit(x, y), REPEATS)
     report("(b) sklearn SVC(probability=True).fit", t)
-    t, _ = best(lambda: clf.predict_proba(test), 3)
+    t, _ = best(lambda: clf.predict_proba(test), REPEATS)
     report("(b) sklearn SVC.predict_proba 300k", t)
 
 
 def bench_c():
     x, y = wide_data()
     opts = "-s 0 -t 2 -c 100 -g 5e-5 -b 1 -q"
-    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), 3)
+    t, model = best(lambda: svmutil.svm_train(y, sp.csr_matrix(x), opts), REPEATS)
     report("(c) libsvm train -b 1 1593x558", t)
     print("    libsvm nSV = %d" % model.get_nr_sv())
     clf = SVC(C=100.0, kernel="rbf", gamma=5e-5, probability=True, random_state=0)
-    t, _ = best(lambda: clf.fit(x, y), 3)
+    t, _ = best(lambda: clf.fit(x, y), REPEATS)
     report("(c) sklearn SVC(probability=True).fit 1593x558", t)
 
 
 if __name__ == "__main__":
+    warnings.simplefilter("ignore", FutureWarning)  # SVC(probability=True) is deprecated in 1.9
     which = sys.argv[1:] or ["a", "b", "c"]
     import importlib.metadata as md
     print("numpy %s, libsvm-official %s, scikit-learn %s" % (np.__version__, md.version("libsvm-official"), md.version("scikit-learn")))

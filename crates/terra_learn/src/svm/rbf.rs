@@ -39,15 +39,15 @@ pub(crate) struct RbfTables {
     n_features: usize,
     /// Support vectors padded to a multiple of `LANES`.
     n_sv_padded: usize,
-    /// Blocks of `LANES` support vectors, each feature-major:
-    /// `sv_blocked[(block * n_features + f) * LANES + l]`.
+    /// Blocks of `LANES` support vectors scaled by `2 gamma`, each
+    /// feature-major: `sv_blocked[(block * n_features + f) * LANES + l]`.
     sv_blocked: Vec<f64>,
-    /// `|s|²` per padded support vector (0 for padding).
+    /// `gamma |s|²` per padded support vector (0 for padding).
     sv_sq: Vec<f64>,
     /// `n_pairs x n_sv_padded` pair coefficients (0 for padding).
     coef_t: Vec<f64>,
     n_pairs: usize,
-    neg_gamma: f64,
+    gamma: f64,
 }
 
 impl RbfTables {
@@ -60,9 +60,9 @@ impl RbfTables {
         let mut coef_t = vec![0.0; n_pairs * n_sv_padded];
         for (s, row) in sv.outer_iter().enumerate() {
             for (f, &v) in row.iter().enumerate() {
-                sv_blocked[((s / LANES) * n_features + f) * LANES + s % LANES] = v;
+                sv_blocked[((s / LANES) * n_features + f) * LANES + s % LANES] = 2.0 * gamma * v;
             }
-            sv_sq[s] = row.dot(&row);
+            sv_sq[s] = gamma * row.dot(&row);
             for p in 0..n_pairs {
                 coef_t[p * n_sv_padded + s] = pair_coef[[s, p]];
             }
@@ -74,7 +74,7 @@ impl RbfTables {
             sv_sq,
             coef_t,
             n_pairs,
-            neg_gamma: -gamma,
+            gamma,
         }
     }
 
@@ -142,7 +142,7 @@ impl RbfTables {
                 for (f, &v) in row.iter().enumerate() {
                     xt[f * TILE_ROWS + r] = v;
                 }
-                xx[r] = row.iter().map(|v| v * v).sum();
+                xx[r] = self.gamma * row.iter().map(|v| v * v).sum::<f64>();
             }
             partial.iter_mut().for_each(|p| *p = 0.0);
             for (vb, block) in self.sv_blocked.chunks_exact(n * LANES).enumerate() {
@@ -168,7 +168,8 @@ impl RbfTables {
                     let kr: &mut [f64; LANES] = lanes_mut(kr);
                     let ar: &[f64; LANES] = lanes(ar);
                     for l in 0..LANES {
-                        kr[l] = (x2 + ss[l] - 2.0 * ar[l]).max(0.0) * self.neg_gamma;
+                        // -gamma |x - s|² = 2 gamma x·s - gamma |x|² - gamma |s|², at most 0.
+                        kr[l] = (ar[l] - x2 - ss[l]).min(0.0);
                     }
                 }
                 for v in k.iter_mut() {
