@@ -464,3 +464,57 @@ fn bounds_are_deterministic_for_a_seed() -> Result<(), MechError> {
     assert_eq!(a, b);
     Ok(())
 }
+
+/// The guarantee check in its literal form: sample the whole 8-D BAS box
+/// (seven terrain parameters and the rear angle) uniformly, keep samples
+/// whose load and torque are within `tol` of the measurement, and require
+/// their DP/W to lie within the bounds widened by what a `tol` mismatch
+/// can shift DP/W (about tol times T/(rW) + DP/W + 1).
+#[test]
+fn bas_bounds_enclose_tolerance_matched_box_samples() -> Result<(), MechError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(72);
+    let config = BoundsConfig::default();
+    let wheel = TORTOISE_WHEEL;
+    let tol = 0.02;
+    let samples = 150_000;
+    let (mut kept_total, mut beyond_exact) = (0usize, 0usize);
+    for _ in 0..3 {
+        let g = generate(&mut rng, 0.5, &wheel)?;
+        let m = g.measurement;
+        let BoundsOutcome::Bounded(b) = bas_bounds(&m, &wheel, &config)? else {
+            panic!("in-box terrain reported infeasible");
+        };
+        let (lo, hi) = (b.lower.dp_per_w, b.upper.dp_per_w);
+        let theta1 = wheel.theta1_from_sinkage(m.sinkage_m)?;
+        let q = m.torque_nm / (wheel.radius_m * m.load_n);
+        let mut kept = 0;
+        for _ in 0..samples {
+            let p = TABLE_4_2_BOX.lerp(&random_unit7(&mut rng));
+            let theta2 = -rng.random::<f64>() * theta1;
+            let f = forces_at_angles(&p, &wheel, m.slip, theta1, theta2)?;
+            if (f.load_n - m.load_n).abs() > tol * m.load_n
+                || (f.torque_nm - m.torque_nm).abs() > tol * m.torque_nm
+            {
+                continue;
+            }
+            kept += 1;
+            let dpw = f.drawbar_pull_n / m.load_n;
+            let slack = 2.0 * tol * (1.0 + q + dpw.abs());
+            assert!(
+                dpw >= lo - slack && dpw <= hi + slack,
+                "sample {dpw} outside [{lo}, {hi}] +- {slack}"
+            );
+            beyond_exact += usize::from(dpw < lo || dpw > hi);
+        }
+        eprintln!(
+            "BAS (tolerance {tol}): truth {:.4} in [{lo:.4}, {hi:.4}]; {kept}/{samples} box samples match",
+            g.true_dpw
+        );
+        kept_total += kept;
+    }
+    eprintln!(
+        "BAS tolerance-matched box samples: {kept_total} kept, {beyond_exact} beyond the exact bounds (within slack)"
+    );
+    assert!(kept_total > 50, "too few matching samples ({kept_total})");
+    Ok(())
+}
