@@ -31,6 +31,7 @@ use std::convert::Infallible;
 use basin::{DenseMatrix, Executor, SelectedFirstOrderState, Slsqp, State};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bekker::{ContactIntegrals, StressModel, check_slip};
@@ -630,9 +631,85 @@ fn check_target(t: &SlipMeasurement) -> Result<SlipTarget> {
 /// Which bound(s) an extra start is run for: `[min, max]`.
 type Directions = [bool; 2];
 
+/// Where one multistart job begins.
+enum Start {
+    /// A random point, first projected onto the equality constraints.
+    Random(Vec<f64>),
+    /// A point already known to be feasible, run for the marked bounds.
+    Feasible(Vec<f64>, Directions),
+}
+
+/// Points one start visits, in order, for [`Extremes::offer`]; plus
+/// whether its projection was feasible. Depends only on the start, so
+/// starts can run in parallel and be combined in a fixed order.
+fn explore(form: &Formulation, config: &BoundsConfig, start: &Start) -> (Vec<Vec<f64>>, bool) {
+    let tol = config.feasibility_tolerance;
+    let feasible = |u: &[f64]| {
+        let e = form.evaluate(u);
+        let r = e.max_residual();
+        r.is_finite() && e.dp_per_w.is_finite() && r <= tol
+    };
+    let mut visited = Vec::new();
+    let (from, directions, projected_ok) = match start {
+        Start::Random(u0) => {
+            let Some(projected) =
+                run_slsqp(form, Goal::Project(u0.clone()), u0, config.max_iterations)
+            else {
+                return (visited, false);
+            };
+            visited.push(projected.clone());
+            if !feasible(&projected) {
+                return (visited, false);
+            }
+            (projected, [true, true], true)
+        }
+        Start::Feasible(u, directions) => {
+            visited.push(u.clone());
+            if !feasible(u) {
+                return (visited, false);
+            }
+            (u.clone(), *directions, false)
+        }
+    };
+    for (sign, wanted) in [1.0, -1.0].into_iter().zip(directions) {
+        if !wanted {
+            continue;
+        }
+        let mut from = from.clone();
+        // A bound run that stops short of feasibility (iteration limit on a
+        // flat or degenerate optimum) is projected back onto the equality
+        // constraints and resumed once from there.
+        for _ in 0..2 {
+            let Some(opt) = run_slsqp(form, Goal::Bound(sign), &from, config.max_iterations) else {
+                break;
+            };
+            visited.push(opt.clone());
+            if feasible(&opt) {
+                break;
+            }
+            let Some(back) = run_slsqp(
+                form,
+                Goal::Project(opt.clone()),
+                &opt,
+                config.max_iterations,
+            ) else {
+                break;
+            };
+            visited.push(back.clone());
+            if !feasible(&back) {
+                break;
+            }
+            from = back;
+        }
+    }
+    (visited, projected_ok)
+}
+
 /// The multistart driver. `extra_starts` are feasible points (BAS
 /// elimination candidates) offered as candidates and used as SLSQP starts
-/// for the bounds they are marked for.
+/// for the bounds they are marked for. Starts run in parallel (rayon); the
+/// result does not depend on the thread count because every start's points
+/// are offered in start order.
 fn solve(
     form: &Formulation,
     config: &BoundsConfig,
@@ -640,57 +717,25 @@ fn solve(
     extra_attempts: usize,
 ) -> BoundsOutcome {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let n = form.dim();
+    let mut starts: Vec<Start> = (0..config.starts)
+        .map(|_| Start::Random((0..n).map(|_| rng.random::<f64>()).collect()))
+        .collect();
+    starts.extend(
+        extra_starts
+            .iter()
+            .map(|(u, directions)| Start::Feasible(u.clone(), *directions)),
+    );
+    let results: Vec<(Vec<Vec<f64>>, bool)> = starts
+        .par_iter()
+        .map(|s| explore(form, config, s))
+        .collect();
     let mut ext = Extremes::new(form, config.feasibility_tolerance);
     let mut feasible_starts = 0;
-    let n = form.dim();
-    let run_from = |u: &[f64], directions: Directions, ext: &mut Extremes| {
-        for (sign, wanted) in [1.0, -1.0].into_iter().zip(directions) {
-            if !wanted {
-                continue;
-            }
-            let mut from = u.to_vec();
-            // A bound run that stops short of feasibility (iteration limit on
-            // a flat or degenerate optimum) is projected back onto the
-            // equality constraints and, if that improves the bound, resumed
-            // once from there.
-            for _ in 0..2 {
-                let Some(opt) = run_slsqp(form, Goal::Bound(sign), &from, config.max_iterations)
-                else {
-                    break;
-                };
-                if ext.offer(&opt).is_some() {
-                    break;
-                }
-                let Some(back) = run_slsqp(
-                    form,
-                    Goal::Project(opt.clone()),
-                    &opt,
-                    config.max_iterations,
-                ) else {
-                    break;
-                };
-                if ext.offer(&back).is_none() {
-                    break;
-                }
-                from = back;
-            }
-        }
-    };
-    for _ in 0..config.starts {
-        let u0: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
-        let Some(projected) =
-            run_slsqp(form, Goal::Project(u0.clone()), &u0, config.max_iterations)
-        else {
-            continue;
-        };
-        if ext.offer(&projected).is_some() {
-            feasible_starts += 1;
-            run_from(&projected, [true, true], &mut ext);
-        }
-    }
-    for (u, directions) in extra_starts {
-        if ext.offer(u).is_some() && directions.iter().any(|d| *d) {
-            run_from(u, *directions, &mut ext);
+    for (visited, projected_ok) in &results {
+        feasible_starts += usize::from(*projected_ok);
+        for u in visited {
+            ext.offer(u);
         }
     }
     match (ext.lower, ext.upper) {
