@@ -183,12 +183,14 @@ impl SteadyTable {
         }
         let mut values = Vec::with_capacity(cells.len());
         for c in cells {
-            match (c, &first_error) {
-                (Some(v), _) => values.push(v),
-                (None, Some(_)) => {
-                    return Err(first_error.unwrap_or(SimError::Log("unreachable".into())));
+            match c {
+                Some(v) => values.push(v),
+                // No load and no lower slip worked: the soil carries nothing.
+                None => {
+                    return Err(first_error
+                        .take()
+                        .unwrap_or_else(|| SimError::Log("steady-state table incomplete".into())));
                 }
-                (None, None) => return Err(SimError::Log("steady table incomplete".into())),
             }
         }
         Ok(SteadyTable {
