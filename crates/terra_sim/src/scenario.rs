@@ -790,12 +790,12 @@ impl Scenario {
 
     /// Front-to-rear axle distance, m (overall length minus a wheel diameter).
     pub fn rover_wheelbase_m(&self) -> f64 {
-        self.rover.length_m - self.rover.wheel_diameter_m
+        round_nm(self.rover.length_m - self.rover.wheel_diameter_m)
     }
 
     /// Left-to-right wheel-centre distance, m (overall width minus a wheel width).
     pub fn rover_track_m(&self) -> f64 {
-        self.rover.width_m - self.rover.wheel_width_m
+        round_nm(self.rover.width_m - self.rover.wheel_width_m)
     }
 
     /// The spec of a class, if the scenario defines it.
@@ -1236,6 +1236,11 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// Round a length to the nanometre (0.8 - 0.2 prints as 0.6, not 0.6000000000000001).
+fn round_nm(x_m: f64) -> f64 {
+    (x_m * 1e9).round() / 1e9
 }
 
 /// Comma-separated built-in names.
