@@ -25,7 +25,9 @@ pub enum EvalError {
         source: terra_log::LogError,
     },
     /// A log lacks a stream or truth part the experiment needs.
-    #[error("log {log}: {what} is missing; simulate a traverse scenario (it writes every stream and truth/)")]
+    #[error(
+        "log {log}: {what} is missing; simulate a traverse scenario (it writes every stream and truth/)"
+    )]
     Missing {
         /// Log name.
         log: String,

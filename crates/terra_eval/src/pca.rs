@@ -34,7 +34,7 @@ impl Pca {
     /// use ndarray::array;
     /// let x = array![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.1]];
     /// let pca = terra_eval::pca::Pca::fit(x.view(), 1)?;
-    /// assert!(pca.components[[0, 0]].abs() > 0.7);
+    /// assert!((pca.components[[0, 0]].abs() - 0.7).abs() < 0.05);
     /// assert!(pca.variances[0] / pca.total_variance > 0.99);
     /// # Ok::<(), terra_eval::EvalError>(())
     /// ```
@@ -46,9 +46,13 @@ impl Pca {
             )));
         }
         if x.iter().any(|v| !v.is_finite()) {
-            return Err(EvalError::Config("PCA input has NaN or infinite values".into()));
+            return Err(EvalError::Config(
+                "PCA input has NaN or infinite values".into(),
+            ));
         }
-        let mean = x.mean_axis(Axis(0)).ok_or_else(|| EvalError::Config("empty PCA input".into()))?;
+        let mean = x
+            .mean_axis(Axis(0))
+            .ok_or_else(|| EvalError::Config("empty PCA input".into()))?;
         let centred = &x - &mean;
         let cov = centred.t().dot(&centred) / (n as f64 - 1.0);
         let total_variance = cov.diag().sum();

@@ -24,12 +24,12 @@ fn register_font() {
 /// Colour of series `i` (a fixed palette, so figures are reproducible).
 pub fn color(i: usize) -> RGBColor {
     const PALETTE: [RGBColor; 6] = [
-        RGBColor(214, 154, 30),  // sand: ochre
-        RGBColor(40, 140, 60),   // beach grass: green
-        RGBColor(70, 90, 200),   // rock: blue
-        RGBColor(200, 50, 50),   // red
-        RGBColor(120, 60, 160),  // purple
-        RGBColor(90, 90, 90),    // grey
+        RGBColor(214, 154, 30), // sand: ochre
+        RGBColor(40, 140, 60),  // beach grass: green
+        RGBColor(70, 90, 200),  // rock: blue
+        RGBColor(200, 50, 50),  // red
+        RGBColor(120, 60, 160), // purple
+        RGBColor(90, 90, 90),   // grey
     ];
     PALETTE[i % PALETTE.len()]
 }
@@ -74,7 +74,12 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> EvalError {
 ///
 /// # Errors
 /// [`EvalError::Plot`].
-pub fn line_chart(path: &Path, axes: &Axes, series: &[Series], chance_diagonal: bool) -> Result<()> {
+pub fn line_chart(
+    path: &Path,
+    axes: &Axes,
+    series: &[Series],
+    chance_diagonal: bool,
+) -> Result<()> {
     register_font();
     let root = BitMapBackend::new(path, (800, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
@@ -126,13 +131,16 @@ pub fn line_chart(path: &Path, axes: &Axes, series: &[Series], chance_diagonal: 
     Ok(())
 }
 
+/// One group of a scatter panel: legend name, palette index ([`color`]), points.
+pub type ScatterGroup = (String, usize, Vec<(f64, f64)>);
+
 /// One scatter panel: groups of points (one colour each).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScatterPanel {
     /// Axes (ranges are recomputed from the data when `x.0 >= x.1`).
     pub axes: Axes,
     /// Groups: legend name, palette index, points.
-    pub groups: Vec<(String, usize, Vec<(f64, f64)>)>,
+    pub groups: Vec<ScatterGroup>,
 }
 
 fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {

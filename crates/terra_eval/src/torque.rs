@@ -131,6 +131,8 @@ pub struct ClusterRow {
     pub ci_lower: Option<f64>,
     /// 95 % CI of the mean, upper bound (not capped; the table caps at 100 %).
     pub ci_upper: Option<f64>,
+    /// Traverses clustered with 100 % accuracy.
+    pub perfect_traverses: usize,
 }
 
 /// One behavior's column of Table 2-2.
@@ -198,7 +200,11 @@ pub struct TorqueReport {
     pub warnings: Vec<String>,
 }
 
-const CLASSES: [TerrainClass; 3] = [TerrainClass::Sand, TerrainClass::BeachGrass, TerrainClass::Rock];
+const CLASSES: [TerrainClass; 3] = [
+    TerrainClass::Sand,
+    TerrainClass::BeachGrass,
+    TerrainClass::Rock,
+];
 
 /// Torque feature points by class, for the scatter figures.
 type ClassPoints = Vec<Vec<[f64; 5]>>;
@@ -233,7 +239,11 @@ fn run_behavior(
         behavior,
         config.distance_m,
     )?;
-    let progress = bar(count as u64, &format!("{label} traverses"), config.show_progress);
+    let progress = bar(
+        count as u64,
+        &format!("{label} traverses"),
+        config.show_progress,
+    );
     let mut traverses = Vec::new();
     let mut slip_points: ClassPoints = vec![Vec::new(); CLASSES.len()];
     let mut driving_points: ClassPoints = vec![Vec::new(); CLASSES.len()];
@@ -357,6 +367,7 @@ fn run_behavior(
                 mean: (!acc.is_empty()).then(|| acc.iter().sum::<f64>() / acc.len() as f64),
                 ci_lower: ci.map(|c| c.lower),
                 ci_upper: ci.map(|c| c.upper),
+                perfect_traverses: acc.iter().filter(|&&a| a >= 1.0).count(),
             }
         })
         .collect();
@@ -366,9 +377,8 @@ fn run_behavior(
             traverses,
             baseline_mean: (!baselines.is_empty())
                 .then(|| baselines.iter().sum::<f64>() / baselines.len() as f64),
-            baseline_pooled: (total > 0).then(|| {
-                *labelled_per_class.iter().max().unwrap_or(&0) as f64 / total as f64
-            }),
+            baseline_pooled: (total > 0)
+                .then(|| *labelled_per_class.iter().max().unwrap_or(&0) as f64 / total as f64),
             labelled_per_class,
             rows,
         },
@@ -383,8 +393,10 @@ fn run_behavior(
 /// # Errors
 /// Simulation or log errors, no usable slip cycle at all, I/O errors.
 pub fn run(config: &TorqueConfig, out: &mut OutputDir) -> Result<TorqueReport> {
-    if config.clusters.iter().any(|&k| k == 0) || config.replicates == 0 {
-        return Err(EvalError::Config("cluster counts and replicates must be positive".into()));
+    if config.clusters.contains(&0) || config.replicates == 0 {
+        return Err(EvalError::Config(
+            "cluster counts and replicates must be positive".into(),
+        ));
     }
     let base = Scenario::load(&config.scenario).map_err(|e| EvalError::Config(e.to_string()))?;
     let work = tempfile::tempdir().map_err(|source| EvalError::Io {
@@ -410,10 +422,17 @@ pub fn run(config: &TorqueConfig, out: &mut OutputDir) -> Result<TorqueReport> {
         work.path(),
         &mut warnings,
     )?;
-    if inc.result.traverses.iter().chain(&sas.result.traverses).all(|t| t.usable_cycles == 0) {
+    if inc
+        .result
+        .traverses
+        .iter()
+        .chain(&sas.result.traverses)
+        .all(|t| t.usable_cycles == 0)
+    {
         return Err(EvalError::NoData {
             experiment: NAME,
-            reason: "no traverse has a usable slip cycle; drive longer traverses (--distance-m)".into(),
+            reason: "no traverse has a usable slip cycle; drive longer traverses (--distance-m)"
+                .into(),
         });
     }
     let report = TorqueReport {
@@ -432,7 +451,10 @@ pub fn run(config: &TorqueConfig, out: &mut OutputDir) -> Result<TorqueReport> {
     draw(
         &out.file("fig2-6_torque_driving.png"),
         "Fig. 2-6: torque statistics during normal driving (2 s windows)",
-        &[("mean vs std", &driving, 0, 1), ("max vs min", &driving, 2, 3)],
+        &[
+            ("mean vs std", &driving, 0, 1),
+            ("max vs min", &driving, 2, 3),
+        ],
     )?;
     draw(
         &out.file("fig2-7_torque_slip.png"),
@@ -493,7 +515,10 @@ fn ci_text(mean: Option<f64>, lo: Option<f64>, hi: Option<f64>) -> String {
 pub fn markdown(r: &TorqueReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "# Proprioceptive terrain clustering (thesis 2.2.4, Table 2-2)\n");
+    let _ = writeln!(
+        s,
+        "# Proprioceptive terrain clustering (thesis 2.2.4, Table 2-2)\n"
+    );
     let _ = writeln!(
         s,
         "Simulated `{}` traverses of {} m; k-means (Table 2-1, {} replicates) on the five torque features of the second half of each high-slip state; maximum classification accuracy over labelled cycles, mean [95 % CI of the mean, capped at 100 %] over traverses.\n",
@@ -505,10 +530,19 @@ pub fn markdown(r: &TorqueReport) -> String {
             "{} traverses, {} cycles ({})",
             b.traverses.len(),
             b.traverses.iter().map(|t| t.usable_cycles).sum::<usize>(),
-            b.labelled_per_class.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" / ")
+            b.labelled_per_class
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(" / ")
         )
     };
-    let tc = |v: [usize; 3]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" / ");
+    let tc = |v: [usize; 3]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
     let _ = writeln!(
         s,
         "| | Incremental Slip, thesis | Incremental Slip, ours | Stop and Spin, thesis | Stop and Spin, ours |\n|---|---|---|---|---|"
@@ -535,11 +569,18 @@ pub fn markdown(r: &TorqueReport) -> String {
         let thesis_row = |t: &[[f64; 4]; 4]| {
             t.iter()
                 .find(|row| row[0] as usize == *k)
-                .map_or("—".into(), |row| ci_text(Some(row[1]), Some(row[2]), Some(row[3])))
+                .map_or("—".into(), |row| {
+                    ci_text(Some(row[1]), Some(row[2]), Some(row[3]))
+                })
         };
         let ours = |b: &BehaviorResult| {
             let row = &b.rows[j];
-            ci_text(row.mean, row.ci_lower, row.ci_upper)
+            format!(
+                "{} ({}/{} at 100 %)",
+                ci_text(row.mean, row.ci_lower, row.ci_upper),
+                row.perfect_traverses,
+                row.traverses
+            )
         };
         let _ = writeln!(
             s,
@@ -556,7 +597,11 @@ pub fn markdown(r: &TorqueReport) -> String {
             let _ = writeln!(s, "* {w}");
         }
         if r.warnings.len() > 30 {
-            let _ = writeln!(s, "* ... {} more in torque-clustering.json", r.warnings.len() - 30);
+            let _ = writeln!(
+                s,
+                "* ... {} more in torque-clustering.json",
+                r.warnings.len() - 30
+            );
         }
     }
     let _ = writeln!(

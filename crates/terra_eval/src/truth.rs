@@ -74,7 +74,13 @@ mod tests {
         let s: Vec<_> = (0..40)
             .map(|k| {
                 let t = k as f64 * 0.1;
-                let c = if t < 2.0 { Some(Sand) } else if t < 3.0 { Some(Rock) } else { None };
+                let c = if t < 2.0 {
+                    Some(Sand)
+                } else if t < 3.0 {
+                    Some(Rock)
+                } else {
+                    None
+                };
                 sample(t, c)
             })
             .collect();

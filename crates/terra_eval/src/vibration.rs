@@ -29,7 +29,7 @@ use serde::Serialize;
 use terra_core::TerrainClass;
 use terra_core::learn::Fit;
 use terra_learn::Dataset;
-use terra_learn::metrics::{RocCurve, roc_unclassified_sweep};
+use terra_learn::metrics::{RocCurve, roc_one_vs_rest, roc_unclassified_sweep};
 use terra_learn::svm::{Kernel, SvmParams, grid_search};
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 use terra_sim::Scenario;
@@ -89,7 +89,7 @@ impl Default for VibrationConfig {
             tuning_seed: 1001,
             tuning_distance_m: 10.0,
             grid_c: vec![1.0, 10.0, 100.0, 1000.0],
-            grid_gamma: vec![5e-6, 5e-5, 5e-4, 5e-3],
+            grid_gamma: vec![5e-6, 5e-5, 5e-4, 5e-3, 5e-2],
             grid_folds: 5,
             svm_seed: 42,
             show_progress: false,
@@ -146,7 +146,9 @@ pub struct ClassRoc {
     pub class: String,
     /// Held-out segments of this class.
     pub positives: usize,
-    /// Area under the (partial) curve.
+    /// Area under the one-vs-rest ROC with P(class) as the score (the
+    /// full curve; the "unclassified" sweep of Fig. 2-4 ends early, so its
+    /// area would not compare across classes).
     pub auc: f64,
     /// %TP/100 with nothing unclassified (the curve's end point).
     pub tp_at_end: f64,
@@ -223,6 +225,36 @@ pub struct PcaSummary {
     pub explained: Vec<f64>,
     /// Per class: mean coordinates on the four components.
     pub class_means: Vec<(String, Vec<f64>)>,
+    /// Share of each component's variance explained by the class
+    /// (between-class / total variance, eta squared).
+    pub class_eta2: Vec<f64>,
+    /// Share of each component's variance explained by the traverse the
+    /// segment came from (differences between data sets).
+    pub traverse_eta2: Vec<f64>,
+}
+
+/// Between-group share of the variance of each column of `coords`.
+fn eta_squared(coords: ArrayView2<'_, f64>, group: &[usize]) -> Vec<f64> {
+    let n = coords.nrows();
+    let groups = group.iter().max().map_or(0, |m| m + 1);
+    (0..coords.ncols())
+        .map(|j| {
+            let col = coords.column(j);
+            let mean = col.sum() / n.max(1) as f64;
+            let total: f64 = col.iter().map(|v| (v - mean).powi(2)).sum();
+            let mut sums = vec![0.0; groups];
+            let mut counts = vec![0usize; groups];
+            for (v, &g) in col.iter().zip(group) {
+                sums[g] += v;
+                counts[g] += 1;
+            }
+            let between: f64 = (0..groups)
+                .filter(|&g| counts[g] > 0)
+                .map(|g| counts[g] as f64 * (sums[g] / counts[g] as f64 - mean).powi(2))
+                .sum();
+            if total > 0.0 { between / total } else { 0.0 }
+        })
+        .collect()
 }
 
 /// The thesis's numbers (2.1.3.3, 2.1.4).
@@ -353,9 +385,16 @@ fn to_array(rows: &[Vec<f64>], d: usize) -> Array2<f64> {
 }
 
 fn dataset(parts: &[&Labelled], d: usize) -> Result<Dataset> {
-    let rows: Vec<Vec<f64>> = parts.iter().flat_map(|p| p.features.iter().cloned()).collect();
-    let labels: Vec<i32> = parts.iter().flat_map(|p| p.labels.iter().copied()).collect();
-    Dataset::new(to_array(&rows, d), labels).map_err(|e| EvalError::learn("building the data set", e))
+    let rows: Vec<Vec<f64>> = parts
+        .iter()
+        .flat_map(|p| p.features.iter().cloned())
+        .collect();
+    let labels: Vec<i32> = parts
+        .iter()
+        .flat_map(|p| p.labels.iter().copied())
+        .collect();
+    Dataset::new(to_array(&rows, d), labels)
+        .map_err(|e| EvalError::learn("building the data set", e))
 }
 
 fn tp_at_fp(roc: &RocCurve, max_fp: f64) -> f64 {
@@ -403,20 +442,35 @@ fn coverage(top: &[(f64, bool)]) -> Vec<CoveragePoint> {
     out
 }
 
-/// Leave-one-data-set-out with one `(C, gamma)`.
-fn run_classifier(
-    name: &str,
-    c: f64,
-    gamma: f64,
-    data: &[Labelled],
-    traverse_names: &[String],
-    classes: &[TerrainClass],
+/// The data and settings shared by every leave-one-out run.
+struct LooSetup<'a> {
+    data: &'a [Labelled],
+    names: &'a [String],
+    classes: &'a [TerrainClass],
     d: usize,
     seed: u64,
     show_progress: bool,
-) -> Result<ClassifierRun> {
-    let progress = bar(data.len() as u64, &format!("LOO folds ({name})"), show_progress);
-    let folds: Vec<std::result::Result<(usize, Array2<f64>, Vec<i32>), String>> = (0..data.len())
+}
+
+/// Held-out fold: its index, probabilities in `classes` order, true labels.
+type FoldOutcome = std::result::Result<(usize, Array2<f64>, Vec<i32>), String>;
+
+/// Leave-one-data-set-out with one `(C, gamma)`.
+fn run_classifier(name: &str, c: f64, gamma: f64, setup: &LooSetup<'_>) -> Result<ClassifierRun> {
+    let LooSetup {
+        data,
+        names: traverse_names,
+        classes,
+        d,
+        seed,
+        show_progress,
+    } = *setup;
+    let progress = bar(
+        data.len() as u64,
+        &format!("LOO folds ({name})"),
+        show_progress,
+    );
+    let folds: Vec<FoldOutcome> = (0..data.len())
         .into_par_iter()
         .map(|held_out| {
             let train: Vec<&Labelled> = data
@@ -438,7 +492,9 @@ fn run_classifier(
                     .fit(&train)
                     .map_err(|e| e.to_string())?;
                 let x = to_array(&test.features, d);
-                let prob = model.predict_probabilities(x.view()).map_err(|e| e.to_string())?;
+                let prob = model
+                    .predict_probabilities(x.view())
+                    .map_err(|e| e.to_string())?;
                 // Reorder probability columns to `classes`; a class absent
                 // from training has probability 0.
                 let model_labels = model.labels();
@@ -516,8 +572,10 @@ fn score(
     let mut per_class = Vec::new();
     // ROC per class needs positives and negatives; a class missing from
     // the held-out data is reported without a curve.
-    match roc_unclassified_sweep(prob, labels, &class_labels) {
-        Ok(curves) => {
+    let sweep = roc_unclassified_sweep(prob, labels, &class_labels)
+        .and_then(|c| Ok((c, roc_one_vs_rest(prob, labels, &class_labels)?)));
+    match sweep {
+        Ok((curves, full)) => {
             for (k, roc) in curves.iter().enumerate() {
                 let end = roc.end_point();
                 let pts: Vec<RocXY> = roc
@@ -531,7 +589,7 @@ fn score(
                 per_class.push(ClassRoc {
                     class: classes[k].name().to_string(),
                     positives: roc.n_positive,
-                    auc: roc.auc(),
+                    auc: full[k].auc(),
                     tp_at_end: end.true_positive_rate,
                     fp_at_end: end.false_positive_rate,
                     tp_at_fp_1pct: tp_at_fp(roc, 0.01),
@@ -594,10 +652,15 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
         path: std::env::temp_dir(),
         source,
     })?;
-    let classes = vec![TerrainClass::Sand, TerrainClass::BeachGrass, TerrainClass::Rock];
+    let classes = vec![
+        TerrainClass::Sand,
+        TerrainClass::BeachGrass,
+        TerrainClass::Rock,
+    ];
     let fcfg = VibrationFeatureConfig::default();
     let segment_len = fcfg.segment_len;
-    let extractor = VibrationFeatures::new(fcfg).map_err(|e| EvalError::learn("vibration features", e))?;
+    let extractor =
+        VibrationFeatures::new(fcfg).map_err(|e| EvalError::learn("vibration features", e))?;
     let d = extractor.feature_count();
     let mut warnings = Vec::new();
 
@@ -617,8 +680,13 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
         progress.inc(1);
     }
     let tuning_traverse = simulate_traverse(&tuning_scenario, config.tuning_seed, work.path())?;
-    let (tuning_data, _) =
-        labelled_segments(&tuning_traverse, &extractor, segment_len, &classes, &mut warnings)?;
+    let (tuning_data, _) = labelled_segments(
+        &tuning_traverse,
+        &extractor,
+        segment_len,
+        &classes,
+        &mut warnings,
+    )?;
     progress.finish_and_clear();
     let names: Vec<String> = counts.iter().map(|c| c.name.clone()).collect();
 
@@ -640,7 +708,10 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
             None
         } else {
             let gs = grid_search(
-                &SvmParams::c_svc(Kernel::Rbf { gamma: THESIS_GAMMA }).seed(config.svm_seed),
+                &SvmParams::c_svc(Kernel::Rbf {
+                    gamma: THESIS_GAMMA,
+                })
+                .seed(config.svm_seed),
                 &ds,
                 &config.grid_c,
                 &config.grid_gamma,
@@ -651,7 +722,11 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
             Some(Tuning {
                 traverse: tuning_traverse.name.clone(),
                 segments: ds.n_samples(),
-                cells: gs.cells.iter().map(|c| [c.c, c.gamma, c.accuracy]).collect(),
+                cells: gs
+                    .cells
+                    .iter()
+                    .map(|c| [c.c, c.gamma, c.accuracy])
+                    .collect(),
                 best_c: gs.best.c,
                 best_gamma: gs.best.gamma,
                 best_accuracy: gs.best.accuracy,
@@ -661,34 +736,37 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
     drop(tuning_traverse);
 
     // 3. Leave-one-data-set-out with both parameter sets.
-    let mut runs = vec![run_classifier(
-        "thesis",
-        THESIS_C,
-        THESIS_GAMMA,
-        &data,
-        &names,
-        &classes,
+    let setup = LooSetup {
+        data: &data,
+        names: &names,
+        classes: &classes,
         d,
-        config.svm_seed,
-        config.show_progress,
-    )?];
+        seed: config.svm_seed,
+        show_progress: config.show_progress,
+    };
+    let mut runs = vec![run_classifier("thesis", THESIS_C, THESIS_GAMMA, &setup)?];
     if let Some(t) = &tuning {
-        runs.push(run_classifier(
-            "retuned",
-            t.best_c,
-            t.best_gamma,
-            &data,
-            &names,
-            &classes,
-            d,
-            config.svm_seed,
-            config.show_progress,
-        )?);
+        runs.push(run_classifier("retuned", t.best_c, t.best_gamma, &setup)?);
     }
 
     // 4. PCA of all labelled segments (Fig. 2-5).
     let all_refs: Vec<&Labelled> = data.iter().collect();
     let all = dataset(&all_refs, d)?;
+    let origin: Vec<usize> = data
+        .iter()
+        .enumerate()
+        .flat_map(|(i, l)| std::iter::repeat_n(i, l.labels.len()))
+        .collect();
+    let class_of_row: Vec<usize> = all
+        .labels()
+        .iter()
+        .map(|&y| {
+            classes
+                .iter()
+                .position(|&k| class_label(k) == y)
+                .unwrap_or(0)
+        })
+        .collect();
     let (pca_summary, coords) = match Pca::fit(all.features(), 4.min(d)) {
         Ok(p) => {
             let coords = p.transform(all.features());
@@ -700,7 +778,8 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
                         .collect();
                     let m = (0..coords.ncols())
                         .map(|j| {
-                            rows.iter().map(|&i| coords[[i, j]]).sum::<f64>() / rows.len().max(1) as f64
+                            rows.iter().map(|&i| coords[[i, j]]).sum::<f64>()
+                                / rows.len().max(1) as f64
                         })
                         .collect();
                     (k.name().to_string(), m)
@@ -710,6 +789,8 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
                 Some(PcaSummary {
                     explained: p.variances.iter().map(|v| v / p.total_variance).collect(),
                     class_means,
+                    class_eta2: eta_squared(coords.view(), &class_of_row),
+                    traverse_eta2: eta_squared(coords.view(), &origin),
                 }),
                 Some(coords),
             )
@@ -737,7 +818,31 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
     draw_roc(&report, &out.file("fig2-4_roc.png"))?;
     draw_coverage(&report, &out.file("fig2-4_classified_vs_confidence.png"))?;
     if let Some(coords) = coords {
-        draw_pca(&report, coords.view(), all.labels(), &classes, &out.file("fig2-5_pca.png"))?;
+        let class_groups: Vec<(String, usize)> = classes
+            .iter()
+            .map(|k| (k.name().to_string(), class_color(k.name())))
+            .collect();
+        draw_pca(
+            &report,
+            coords.view(),
+            &class_of_row,
+            &class_groups,
+            "Fig. 2-5: vibration segments on the first four principal components",
+            &out.file("fig2-5_pca.png"),
+        )?;
+        let traverse_groups: Vec<(String, usize)> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), 3 + i))
+            .collect();
+        draw_pca(
+            &report,
+            coords.view(),
+            &origin,
+            &traverse_groups,
+            "The same components, coloured by traverse (data-set differences)",
+            &out.file("fig2-5_pca_by_traverse.png"),
+        )?;
     }
     Ok(report)
 }
@@ -758,7 +863,11 @@ fn draw_roc(r: &VibrationReport, path: &Path) -> Result<()> {
             series.push(Series {
                 name: format!("{} ({}, C={}, γ={:e})", c.class, run.name, run.c, run.gamma),
                 color: class_color(&c.class),
-                points: c.curve.iter().map(|p| (100.0 * p.fp, 100.0 * p.tp)).collect(),
+                points: c
+                    .curve
+                    .iter()
+                    .map(|p| (100.0 * p.fp, 100.0 * p.tp))
+                    .collect(),
                 is_secondary: run.name != "thesis",
             });
         }
@@ -795,7 +904,13 @@ fn draw_coverage(r: &VibrationReport, path: &Path) -> Result<()> {
         .chain(std::iter::once(Series {
             name: "thesis: 50 % at 92 %".into(),
             color: 5,
-            points: vec![(48.0, 92.0), (52.0, 92.0), (50.0, 92.0), (50.0, 90.0), (50.0, 94.0)],
+            points: vec![
+                (48.0, 92.0),
+                (52.0, 92.0),
+                (50.0, 92.0),
+                (50.0, 90.0),
+                (50.0, 94.0),
+            ],
             is_secondary: false,
         }))
         .collect();
@@ -816,11 +931,16 @@ fn draw_coverage(r: &VibrationReport, path: &Path) -> Result<()> {
 fn draw_pca(
     r: &VibrationReport,
     coords: ArrayView2<'_, f64>,
-    labels: &[i32],
-    classes: &[TerrainClass],
+    group_of_row: &[usize],
+    groups: &[(String, usize)],
+    title: &str,
     path: &Path,
 ) -> Result<()> {
-    let explained = r.pca.as_ref().map(|p| p.explained.clone()).unwrap_or_default();
+    let explained = r
+        .pca
+        .as_ref()
+        .map(|p| p.explained.clone())
+        .unwrap_or_default();
     let axis = |j: usize| {
         format!(
             "PC{} ({:.0} % of variance)",
@@ -836,14 +956,15 @@ fn draw_pca(
             x: (0.0, 0.0),
             y: (0.0, 0.0),
         },
-        groups: classes
+        groups: groups
             .iter()
-            .map(|&k| {
-                let pts = (0..labels.len())
-                    .filter(|&i| labels[i] == class_label(k))
+            .enumerate()
+            .map(|(g, (name, color))| {
+                let pts = (0..group_of_row.len())
+                    .filter(|&i| group_of_row[i] == g)
                     .map(|i| (coords[[i, a]], coords[[i, b]]))
                     .collect();
-                (k.name().to_string(), class_color(k.name()), pts)
+                (name.clone(), *color, pts)
             })
             .collect(),
     };
@@ -851,18 +972,17 @@ fn draw_pca(
     if coords.ncols() >= 4 {
         panels.push(panel(2, 3));
     }
-    scatter_panels(
-        path,
-        "Fig. 2-5: vibration segments on the first four principal components",
-        &panels,
-    )
+    scatter_panels(path, title, &panels)
 }
 
 /// The markdown report: ours beside the thesis's.
 pub fn markdown(r: &VibrationReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "# Vibration-based terrain classification (thesis 2.1.4, Fig. 2-4, Fig. 2-5)\n");
+    let _ = writeln!(
+        s,
+        "# Vibration-based terrain classification (thesis 2.1.4, Fig. 2-4, Fig. 2-5)\n"
+    );
     let total: Vec<usize> = (0..r.classes.len())
         .map(|k| r.traverses.iter().map(|t| t.labelled_per_class[k]).sum())
         .collect();
@@ -885,7 +1005,11 @@ pub fn markdown(r: &VibrationReport) -> String {
         th[1],
         th[2],
         total.iter().sum::<usize>(),
-        total.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" / ")
+        total
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(" / ")
     );
     let dropped: usize = r.traverses.iter().map(|t| t.dropped_mixed).sum();
     let unusable: usize = r.traverses.iter().map(|t| t.unusable).sum();
@@ -896,7 +1020,11 @@ pub fn markdown(r: &VibrationReport) -> String {
     let mut header = "| result | thesis |".to_string();
     let mut rule = "|---|---|".to_string();
     for run in &r.runs {
-        let _ = write!(header, " ours, {} (C={}, γ={:e}) |", run.name, run.c, run.gamma);
+        let _ = write!(
+            header,
+            " ours, {} (C={}, γ={:e}) |",
+            run.name, run.c, run.gamma
+        );
         rule.push_str("---|");
     }
     let _ = writeln!(s, "{header}\n{rule}");
@@ -907,36 +1035,63 @@ pub fn markdown(r: &VibrationReport) -> String {
         }
         s.push('\n');
     };
-    let by_class = |run: &ClassifierRun, name: &str| run.per_class.iter().find(|c| c.class == name).cloned();
-    row(&mut s, "confidence with 50 % classified", pct(r.thesis.confidence_at_half_classified), &|run| {
-        pct_opt(run.confidence_at_half_classified)
+    let by_class =
+        |run: &ClassifierRun, name: &str| run.per_class.iter().find(|c| c.class == name).cloned();
+    row(
+        &mut s,
+        "confidence with 50 % classified",
+        pct(r.thesis.confidence_at_half_classified),
+        &|run| pct_opt(run.confidence_at_half_classified),
+    );
+    row(
+        &mut s,
+        "classified at ≥ 92 % confidence",
+        "50 %".into(),
+        &|run| pct_opt(run.classified_at_92pct_confidence),
+    );
+    row(&mut s, "accuracy, all classified", "—".into(), &|run| {
+        pct(run.accuracy_all_classified)
     });
-    row(&mut s, "classified at ≥ 92 % confidence", "50 %".into(), &|run| {
-        pct_opt(run.classified_at_92pct_confidence)
-    });
-    row(&mut s, "accuracy, all classified", "—".into(), &|run| pct(run.accuracy_all_classified));
     row(&mut s, "rock: %TP at %FP ≤ 1 %", "> 50 %".into(), &|run| {
         pct_opt(by_class(run, "rock").map(|c| c.tp_at_fp_1pct))
     });
-    row(&mut s, "beach grass: %TP at %FP ≤ 3 %", "≈ 50 %".into(), &|run| {
-        pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_fp_3pct))
-    });
-    row(&mut s, "sand: %TP at %FP ≤ 5 %", "≈ 50 %".into(), &|run| {
-        pct_opt(by_class(run, "sand").map(|c| c.tp_at_fp_5pct))
-    });
-    row(&mut s, "rock: %TP, nothing unclassified", pct(r.thesis.tp_at_end_rock_grass[0]), &|run| {
-        pct_opt(by_class(run, "rock").map(|c| c.tp_at_end))
-    });
-    row(&mut s, "beach grass: %TP, nothing unclassified", pct(r.thesis.tp_at_end_rock_grass[1]), &|run| {
-        pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_end))
-    });
-    row(&mut s, "sand: %TP, nothing unclassified", "—".into(), &|run| {
-        pct_opt(by_class(run, "sand").map(|c| c.tp_at_end))
-    });
+    row(
+        &mut s,
+        "beach grass: %TP at %FP ≤ 3 %",
+        "≈ 50 %".into(),
+        &|run| pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_fp_3pct)),
+    );
+    row(
+        &mut s,
+        "sand: %TP at %FP ≤ 5 %",
+        "≈ 50 %".into(),
+        &|run| pct_opt(by_class(run, "sand").map(|c| c.tp_at_fp_5pct)),
+    );
+    row(
+        &mut s,
+        "rock: %TP, nothing unclassified",
+        pct(r.thesis.tp_at_end_rock_grass[0]),
+        &|run| pct_opt(by_class(run, "rock").map(|c| c.tp_at_end)),
+    );
+    row(
+        &mut s,
+        "beach grass: %TP, nothing unclassified",
+        pct(r.thesis.tp_at_end_rock_grass[1]),
+        &|run| pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_end)),
+    );
+    row(
+        &mut s,
+        "sand: %TP, nothing unclassified",
+        "—".into(),
+        &|run| pct_opt(by_class(run, "sand").map(|c| c.tp_at_end)),
+    );
     for class in &r.classes {
-        row(&mut s, &format!("{class}: area under ROC"), "—".into(), &|run| {
-            by_class(run, class).map_or("—".into(), |c| format!("{:.3}", c.auc))
-        });
+        row(
+            &mut s,
+            &format!("{class}: AUC, one-vs-rest on P(class)"),
+            "—".into(),
+            &|run| by_class(run, class).map_or("—".into(), |c| format!("{:.3}", c.auc)),
+        );
     }
     if let Some(t) = &r.tuning {
         let _ = writeln!(
@@ -957,11 +1112,29 @@ pub fn markdown(r: &VibrationReport) -> String {
     if let Some(p) = &r.pca {
         let _ = writeln!(
             s,
-            "\nFig. 2-5 PCA: the first four components explain {} of the feature variance.",
-            p.explained.iter().map(|v| pct(*v)).collect::<Vec<_>>().join(", ")
+            "\nFig. 2-5 PCA: the first four components explain {} of the feature variance; the class explains {} of each component's variance, the traverse (data set) {}.",
+            p.explained
+                .iter()
+                .map(|v| pct(*v))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p.class_eta2
+                .iter()
+                .map(|v| pct(*v))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p.traverse_eta2
+                .iter()
+                .map(|v| pct(*v))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
-    let failed: Vec<&String> = r.runs.iter().flat_map(|run| run.failed_folds.iter()).collect();
+    let failed: Vec<&String> = r
+        .runs
+        .iter()
+        .flat_map(|run| run.failed_folds.iter())
+        .collect();
     if !failed.is_empty() || !r.warnings.is_empty() {
         let _ = writeln!(s, "\n## Warnings\n");
         for w in failed.into_iter().chain(r.warnings.iter()) {
@@ -970,7 +1143,7 @@ pub fn markdown(r: &VibrationReport) -> String {
     }
     let _ = writeln!(
         s,
-        "\nFigures: `fig2-4_roc.png`, `fig2-4_classified_vs_confidence.png`, `fig2-5_pca.png`. Data: `vibration.json`."
+        "\nFigures: `fig2-4_roc.png`, `fig2-4_classified_vs_confidence.png`, `fig2-5_pca.png`, `fig2-5_pca_by_traverse.png`. Data: `vibration.json`."
     );
     s
 }

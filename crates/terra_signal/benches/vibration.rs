@@ -61,7 +61,9 @@ fn segment(rng: &mut SplitMix, a: f64) -> Vec<f64> {
 
 fn pool() -> Vec<Vec<f64>> {
     let mut rng = SplitMix(2009);
-    (0..POOL).map(|i| segment(&mut rng, 0.3 + 0.6 * (i % 8) as f64 / 8.0)).collect()
+    (0..POOL)
+        .map(|i| segment(&mut rng, 0.3 + 0.6 * (i % 8) as f64 / 8.0))
+        .collect()
 }
 
 fn features(c: &mut Criterion) {
@@ -99,7 +101,10 @@ fn end_to_end(c: &mut Criterion) {
         for _ in 0..n {
             let a = 0.5 + 0.1 * class as f64 + 0.08 * rng.normal();
             let gain = (0.4 * rng.normal()).exp();
-            let x: Vec<f64> = segment(&mut rng, a.clamp(0.0, 0.95)).iter().map(|v| v * gain).collect();
+            let x: Vec<f64> = segment(&mut rng, a.clamp(0.0, 0.95))
+                .iter()
+                .map(|v| v * gain)
+                .collect();
             rows.push(x);
             labels.push(class as i32);
         }

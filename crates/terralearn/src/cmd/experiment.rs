@@ -111,11 +111,17 @@ fn report_written(out: &OutputDir, started: Instant) {
 pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
     match command {
         ExperimentCommand::Vibration(c) => {
-            let dir = c.out.clone().unwrap_or_else(|| OutputDir::default_path(vibration::NAME));
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(vibration::NAME));
             run_vibration(&c, dir)
         }
         ExperimentCommand::TorqueClustering(c) => {
-            let dir = c.out.clone().unwrap_or_else(|| OutputDir::default_path(torque::NAME));
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(torque::NAME));
             run_torque(&c, dir)
         }
         ExperimentCommand::All(c) => {

@@ -1,0 +1,151 @@
+//! Tiny end-to-end runs of every experiment, and the bad-input contract
+//! (a clear error or an explicit "no features / no label", never a panic or
+//! a NaN feature).
+
+use terra_eval::output::OutputDir;
+use terra_eval::sensors::{Unusable, slip_cycles, vibration_segments};
+use terra_eval::{torque, vibration};
+use terra_log::{BehaviorState, sample::rover_log};
+use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
+
+type TestResult = Result<(), Box<dyn std::error::Error>>;
+
+fn small_extractor() -> Result<VibrationFeatures, terra_signal::SignalError> {
+    VibrationFeatures::new(VibrationFeatureConfig {
+        sample_rate_hz: 8000.0,
+        segment_len: 8000,
+        nfft: 256,
+        min_freq_hz: 0.0,
+        max_freq_hz: 3000.0,
+    })
+}
+
+#[test]
+fn silent_and_missing_vibration_are_reported() -> TestResult {
+    let (mut log, _) = rover_log(5.0);
+    let extractor = small_extractor()?;
+    if let Some(v) = log.vibration.as_mut() {
+        v.samples[..8000].iter_mut().for_each(|s| *s = 0);
+    }
+    let segs = vibration_segments(&log, &extractor, 8000).ok_or("no vibration")?;
+    assert_eq!(segs.len(), 5);
+    assert_eq!(segs[0].features.as_ref().err(), Some(&Unusable::Silent));
+    for s in &segs[1..] {
+        let f = s.features.as_ref().map_err(|e| format!("{e:?}"))?;
+        assert!(f.iter().all(|v| v.is_finite()));
+    }
+    log.vibration = None;
+    assert!(vibration_segments(&log, &extractor, 8000).is_none());
+    Ok(())
+}
+
+#[test]
+fn slip_cycles_too_few_samples_and_none_at_all() -> TestResult {
+    let (mut log, _) = rover_log(40.0);
+    let cycles = slip_cycles(&log).ok_or("no streams")?;
+    assert!(!cycles.is_empty());
+    assert!(cycles.iter().all(|c| c.features.is_ok()));
+    // Drop the torque samples of the first spin state: too few samples.
+    let spin = cycles[0].clone();
+    if let Some(t) = log.torque.as_mut() {
+        t.retain(|s| s.t < spin.start || s.t > spin.end);
+    }
+    let cycles = slip_cycles(&log).ok_or("no streams")?;
+    assert!(matches!(cycles[0].features, Err(Unusable::Signal(_))));
+    // A traverse with no slip cycles: an empty list, not an error.
+    if let Some(b) = log.behavior.as_mut() {
+        for s in b.iter_mut() {
+            s.state = BehaviorState::Drive;
+        }
+    }
+    assert!(slip_cycles(&log).ok_or("no streams")?.is_empty());
+    log.torque = None;
+    assert!(slip_cycles(&log).is_none());
+    Ok(())
+}
+
+#[test]
+fn tiny_vibration_experiment_writes_everything() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let mut out = OutputDir::create(dir.path())?;
+    let report = vibration::run(&vibration::VibrationConfig::tiny(), &mut out)?;
+    for f in [
+        "vibration.json",
+        "vibration.md",
+        "fig2-4_roc.png",
+        "fig2-4_classified_vs_confidence.png",
+        "fig2-5_pca.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+    assert!(!report.runs.is_empty());
+    for run in &report.runs {
+        assert!(run.scored > 0);
+        assert!((0.0..=1.0).contains(&run.accuracy_all_classified));
+        for c in &run.per_class {
+            assert!((0.0..=1.0).contains(&c.auc));
+        }
+    }
+    let json = std::fs::read_to_string(dir.path().join("vibration.json"))?;
+    assert!(!json.contains("NaN") && !json.contains("null,\n      \"auc\""));
+    let md = vibration::markdown(&report);
+    assert!(md.contains("92.0 %"), "thesis number beside ours");
+    Ok(())
+}
+
+#[test]
+fn tiny_torque_experiment_is_deterministic() -> TestResult {
+    let mut texts = Vec::new();
+    for _ in 0..2 {
+        let dir = tempfile::tempdir()?;
+        let mut out = OutputDir::create(dir.path())?;
+        let report = torque::run(&torque::TorqueConfig::tiny(), &mut out)?;
+        assert_eq!(report.behaviors.len(), 2);
+        for f in [
+            "torque-clustering.json",
+            "torque-clustering.md",
+            "fig2-6_torque_driving.png",
+            "fig2-7_torque_slip.png",
+        ] {
+            assert!(dir.path().join(f).is_file(), "{f} missing");
+        }
+        for b in &report.behaviors {
+            for row in &b.rows {
+                if let Some(m) = row.mean {
+                    assert!((0.0..=1.0).contains(&m));
+                }
+            }
+            // Never below the baseline of its own traverse.
+            for t in &b.traverses {
+                for a in t.accuracy.iter().flatten() {
+                    assert!(*a + 1e-12 >= t.baseline.unwrap_or(0.0));
+                }
+            }
+        }
+        texts.push(std::fs::read_to_string(
+            dir.path().join("torque-clustering.json"),
+        )?);
+    }
+    assert_eq!(texts[0], texts[1]);
+    Ok(())
+}
+
+#[test]
+fn bad_configuration_is_an_error() {
+    let dir = tempfile::tempdir()
+        .map(|d| d.path().to_path_buf())
+        .unwrap_or_default();
+    let Ok(mut out) = OutputDir::create(&dir) else {
+        return;
+    };
+    let cfg = vibration::VibrationConfig {
+        traverses: 1,
+        ..vibration::VibrationConfig::tiny()
+    };
+    assert!(vibration::run(&cfg, &mut out).is_err());
+    let cfg = torque::TorqueConfig {
+        clusters: vec![0],
+        ..torque::TorqueConfig::tiny()
+    };
+    assert!(torque::run(&cfg, &mut out).is_err());
+}
