@@ -34,6 +34,9 @@ enum Command {
     /// Regenerate a thesis table or figure on simulated data (ours beside the thesis's).
     #[command(subcommand)]
     Experiment(cmd::experiment::ExperimentCommand),
+    /// Terramechanics: DP/W bounds from wheel torque and sinkage (Ch. 4).
+    #[command(subcommand)]
+    Mech(cmd::mech::MechCommand),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Features(command) => cmd::features::run(command),
         Command::Svm(command) => cmd::svm::run(command),
         Command::Experiment(command) => cmd::experiment::run(command),
+        Command::Mech(command) => cmd::mech::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,5 +3,6 @@
 pub mod experiment;
 pub mod features;
 pub mod log;
+pub mod mech;
 pub mod simulate;
 pub mod svm;
