@@ -17,7 +17,9 @@
 //!
 //! Experiments:
 //! * [`vibration`] — Fig. 2-4 (per-class ROC, leave-one-traverse-out; the
-//!   fraction classified vs. confidence curve) and Fig. 2-5 (PCA).
+//!   fraction classified vs. confidence curve) and Fig. 2-5 (PCA), plus the
+//!   5.1.2.2 patch-label agreement rule (`terra_map::PatchLabels`) applied
+//!   to the held-out predictions, with patches from the rover's odometry.
 //! * [`torque`] — Table 2-2 (k-means maximum classification accuracy, mean
 //!   and 95 % CI over traverses, per behavior) and Figs. 2-6, 2-7.
 //!

@@ -150,3 +150,36 @@ pub fn driving_windows(log: &SensorLog, window_s: f64, settle_s: f64) -> Option<
     }
     Some(out)
 }
+
+/// The 20 cm patches under the right-front wheel during `[from, to)`, as
+/// the rover itself knows them: its (drifting) odometry pose, and the
+/// wheel's contact point half a wheelbase ahead and half a track to the
+/// right of the body origin (manifest geometry). Sorted, without repeats;
+/// empty when the log has no odometry or geometry.
+pub fn wheel_patches(
+    log: &SensorLog,
+    from: Timestamp,
+    to: Timestamp,
+) -> Vec<terra_core::grid::PatchIndex> {
+    let (Some(odo), Some(wheelbase_m), Some(track_m)) = (
+        log.odometry.as_deref(),
+        log.manifest.rover.wheelbase_m,
+        log.manifest.rover.track_m,
+    ) else {
+        return Vec::new();
+    };
+    let lo = odo.partition_point(|s| s.t < from);
+    let hi = odo.partition_point(|s| s.t < to).max(lo);
+    let mut patches: Vec<_> = odo[lo..hi]
+        .iter()
+        .map(|s| {
+            let p = s
+                .pose
+                .point_in_world([0.5 * wheelbase_m, 0.5 * track_m, 0.0]);
+            terra_core::grid::PatchIndex::from_position_m(p[0], p[1])
+        })
+        .collect();
+    patches.sort_unstable();
+    patches.dedup();
+    patches
+}

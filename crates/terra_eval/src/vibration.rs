@@ -27,10 +27,12 @@ use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
 use serde::Serialize;
 use terra_core::TerrainClass;
+use terra_core::grid::PatchIndex;
 use terra_core::learn::Fit;
 use terra_learn::Dataset;
 use terra_learn::metrics::{RocCurve, roc_one_vs_rest, roc_unclassified_sweep};
 use terra_learn::svm::{Kernel, SvmParams, grid_search};
+use terra_map::PatchLabels;
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 use terra_sim::Scenario;
 use terra_sim::scenario::BehaviorKind;
@@ -197,8 +199,31 @@ pub struct ClassifierRun {
     pub per_class: Vec<ClassRoc>,
     /// Classified-vs-confidence curve (at most about 200 points).
     pub coverage: Vec<CoveragePoint>,
+    /// Patch labels by agreement of the segments' predictions (5.1.2.2).
+    pub patch_labels: PatchLabelSummary,
     /// Traverses whose fold could not be trained (and why).
     pub failed_folds: Vec<String>,
+}
+
+/// What the 5.1.2.2 agreement rule does to the held-out predictions: every
+/// segment's predicted class is observed on the patches under the
+/// right-front wheel (from odometry, so registration drifts); a patch is
+/// labelled only if all its segments agree.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PatchLabelSummary {
+    /// Patches observed.
+    pub patches: usize,
+    /// Patches with an agreed label.
+    pub agreed: usize,
+    /// Patches whose segments disagree (no label).
+    pub disagreed: usize,
+    /// Segments observed on agreed patches.
+    pub segments_on_agreed: usize,
+    /// Fraction of those segments whose true class equals the patch label
+    /// (the accuracy of the training labels the visual classifier would get).
+    pub accuracy_on_agreed: Option<f64>,
+    /// Accuracy of all held-out segments, for comparison.
+    pub accuracy_all_segments: f64,
 }
 
 /// The grid search on the tuning traverse.
@@ -302,6 +327,8 @@ const THESIS: ThesisVibration = ThesisVibration {
 struct Labelled {
     features: Vec<Vec<f64>>,
     labels: Vec<i32>,
+    /// Patches under the right-front wheel per segment, from odometry (sensor path).
+    patches: Vec<Vec<PatchIndex>>,
 }
 
 fn class_label(c: TerrainClass) -> i32 {
@@ -331,6 +358,7 @@ fn labelled_segments(
     let mut out = Labelled {
         features: Vec::new(),
         labels: Vec::new(),
+        patches: Vec::new(),
     };
     let mut counts = TraverseSegments {
         name: t.name.clone(),
@@ -362,6 +390,8 @@ fn labelled_segments(
                     counts.labelled_per_class[i] += 1;
                     out.features.push(features);
                     out.labels.push(class_label(c));
+                    out.patches
+                        .push(sensors::wheel_patches(&t.sensors, s.start, s.end));
                 }
                 None => counts.dropped_unclassed += 1,
             },
@@ -514,9 +544,11 @@ fn run_classifier(name: &str, c: f64, gamma: f64, setup: &LooSetup<'_>) -> Resul
     let mut failed_folds = Vec::new();
     let mut probs: Vec<Array2<f64>> = Vec::new();
     let mut labels: Vec<i32> = Vec::new();
+    let mut agreement = PatchAgreement::default();
     for f in folds {
         match f {
-            Ok((_, p, l)) => {
+            Ok((held_out, p, l)) => {
+                agreement.add(&data[held_out], &p, classes);
                 probs.push(p);
                 labels.extend(l);
             }
@@ -532,7 +564,69 @@ fn run_classifier(name: &str, c: f64, gamma: f64, setup: &LooSetup<'_>) -> Resul
             row += 1;
         }
     }
-    score(name, c, gamma, all.view(), &labels, classes, failed_folds)
+    let mut run = score(name, c, gamma, all.view(), &labels, classes, failed_folds)?;
+    run.patch_labels = agreement.summary(run.accuracy_all_classified);
+    Ok(run)
+}
+
+/// Patch-label agreement over the held-out traverses (each traverse has its
+/// own world frame, so patches are keyed by traverse too).
+#[derive(Default)]
+struct PatchAgreement {
+    per_traverse: Vec<TraverseAgreement>,
+}
+
+/// One held-out traverse: predicted labels by patch, and each segment's
+/// patches with its true label.
+struct TraverseAgreement {
+    labels: PatchLabels<i32>,
+    truth: Vec<(Vec<PatchIndex>, i32)>,
+}
+
+impl PatchAgreement {
+    fn add(&mut self, data: &Labelled, prob: &Array2<f64>, classes: &[TerrainClass]) {
+        let mut labels = PatchLabels::new();
+        let mut truth = Vec::new();
+        for (i, row) in prob.outer_iter().enumerate() {
+            let mut best = 0;
+            for (j, &v) in row.iter().enumerate() {
+                if v > row[best] {
+                    best = j;
+                }
+            }
+            let predicted = class_label(classes[best]);
+            labels.observe_segment(data.patches[i].iter().copied(), predicted);
+            truth.push((data.patches[i].clone(), data.labels[i]));
+        }
+        self.per_traverse.push(TraverseAgreement { labels, truth });
+    }
+
+    fn summary(&self, accuracy_all_segments: f64) -> PatchLabelSummary {
+        let (mut patches, mut agreed, mut disagreed, mut on_agreed, mut correct) = (0, 0, 0, 0, 0);
+        for TraverseAgreement { labels, truth } in &self.per_traverse {
+            patches += labels.observed_patch_count();
+            disagreed += labels.disagreed_patch_count();
+            agreed += labels.labelled().count();
+            for (ps, y) in truth {
+                for p in ps {
+                    if let Some(l) = labels.label(*p) {
+                        on_agreed += 1;
+                        if l == *y {
+                            correct += 1;
+                        }
+                    }
+                }
+            }
+        }
+        PatchLabelSummary {
+            patches,
+            agreed,
+            disagreed,
+            segments_on_agreed: on_agreed,
+            accuracy_on_agreed: (on_agreed > 0).then(|| correct as f64 / on_agreed as f64),
+            accuracy_all_segments,
+        }
+    }
 }
 
 fn score(
@@ -619,6 +713,14 @@ fn score(
         classified_at_92pct_confidence,
         per_class,
         coverage: thin(&cov, 200),
+        patch_labels: PatchLabelSummary {
+            patches: 0,
+            agreed: 0,
+            disagreed: 0,
+            segments_on_agreed: 0,
+            accuracy_on_agreed: None,
+            accuracy_all_segments: correct as f64 / labels.len().max(1) as f64,
+        },
         failed_folds,
     })
 }
@@ -1084,6 +1186,18 @@ pub fn markdown(r: &VibrationReport) -> String {
         "sand: %TP, nothing unclassified",
         "—".into(),
         &|run| pct_opt(by_class(run, "sand").map(|c| c.tp_at_end)),
+    );
+    row(
+        &mut s,
+        "5.1.2.2: patches labelled by agreement (agreed / observed)",
+        "—".into(),
+        &|run| format!("{} / {}", run.patch_labels.agreed, run.patch_labels.patches),
+    );
+    row(
+        &mut s,
+        "5.1.2.2: accuracy of segments on agreed patches",
+        "—".into(),
+        &|run| pct_opt(run.patch_labels.accuracy_on_agreed),
     );
     for class in &r.classes {
         row(
