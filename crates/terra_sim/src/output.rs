@@ -129,11 +129,12 @@ pub(crate) fn difficulty_notes(scenario: &Scenario) -> Vec<String> {
             scenario.name
         ),
         format!(
-            "difficulty: vibration.class_overlap={} vibration.excitation_scatter={} torque.noise_nm={} torque.range_nm={} \
+            "difficulty: vibration.class_overlap={} vibration.excitation_scatter={} vibration.mode_scatter={} torque.noise_nm={} torque.range_nm={} \
              sinkage.camera_noise_m={} sinkage.gap_fraction={} odometry.radius_error={} odometry.heading_noise_rad_per_sqrt_m={} \
              drive.slip_jitter={}",
             s.vibration.class_overlap,
             s.vibration.excitation_scatter,
+            s.vibration.mode_scatter,
             s.torque.noise_nm,
             s.torque.range_nm,
             s.sinkage.camera_noise_m,

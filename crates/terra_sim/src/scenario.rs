@@ -509,6 +509,9 @@ pub struct VibrationSensorSpec {
     pub motor_tone: f64,
     /// Overall gain from excitation to the 16-bit full scale.
     pub gain: f64,
+    /// Per-log relative scatter of the structural-mode frequencies
+    /// (microphone and strut mounting differ between data sets), fraction.
+    pub mode_scatter: f64,
 }
 
 impl Default for VibrationSensorSpec {
@@ -521,6 +524,7 @@ impl Default for VibrationSensorSpec {
             hum: 0.001,
             motor_tone: 0.01,
             gain: 1.0,
+            mode_scatter: 0.015,
         }
     }
 }
@@ -992,6 +996,7 @@ impl Scenario {
         v.range("sensors.vibration.mic_noise", vib.mic_noise, 0.0, 1.0)?;
         v.range("sensors.vibration.hum", vib.hum, 0.0, 1.0)?;
         v.range("sensors.vibration.motor_tone", vib.motor_tone, 0.0, 1.0)?;
+        v.range("sensors.vibration.mode_scatter", vib.mode_scatter, 0.0, 0.2)?;
         v.positive("sensors.vibration.gain", vib.gain)?;
         let sk = &s.sinkage;
         v.range(

@@ -323,7 +323,7 @@ pub(crate) fn synthesize(
     let mut mrng = stream(seed, "vibration.modes", 0);
     let modes: Vec<(f64, f64, f64)> = MODES
         .iter()
-        .map(|&(f, q, g)| (f * (1.0 + 0.04 * normal(&mut mrng)), q, g))
+        .map(|&(f, q, g)| (f * (1.0 + vib.mode_scatter * normal(&mut mrng)), q, g))
         .collect();
     let mut lp = 0.0f64;
     let mut state = vec![[0.0f64; 2]; modes.len()];
