@@ -52,6 +52,23 @@ fn slip_cycles_too_few_samples_and_none_at_all() -> TestResult {
     }
     let cycles = slip_cycles(&log).ok_or("no streams")?;
     assert!(matches!(cycles[0].features, Err(Unusable::Signal(_))));
+    // A NaN torque sample in the second spin state: reported, not a NaN feature.
+    let second = cycles[1].clone();
+    if let Some(t) = log.torque.as_mut() {
+        for s in t
+            .iter_mut()
+            .filter(|s| s.t > second.used_from && s.t < second.end)
+        {
+            s.torque_nm = f64::NAN;
+        }
+    }
+    let cycles = slip_cycles(&log).ok_or("no streams")?;
+    assert!(matches!(cycles[1].features, Err(Unusable::Signal(_))));
+    assert!(cycles[2..].iter().all(|c| {
+        c.features
+            .as_ref()
+            .is_ok_and(|f| f.to_array().iter().all(|v| v.is_finite()))
+    }));
     // A traverse with no slip cycles: an empty list, not an error.
     if let Some(b) = log.behavior.as_mut() {
         for s in b.iter_mut() {
