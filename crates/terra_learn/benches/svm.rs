@@ -156,6 +156,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(5))
         .warm_up_time(Duration::from_secs(1));
+    g.bench_function("decision_values_300k", |b| {
+        b.iter(|| model_b.decision_values(color_test.view()).unwrap())
+    });
     g.bench_function("probabilities_300k", |b| {
         b.iter(|| model_b.predict_probabilities(color_test.view()).unwrap())
     });

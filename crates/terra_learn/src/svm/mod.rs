@@ -46,6 +46,7 @@
 //! labels identical except exact ties, decision values within 1e-9
 //! relative (measured: ≤ 3e-13), probabilities within 1e-9.
 
+mod coupling;
 mod error;
 mod exp;
 mod format;

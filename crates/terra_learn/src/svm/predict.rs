@@ -22,6 +22,9 @@ use ndarray::linalg::general_mat_mul;
 use ndarray::{Array2, ArrayView2, ArrayViewMut2, s};
 use rayon::prelude::*;
 
+use super::coupling::{BatchCoupling, LANES as COUPLING_LANES};
+#[cfg(test)]
+use super::coupling::{MIN_PAIR_PROBABILITY, sigmoid_predict};
 use super::model::ModelParts;
 use super::params::{Kernel, SvmKind};
 use super::rbf::RbfTables;
@@ -29,8 +32,6 @@ use super::rbf::RbfTables;
 /// Rows per parallel work item: the kernel block is `ROW_BLOCK x n_sv`
 /// doubles (1.2 MB for 2400 support vectors, so it stays in L2/L3).
 const ROW_BLOCK: usize = 64;
-/// LIBSVM's clip of pairwise probabilities (`svm_predict_probability`).
-const MIN_PAIR_PROBABILITY: f64 = 1e-7;
 
 /// How decision values are computed.
 #[derive(Debug, Clone)]
@@ -416,15 +417,18 @@ impl Engine {
                     .par_chunks_mut(k * ROW_BLOCK)
                     .zip(dec_slice.par_chunks(n_pairs * ROW_BLOCK))
                     .for_each_init(
-                        || Coupling::new(k),
+                        || BatchCoupling::new(k),
                         |scratch, (o, d)| {
-                            for (orow, drow) in o.chunks_mut(k).zip(d.chunks(n_pairs)) {
+                            for (ob, db) in o
+                                .chunks_mut(k * COUPLING_LANES)
+                                .zip(d.chunks(n_pairs * COUPLING_LANES))
+                            {
                                 scratch.probabilities(
                                     &self.pairs,
-                                    drow,
+                                    db,
                                     &parts.prob_a,
                                     &parts.prob_b,
-                                    orow,
+                                    ob,
                                 );
                             }
                         },
@@ -458,16 +462,6 @@ fn powi_u32(base: f64, exponent: u32) -> f64 {
     ret
 }
 
-/// LIBSVM's `sigmoid_predict`.
-fn sigmoid_predict(decision_value: f64, a: f64, b: f64) -> f64 {
-    let f_apb = decision_value * a + b;
-    if f_apb >= 0.0 {
-        (-f_apb).exp() / (1.0 + (-f_apb).exp())
-    } else {
-        1.0 / (1.0 + f_apb.exp())
-    }
-}
-
 /// LIBSVM's `predict_one_class_probability`.
 fn one_class_probability(marks: &[f64], dec_value: f64) -> f64 {
     let n = marks.len();
@@ -489,7 +483,9 @@ fn one_class_probability(marks: &[f64], dec_value: f64) -> f64 {
 }
 
 /// Scratch space for Wu–Lin–Weng pairwise coupling (LIBSVM's
-/// `multiclass_probability`, same operation order).
+/// `multiclass_probability`, same operation order), one point at a time:
+/// the reference for the batched `coupling` module.
+#[cfg(test)]
 struct Coupling {
     k: usize,
     r: Vec<f64>,
@@ -497,6 +493,7 @@ struct Coupling {
     qp: Vec<f64>,
 }
 
+#[cfg(test)]
 impl Coupling {
     fn new(k: usize) -> Self {
         Self {
@@ -619,6 +616,44 @@ mod tests {
         let dot: f64 = x.iter().zip(&sv).map(|(a, b)| a * b).sum();
         let direct = (g * dot + r).powi(d as i32);
         assert!((expanded - direct).abs() < 1e-12 * direct.abs().max(1.0));
+    }
+
+    #[test]
+    fn batched_coupling_matches_one_point_at_a_time() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for k in [2usize, 3, 4, 6] {
+            let mut pairs = Vec::new();
+            for i in 0..k {
+                for j in i + 1..k {
+                    pairs.push((i, j));
+                }
+            }
+            let np = pairs.len();
+            let a: Vec<f64> = (0..np).map(|_| rng.random_range(-4.0..-0.5)).collect();
+            let b: Vec<f64> = (0..np).map(|_| rng.random_range(-0.5..0.5)).collect();
+            for rows in [1usize, 5, 8] {
+                let dec: Vec<f64> = (0..rows * np)
+                    .map(|_| rng.random_range(-3.0..3.0))
+                    .collect();
+                let mut batched = vec![0.0; rows * k];
+                super::BatchCoupling::new(k).probabilities(&pairs, &dec, &a, &b, &mut batched);
+                let mut single = Coupling::new(k);
+                for row in 0..rows {
+                    let mut p = vec![0.0; k];
+                    single.probabilities(&pairs, &dec[row * np..(row + 1) * np], &a, &b, &mut p);
+                    for t in 0..k {
+                        let d = (p[t] - batched[row * k + t]).abs();
+                        assert!(
+                            d < 1e-12,
+                            "k={k} row={row}: {} vs {}",
+                            p[t],
+                            batched[row * k + t]
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
