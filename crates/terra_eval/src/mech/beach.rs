@@ -15,7 +15,9 @@ use terra_log::{BehaviorState, WheelStateSample};
 use terra_mech::{BoundsConfig, WheelGeometry, bas_bounds};
 use terra_sim::Scenario;
 use terra_sim::scenario::BehaviorKind;
-use terra_system::mech_measure::{CycleOutcome, SlipCycleMeasurement, median, slip_state_measurements};
+use terra_system::mech_measure::{
+    CycleOutcome, SlipCycleMeasurement, median, slip_state_measurements,
+};
 
 use super::plot::{Band, TrackFigure, bounds_along_track};
 use super::{BoundResult, Placement, mean, num};
@@ -155,18 +157,31 @@ fn score(class: &str, cycles: &[&CycleResult]) -> Score {
             .count(),
         no_matching_terrain: cycles
             .iter()
-            .filter(|c| {
-                c.measurement.outcome.measurement().is_some() && c.bas.lower.is_none()
-            })
+            .filter(|c| c.measurement.outcome.measurement().is_some() && c.bas.lower.is_none())
             .count(),
         bounded: bounded.len(),
         below_lower: below,
         above_upper: above,
         fraction_outside: (!bounded.is_empty())
             .then(|| (below + above) as f64 / bounded.len() as f64),
-        mean_lower: mean(&bounded.iter().filter_map(|c| c.bas.lower).collect::<Vec<_>>()),
-        mean_upper: mean(&bounded.iter().filter_map(|c| c.bas.upper).collect::<Vec<_>>()),
-        mean_true: mean(&bounded.iter().filter_map(|c| c.true_dp_per_w).collect::<Vec<_>>()),
+        mean_lower: mean(
+            &bounded
+                .iter()
+                .filter_map(|c| c.bas.lower)
+                .collect::<Vec<_>>(),
+        ),
+        mean_upper: mean(
+            &bounded
+                .iter()
+                .filter_map(|c| c.bas.upper)
+                .collect::<Vec<_>>(),
+        ),
+        mean_true: mean(
+            &bounded
+                .iter()
+                .filter_map(|c| c.true_dp_per_w)
+                .collect::<Vec<_>>(),
+        ),
     }
 }
 
@@ -177,7 +192,9 @@ fn score(class: &str, cycles: &[&CycleResult]) -> Score {
 /// Simulation, log, configuration or output errors; no slip cycles.
 pub fn run(config: &MechBeachConfig, out: &mut OutputDir) -> Result<MechBeachReport> {
     if config.traverses == 0 {
-        return Err(EvalError::Config("mech-beach needs at least one traverse".into()));
+        return Err(EvalError::Config(
+            "mech-beach needs at least one traverse".into(),
+        ));
     }
     let mut scenario =
         Scenario::load(&config.scenario).map_err(|e| EvalError::Config(e.to_string()))?;
@@ -189,7 +206,11 @@ pub fn run(config: &MechBeachConfig, out: &mut OutputDir) -> Result<MechBeachRep
         path: std::env::temp_dir(),
         source,
     })?;
-    let bar = progress::bar(config.traverses as u64, "beach traverses", config.show_progress);
+    let bar = progress::bar(
+        config.traverses as u64,
+        "beach traverses",
+        config.show_progress,
+    );
     let mut cycles = Vec::new();
     for i in 0..config.traverses {
         let t = simulate_traverse(&scenario, config.first_seed + i as u64, work.path())?;
@@ -245,8 +266,15 @@ pub fn run(config: &MechBeachConfig, out: &mut OutputDir) -> Result<MechBeachRep
     }
     let all: Vec<&CycleResult> = cycles.iter().collect();
     let mut scores = vec![score("all", &all)];
-    for class in [TerrainClass::Sand, TerrainClass::Rock, TerrainClass::BeachGrass] {
-        let of: Vec<&CycleResult> = cycles.iter().filter(|c| c.true_class == Some(class)).collect();
+    for class in [
+        TerrainClass::Sand,
+        TerrainClass::Rock,
+        TerrainClass::BeachGrass,
+    ] {
+        let of: Vec<&CycleResult> = cycles
+            .iter()
+            .filter(|c| c.true_class == Some(class))
+            .collect();
         scores.push(score(class.name(), &of));
     }
     let mixed: Vec<&CycleResult> = cycles.iter().filter(|c| c.true_class.is_none()).collect();
@@ -283,8 +311,16 @@ fn figure(r: &MechBeachReport, out: &mut OutputDir) -> Result<()> {
         .collect();
     let mut bands = Vec::new();
     for (k, (c, x)) in cyc.iter().enumerate() {
-        let left = if k > 0 { 0.5 * (cyc[k - 1].1 + x) } else { x - 0.25 };
-        let right = if k + 1 < cyc.len() { 0.5 * (cyc[k + 1].1 + x) } else { x + 0.25 };
+        let left = if k > 0 {
+            0.5 * (cyc[k - 1].1 + x)
+        } else {
+            x - 0.25
+        };
+        let right = if k + 1 < cyc.len() {
+            0.5 * (cyc[k + 1].1 + x)
+        } else {
+            x + 0.25
+        };
         bands.push(Band {
             x0: left,
             x1: right,
@@ -299,7 +335,12 @@ fn figure(r: &MechBeachReport, out: &mut OutputDir) -> Result<()> {
     ]
     .into_iter()
     .filter(|c| cyc.iter().any(|(x, _)| x.true_class == *c))
-    .map(|c| (c.map_or("mixed".to_string(), |c| c.name().to_string()), class_color(c)))
+    .map(|c| {
+        (
+            c.map_or("mixed".to_string(), |c| c.name().to_string()),
+            class_color(c),
+        )
+    })
     .collect();
     let bounds: Vec<(f64, f64, f64)> = cyc
         .iter()
