@@ -55,7 +55,6 @@
 
 pub mod data;
 mod error;
-pub mod mech;
 pub mod output;
 pub mod pca;
 pub mod plot;
