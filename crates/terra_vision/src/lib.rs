@@ -1,1 +1,3 @@
 //! `terra_vision` — see ARCHITECTURE.md. Not built yet.
+
+pub mod camera;
