@@ -55,6 +55,7 @@
 
 pub mod data;
 mod error;
+pub mod mech;
 pub mod output;
 pub mod pca;
 pub mod plot;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use terra_eval::mech::{beach as mech_beach, testbed as mech_testbed};
 use terra_eval::output::OutputDir;
 use terra_eval::{torque, vibration};
 
@@ -37,6 +38,10 @@ pub enum ExperimentCommand {
     Vibration(Common),
     /// Table 2-2 (k-means on torque features under induced slip) and Figs. 2-6, 2-7.
     TorqueClustering(Common),
+    /// Table 4-5, Figs. 4-12 to 4-15 (CRAS, BRS, BAS DP/W bounds on the simulated testbed).
+    MechTestbed(Common),
+    /// Fig. 4-16 (BAS DP/W bounds along simulated beach traverses, with the true DP/W).
+    MechBeach(Common),
     /// Every experiment above.
     All(Common),
 }
@@ -98,6 +103,46 @@ fn run_torque(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_mech_testbed(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        mech_testbed::MechTestbedConfig::tiny()
+    } else {
+        mech_testbed::MechTestbedConfig::default()
+    };
+    if let Some(s) = c.seed {
+        cfg.seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report = mech_testbed::run(&cfg, &mut out)
+        .context("experiment mech-testbed (Table 4-5, Figs. 4-12 to 4-15)")?;
+    println!("{}", mech_testbed::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
+fn run_mech_beach(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        mech_beach::MechBeachConfig::tiny()
+    } else {
+        mech_beach::MechBeachConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.distance_m = Some(d);
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report = mech_beach::run(&cfg, &mut out).context("experiment mech-beach (Fig. 4-16)")?;
+    println!("{}", mech_beach::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
 fn report_written(out: &OutputDir, started: Instant) {
     println!(
         "wrote {} ({} files, {:.1} s)",
@@ -124,13 +169,29 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
                 .unwrap_or_else(|| OutputDir::default_path(torque::NAME));
             run_torque(&c, dir)
         }
+        ExperimentCommand::MechTestbed(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(mech_testbed::NAME));
+            run_mech_testbed(&c, dir)
+        }
+        ExperimentCommand::MechBeach(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(mech_beach::NAME));
+            run_mech_beach(&c, dir)
+        }
         ExperimentCommand::All(c) => {
             let root = c
                 .out
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(terra_eval::output::DEFAULT_RESULTS_DIR));
             run_vibration(&c, root.join(vibration::NAME))?;
-            run_torque(&c, root.join(torque::NAME))
+            run_torque(&c, root.join(torque::NAME))?;
+            run_mech_testbed(&c, root.join(mech_testbed::NAME))?;
+            run_mech_beach(&c, root.join(mech_beach::NAME))
         }
     }
 }
