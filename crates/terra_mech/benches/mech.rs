@@ -1,6 +1,13 @@
 //! Benchmarks of the forward model and the DP/W bound estimators.
 //! Issue 7 target: BAS bounds (both, all starts) for one measurement in at
-//! most 20 ms on the 2-core dev machine.
+//! most 20 ms on the 2-core dev machine. Measured (2 cores, shared with other
+//! builds, so noisy): central-difference gradients 163-170 ms single-thread
+//! per measurement; analytic gradients (crate::tangent) 69-74 ms
+//! single-thread, about 87 ms in this bench with 2 rayon threads on the
+//! loaded machine. The target is not met: about 2200 SLSQP iterations over
+//! 40 runs (12 projected random starts x min/max, plus elimination starts)
+//! remain, with ~12 us of solver overhead per iteration besides ~5 us per
+//! force evaluation.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

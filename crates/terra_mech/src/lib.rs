@@ -95,6 +95,7 @@ mod geometry;
 mod params;
 mod quadrature;
 mod state;
+mod tangent;
 mod truth;
 
 pub use bekker::{BekkerModel, ContactForces, RearAngleRule};

@@ -17,7 +17,7 @@ use std::sync::OnceLock;
 pub(crate) const NODES_PER_PANEL: usize = 24;
 
 /// Graded nodes on [0, 1]: `(s(u_k), s'(u_k) w_k)` pairs.
-fn graded_rule() -> &'static [(f64, f64); NODES_PER_PANEL] {
+pub(crate) fn graded_rule() -> &'static [(f64, f64); NODES_PER_PANEL] {
     static RULE: OnceLock<[(f64, f64); NODES_PER_PANEL]> = OnceLock::new();
     RULE.get_or_init(|| {
         let gl = gauss_legendre::<NODES_PER_PANEL>();
