@@ -48,6 +48,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod camera;
 mod error;
 mod manifest;
 mod npy;
@@ -60,6 +61,10 @@ mod validate;
 mod vibration;
 mod write;
 
+pub use camera::{
+    BELLY_CAMERA, STEREO_CAMERA, StereoFrame, read_belly_frame, read_stereo_frame,
+    read_true_class_image, write_belly_frame, write_stereo_frame, write_true_class_image,
+};
 pub use error::{LogError, Result};
 pub use manifest::{
     BELLY_CAMERA_RATE_HZ, CameraInfo, FORMAT_NAME, FORMAT_VERSION, Frames, Manifest,

@@ -61,8 +61,8 @@ pub struct Manifest {
     /// Lab testbed only: the runs of the experiment, in time order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub runs: Vec<TestbedRun>,
-    /// Reserved for the camera issue: camera models and mounting. Empty in v1
-    /// logs written by this crate; accepted when present.
+    /// Camera models and mounting (`stereo_left`, `belly`); empty for logs
+    /// without cameras. See [`crate::camera`] for the frame files.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cameras: Vec<CameraInfo>,
 }
@@ -397,9 +397,11 @@ pub struct TestbedRun {
     pub end: Timestamp,
 }
 
-/// Reserved for the camera issue (not written in v1 by this crate): a
-/// camera's model and mounting. Image files would be
-/// `stereo/NNNNNN_left.png`, `stereo/NNNNNN_range.npy`, `belly/NNNNNN.png`.
+/// A camera's pinhole model and mounting. Frame files:
+/// `stereo/NNNNNN_left.png`, `stereo/NNNNNN_range.npy`, `belly/NNNNNN.png`
+/// (see [`crate::camera`]). Pixel convention: the centre of pixel
+/// (column i, row j) is at (i, j); camera frame x right, y down, z forward
+/// (optical axis), as `terra_vision::camera`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraInfo {
@@ -421,8 +423,11 @@ pub struct CameraInfo {
     pub cx_px: f64,
     /// Principal point y, pixels.
     pub cy_px: f64,
-    /// Camera pose in the body frame (`body_from_camera`).
+    /// Camera pose in the body frame (`body_from_camera`, i.e. `rover_from_camera`).
     pub body_from_camera: RigidTransform,
+    /// Free-form description (sensor, colour calibration, range error model).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
 }
 
 /// A rigid transform `b_from_a` stored as translation and unit quaternion.
@@ -433,4 +438,24 @@ pub struct RigidTransform {
     pub translation_m: [f64; 3],
     /// Rotation as a unit quaternion `[w, x, y, z]`.
     pub rotation_wxyz: [f64; 4],
+}
+
+impl RigidTransform {
+    /// From a `terra_core` isometry.
+    pub fn from_isometry(iso: &terra_core::frames::Isometry) -> Self {
+        let t = iso.translation.vector;
+        let q = iso.rotation.quaternion();
+        RigidTransform {
+            translation_m: [t.x, t.y, t.z],
+            rotation_wxyz: [q.w, q.i, q.j, q.k],
+        }
+    }
+
+    /// As a `terra_core` isometry (the quaternion is renormalized).
+    pub fn to_isometry(&self) -> terra_core::frames::Isometry {
+        let [w, x, y, z] = self.rotation_wxyz;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let [tx, ty, tz] = self.translation_m;
+        terra_core::frames::Isometry::from_parts(nalgebra::Translation3::new(tx, ty, tz), q)
+    }
 }

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use ndarray::{Array2, ArrayBase, Data, Ix2};
+use ndarray::{Array, Array2, ArrayBase, Data, Ix2};
 use ndarray_npy::npy::header::Header;
 use ndarray_npy::{ReadNpyExt, ReadableElement, WritableElement, WriteNpyExt};
 
@@ -97,6 +97,82 @@ pub(crate) fn read_array2<A: NpyElement>(path: &Path, columns: Option<usize>) ->
     } else {
         array.as_standard_layout().into_owned()
     })
+}
+
+/// Read an array of any rank; `shape[i]` = `Some(n)` requires that axis to
+/// be `n` long. Checks rank, shape and byte count before decoding.
+pub(crate) fn read_array_nd<A, D>(path: &Path, shape: &[Option<usize>]) -> Result<Array<A, D>>
+where
+    A: NpyElement,
+    D: ndarray::Dimension,
+{
+    let expected_shape = shape
+        .iter()
+        .map(|d| d.map_or("N".to_owned(), |n| n.to_string()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let expected = format!("{} array of shape ({expected_shape})", A::DTYPE);
+    let npy_err = |message: String| LogError::Npy {
+        path: path.to_owned(),
+        expected: expected.clone(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => LogError::Missing {
+            path: path.to_owned(),
+            what: "camera frame file".to_owned(),
+        },
+        _ => LogError::io(path, e),
+    })?;
+    let data_offset = check_preamble(&bytes).map_err(npy_err)?;
+    let header = Header::from_reader(&mut &bytes[..]).map_err(|e| npy_err(e.to_string()))?;
+    let shape_ok = header.shape.len() == shape.len()
+        && header
+            .shape
+            .iter()
+            .zip(shape)
+            .all(|(&found, want)| want.is_none_or(|w| w == found));
+    if !shape_ok {
+        return Err(LogError::Shape {
+            path: path.to_owned(),
+            found: header.shape.clone(),
+            expected: format!("({expected_shape})"),
+        });
+    }
+    let data_len = header
+        .shape
+        .iter()
+        .try_fold(A::SIZE, |acc, &d| acc.checked_mul(d))
+        .ok_or_else(|| npy_err(format!("shape {:?} overflows", header.shape)))?;
+    let present = bytes.len() - data_offset;
+    if present != data_len {
+        return Err(npy_err(format!(
+            "shape {:?} needs {data_len} data bytes, file has {present}",
+            header.shape
+        )));
+    }
+    let array = Array::<A, D>::read_npy(&bytes[..]).map_err(|e| npy_err(e.to_string()))?;
+    Ok(if array.is_standard_layout() {
+        array
+    } else {
+        array.as_standard_layout().into_owned()
+    })
+}
+
+/// Write an array of any rank (NumPy format 1.0, little-endian, C order).
+pub(crate) fn write_array_nd<A, S, D>(path: &Path, array: &ArrayBase<S, D>) -> Result<()>
+where
+    A: NpyElement,
+    S: Data<Elem = A>,
+    D: ndarray::Dimension,
+{
+    let mut buf = Vec::new();
+    array.write_npy(&mut buf).map_err(|e| LogError::Npy {
+        path: path.to_owned(),
+        expected: format!("{} array", A::DTYPE),
+        message: format!("cannot encode: {e}"),
+    })?;
+    std::fs::write(path, buf).map_err(|e| LogError::io(path, e))
 }
 
 /// Validate magic, version and header length; returns the offset of the data.

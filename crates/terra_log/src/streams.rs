@@ -279,6 +279,12 @@ pub struct SensorLog {
     pub odometry: Option<Vec<PoseSample>>,
     /// Testbed drawbar-pull force sensor.
     pub drawbar_pull: Option<Vec<DrawbarPullSample>>,
+    /// Stereo frame times (`stereo/frames.npy`), frame `k` at index `k`;
+    /// pixels via [`crate::read_stereo_frame`].
+    pub stereo_frames: Option<Vec<Timestamp>>,
+    /// Belly-camera frame times (`belly/frames.npy`); pixels via
+    /// [`crate::read_belly_frame`].
+    pub belly_frames: Option<Vec<Timestamp>>,
 }
 
 impl SensorLog {
@@ -295,6 +301,8 @@ impl SensorLog {
             tilt: None,
             odometry: None,
             drawbar_pull: None,
+            stereo_frames: None,
+            belly_frames: None,
         }
     }
 

@@ -309,6 +309,7 @@ pub(crate) fn validate_sensor_log_impl(
         }
         prev_end = Some(r.end);
     }
+    crate::camera::validate_cameras(dir, log)?;
     Ok(())
 }
 

@@ -140,6 +140,12 @@ pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         let rows = s.iter().map(|s| vec![t(s.t), s.force_n]);
         write_array2(&path(StreamKind::DrawbarPull), &rows_to_array(rows, 2))?;
     }
+    if let Some(times) = &log.stereo_frames {
+        crate::camera::write_frame_times(dir, crate::camera::STEREO_DIR, times)?;
+    }
+    if let Some(times) = &log.belly_frames {
+        crate::camera::write_frame_times(dir, crate::camera::BELLY_DIR, times)?;
+    }
     Ok(())
 }
 

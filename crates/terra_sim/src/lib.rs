@@ -44,6 +44,7 @@
 #![deny(missing_docs)]
 
 pub mod behavior;
+pub mod camera;
 mod error;
 mod output;
 pub mod random;
@@ -57,7 +58,8 @@ pub mod vibration;
 pub mod world;
 
 pub use error::{Result, SimError};
-pub use output::{Simulation, Summary};
+pub use camera::{CameraRig, CameraSpec, LightingSpec, StereoRender};
+pub use output::{CameraFrames, Simulation, Summary};
 pub use scenario::{BUILTINS, Scenario, ScenarioKind, builtin_names};
 pub use world::World;
 

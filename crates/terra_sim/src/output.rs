@@ -25,6 +25,79 @@ pub struct Simulation {
     pub truth: GroundTruth,
     /// A short human summary.
     pub summary: Summary,
+    /// Camera frames to render when the log is written (`None` when the
+    /// scenario's `[cameras]` are off or for the testbed).
+    pub cameras: Option<std::sync::Arc<CameraFrames>>,
+}
+
+/// The camera frames of a traverse: what is needed to render them. Images
+/// are large, so they are rendered frame by frame while the log is written
+/// ([`Simulation::write`]) rather than held in memory.
+#[derive(Debug, Clone)]
+pub struct CameraFrames {
+    /// Camera models, lighting and response of this data set.
+    pub rig: crate::camera::CameraRig,
+    /// The world the cameras see.
+    pub world: World,
+    /// Stereo frames: time and the rover's true pose.
+    pub stereo: Vec<(Timestamp, terra_core::frames::Pose)>,
+    /// Belly frames: time, true pose and right-front wheel angle (rad).
+    pub belly: Vec<(Timestamp, terra_core::frames::Pose, f64)>,
+}
+
+impl CameraFrames {
+    /// Render stereo frame `k` (sensor and truth part).
+    ///
+    /// # Panics
+    /// If `k >= self.stereo.len()`.
+    pub fn render_stereo(&self, k: usize) -> crate::camera::StereoRender {
+        self.rig.render_stereo(&self.world, k, &self.stereo[k].1)
+    }
+
+    /// Render belly frame `k`.
+    ///
+    /// # Panics
+    /// If `k >= self.belly.len()`.
+    pub fn render_belly(&self, k: usize) -> ndarray::Array3<u8> {
+        let (_, pose, angle) = &self.belly[k];
+        self.rig.render_belly(&self.world, k, pose, *angle)
+    }
+
+    /// Render and write every frame into the log folder `dir` (whose
+    /// manifest lists the cameras); `progress(done, total)` after each frame.
+    ///
+    /// # Errors
+    /// [`SimError::Log`] with the writer's message.
+    pub fn write(
+        &self,
+        dir: &Path,
+        manifest: &Manifest,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<()> {
+        let every = self.rig.spec.true_class_every.max(1);
+        let total = self.stereo.len() + self.belly.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let tick = || {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+        };
+        let log_err = |e: terra_log::LogError| SimError::Log(e.to_string());
+        (0..self.stereo.len()).into_par_iter().try_for_each(|k| {
+            let r = self.render_stereo(k);
+            terra_log::write_stereo_frame(dir, manifest, k, &r.frame).map_err(log_err)?;
+            if k % every == 0 {
+                terra_log::write_true_class_image(dir, k, &r.true_class).map_err(log_err)?;
+            }
+            tick();
+            Ok::<(), SimError>(())
+        })?;
+        (0..self.belly.len()).into_par_iter().try_for_each(|k| {
+            let img = self.render_belly(k);
+            terra_log::write_belly_frame(dir, manifest, k, &img).map_err(log_err)?;
+            tick();
+            Ok::<(), SimError>(())
+        })
+    }
 }
 
 /// What a simulation produced, for the CLI's report.
@@ -56,8 +129,25 @@ impl Simulation {
     /// # Errors
     /// [`SimError::Log`] with the log writer's message (naming the file).
     pub fn write(&self, dir: &Path) -> Result<()> {
+        self.write_with_progress(dir, &|_, _| {})
+    }
+
+    /// [`Simulation::write`], calling `progress(frames_done, frames_total)`
+    /// while camera frames are rendered.
+    ///
+    /// # Errors
+    /// As [`Simulation::write`].
+    pub fn write_with_progress(
+        &self,
+        dir: &Path,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<()> {
         terra_log::write_log(dir, &self.log, Some(&self.truth))
-            .map_err(|e| SimError::Log(e.to_string()))
+            .map_err(|e| SimError::Log(e.to_string()))?;
+        if let Some(c) = &self.cameras {
+            c.write(dir, &self.log.manifest, progress)?;
+        }
+        Ok(())
     }
 }
 
@@ -329,6 +419,38 @@ pub(crate) fn traverse_simulation(
     let odometry_error_m =
         ((last_true[0] - last_odo[0]).powi(2) + (last_true[1] - last_odo[1]).powi(2)).sqrt();
     log.odometry = Some(odometry);
+    let cameras = if scenario.cameras.enabled {
+        let rig = crate::camera::CameraRig::new(scenario, seed)?;
+        log.manifest.cameras = rig.camera_infos();
+        let samples = &record.samples;
+        // Latest true sample at or before t (samples are in time order).
+        let at = |t: Timestamp| {
+            let i = samples.partition_point(|s| s.t <= t).saturating_sub(1);
+            samples.get(i)
+        };
+        let stereo: Vec<_> = crate::camera::frame_times(scenario.cameras.stereo_rate_hz, record.end)
+            .into_iter()
+            .filter_map(|t| at(t).map(|s| (t, s.pose)))
+            .collect();
+        let belly: Vec<_> = crate::camera::frame_times(scenario.cameras.belly_rate_hz, record.end)
+            .into_iter()
+            .filter_map(|t| at(t).map(|s| (t, s.pose, s.wheel_angle_rad[FR])))
+            .collect();
+        if scenario.cameras.stereo_rate_hz > 0.0 {
+            log.stereo_frames = Some(stereo.iter().map(|f| f.0).collect());
+        }
+        if scenario.cameras.belly_rate_hz > 0.0 {
+            log.belly_frames = Some(belly.iter().map(|f| f.0).collect());
+        }
+        Some(std::sync::Arc::new(CameraFrames {
+            rig,
+            world: world.clone(),
+            stereo,
+            belly,
+        }))
+    } else {
+        None
+    };
     let summary = Summary {
         scenario: scenario.name.clone(),
         seed,
@@ -360,5 +482,6 @@ pub(crate) fn traverse_simulation(
         log,
         truth,
         summary,
+        cameras,
     })
 }

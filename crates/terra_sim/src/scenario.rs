@@ -71,6 +71,9 @@ pub struct Scenario {
     /// The wheel testbed runs (testbed only).
     #[serde(default)]
     pub testbed: Option<TestbedSpec>,
+    /// Stereo and belly cameras, lighting (traverse only; off by default).
+    #[serde(default)]
+    pub cameras: crate::camera::CameraSpec,
 }
 
 /// One terrain class: what it is, how it is shaped, how it behaves.
@@ -1051,6 +1054,9 @@ impl Scenario {
             1.0,
         )?;
 
+        if let Err((key, value, expected)) = self.cameras.check() {
+            return Err(v.err(&key, value, &expected));
+        }
         match self.kind {
             ScenarioKind::Traverse => self.validate_traverse(&v),
             ScenarioKind::Testbed => self.validate_testbed(&v),

@@ -337,6 +337,7 @@ pub(crate) fn simulate(
         log,
         truth,
         summary,
+        cameras: None,
     })
 }
 

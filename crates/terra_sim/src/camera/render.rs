@@ -1,0 +1,426 @@
+//! Ray casting the height field: intersection, appearance, lighting.
+//!
+//! **Geometry.** The world's height field (2 cm cells) is sampled bilinearly.
+//! Outside the generated terrain the world is mirrored (reflected at each
+//! edge), so a camera looking 20 m ahead over a 13 m x 3 m terrain still sees
+//! continuous beach; the truth raster covers only the generated terrain, and
+//! the true class image reports the mirrored class that was rendered.
+//!
+//! **Acceleration.** A coarse grid of 16x16-cell blocks holds each block's
+//! maximum height dilated over its 8 neighbours, so a ray more than that
+//! height above the block may advance by up to one block (mirroring is
+//! distance non-increasing, so this is safe everywhere). Close to the surface
+//! the ray advances in half-cell steps and the crossing is refined by
+//! bisection.
+//!
+//! **Appearance** (DESIGN.md "The simulator is our field site"): sand is
+//! uniform gray and nearly textureless; rock is tan/orange with fine texture
+//! and steep faces; beach grass is highly textured mixed browns with dark
+//! gaps. Texture octaves finer than a pixel's footprint are faded to their
+//! mean (a cheap level of detail), so far terrain loses texture as a real
+//! camera's does. **Lighting:** Lambertian sun with cast shadows (shadow
+//! rays through the height field and the rover body) plus hemispherical sky
+//! light.
+
+use terra_core::TerrainClass;
+
+use crate::world::World;
+
+/// Cells per coarse block side.
+const BLOCK_CELLS: usize = 16;
+/// Fine-march step growth with distance along the ray, m per m.
+const FINE_STEP_PER_M: f64 = 0.0015;
+/// Rays stop after this distance, m.
+pub(crate) const MAX_RAY_M: f64 = 40.0;
+/// Code of "no terrain" (sky) in class images.
+pub(crate) const SKY_CODE: u8 = terra_log::truth::NO_CLASS_CODE;
+
+/// The height field prepared for ray casting.
+pub(crate) struct Terrain<'a> {
+    world: &'a World,
+    rows: usize,
+    cols: usize,
+    res_m: f64,
+    origin_m: [f64; 2],
+    coarse_rows: usize,
+    coarse_cols: usize,
+    /// Dilated block maxima, m (up).
+    coarse_max_m: Vec<f32>,
+    /// Global maximum height, m (up).
+    max_height_m: f64,
+    /// Appearance noise salt (from the seed).
+    salt: u64,
+}
+
+/// Reflect an integer cell index into `[0, n)` (period `2n`).
+fn mirror(i: i64, n: usize) -> usize {
+    let n = n as i64;
+    let p = i.rem_euclid(2 * n);
+    (if p < n { p } else { 2 * n - 1 - p }) as usize
+}
+
+/// A ray-surface hit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Hit {
+    /// Distance along the (unit) ray, m.
+    pub t_m: f64,
+    /// World point, m.
+    pub point: [f64; 3],
+}
+
+impl<'a> Terrain<'a> {
+    pub(crate) fn new(world: &'a World, seed: u64) -> Self {
+        let g = &world.geometry;
+        let (rows, cols) = (g.rows, g.cols);
+        let coarse_rows = rows.div_ceil(BLOCK_CELLS);
+        let coarse_cols = cols.div_ceil(BLOCK_CELLS);
+        let mut block = vec![f32::NEG_INFINITY; coarse_rows * coarse_cols];
+        for i in 0..rows {
+            for j in 0..cols {
+                let b = (i / BLOCK_CELLS) * coarse_cols + j / BLOCK_CELLS;
+                block[b] = block[b].max(world.height_m[i * cols + j]);
+            }
+        }
+        let mut coarse_max_m = vec![f32::NEG_INFINITY; block.len()];
+        for bi in 0..coarse_rows {
+            for bj in 0..coarse_cols {
+                let mut m = f32::NEG_INFINITY;
+                for di in -1i64..=1 {
+                    for dj in -1i64..=1 {
+                        // Neighbours across the edge are mirror images: the edge block itself.
+                        let ni = (bi as i64 + di).clamp(0, coarse_rows as i64 - 1) as usize;
+                        let nj = (bj as i64 + dj).clamp(0, coarse_cols as i64 - 1) as usize;
+                        m = m.max(block[ni * coarse_cols + nj]);
+                    }
+                }
+                coarse_max_m[bi * coarse_cols + bj] = m;
+            }
+        }
+        let max_height_m = f64::from(block.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+        Terrain {
+            world,
+            rows,
+            cols,
+            res_m: g.resolution_m,
+            origin_m: g.origin_m,
+            coarse_rows,
+            coarse_cols,
+            coarse_max_m,
+            max_height_m,
+            salt: seed,
+        }
+    }
+
+    /// Highest point of the terrain, m (up).
+    pub(crate) fn max_height_m(&self) -> f64 {
+        self.max_height_m
+    }
+
+    /// Appearance noise salt.
+    pub(crate) fn salt(&self) -> u64 {
+        self.salt
+    }
+
+    /// Bilinear height at world `(x, y)`, m (up), mirrored outside the terrain.
+    pub(crate) fn height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        let fx = (x_m - self.origin_m[0]) / self.res_m - 0.5;
+        let fy = (y_m - self.origin_m[1]) / self.res_m - 0.5;
+        let (i0, j0) = (fx.floor(), fy.floor());
+        let (tx, ty) = (fx - i0, fy - j0);
+        let (i0, j0) = (i0 as i64, j0 as i64);
+        let (ia, ib) = (mirror(i0, self.rows), mirror(i0 + 1, self.rows));
+        let (ja, jb) = (mirror(j0, self.cols), mirror(j0 + 1, self.cols));
+        let h = |i: usize, j: usize| f64::from(self.world.height_m[i * self.cols + j]);
+        (h(ia, ja) * (1.0 - ty) + h(ia, jb) * ty) * (1.0 - tx)
+            + (h(ib, ja) * (1.0 - ty) + h(ib, jb) * ty) * tx
+    }
+
+    /// Upward surface normal at `(x, y)` in world coordinates (z down, so the
+    /// returned normal has a negative z).
+    pub(crate) fn normal(&self, x_m: f64, y_m: f64) -> [f64; 3] {
+        let e = self.res_m;
+        let dhdx = (self.height_m(x_m + e, y_m) - self.height_m(x_m - e, y_m)) / (2.0 * e);
+        let dhdy = (self.height_m(x_m, y_m + e) - self.height_m(x_m, y_m - e)) / (2.0 * e);
+        // Surface z = -h(x, y): normal pointing up (-z) is (dh/dx, dh/dy, -1)/|.|.
+        let n = (dhdx * dhdx + dhdy * dhdy + 1.0).sqrt();
+        [dhdx / n, dhdy / n, -1.0 / n]
+    }
+
+    /// Class code at `(x, y)` (nearest cell, mirrored outside the terrain).
+    pub(crate) fn class_code(&self, x_m: f64, y_m: f64) -> u8 {
+        let i = ((x_m - self.origin_m[0]) / self.res_m).floor() as i64;
+        let j = ((y_m - self.origin_m[1]) / self.res_m).floor() as i64;
+        self.world.class_codes[mirror(i, self.rows) * self.cols + mirror(j, self.cols)]
+    }
+
+    fn coarse_max(&self, x_m: f64, y_m: f64) -> f64 {
+        let i = ((x_m - self.origin_m[0]) / self.res_m).floor() as i64;
+        let j = ((y_m - self.origin_m[1]) / self.res_m).floor() as i64;
+        let bi = (mirror(i, self.rows) / BLOCK_CELLS).min(self.coarse_rows - 1);
+        let bj = (mirror(j, self.cols) / BLOCK_CELLS).min(self.coarse_cols - 1);
+        f64::from(self.coarse_max_m[bi * self.coarse_cols + bj])
+    }
+
+    /// First intersection of the ray `origin + t dir` (unit `dir`, world
+    /// frame, z down) with the surface for `t` in `(t_min, t_max)`.
+    pub(crate) fn intersect(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<Hit> {
+        let horizontal = dir[0].hypot(dir[1]);
+        let block_m = (BLOCK_CELLS as f64 - 2.0) * self.res_m;
+        let fine_m = 0.5 * self.res_m;
+        let above = |t: f64| {
+            let p = [
+                origin[0] + t * dir[0],
+                origin[1] + t * dir[1],
+                origin[2] + t * dir[2],
+            ];
+            (-p[2] - self.height_m(p[0], p[1]), p)
+        };
+        let mut t = t_min;
+        if above(t).0 < 0.0 {
+            // Starts below the surface (e.g. a shadow ray from a grazing hit).
+            return None;
+        }
+        while t < t_max {
+            let z_up = -(origin[2] + t * dir[2]);
+            // Above everything and level or rising (z is down): no hit.
+            if z_up > self.max_height_m + 1e-3 && dir[2] <= 0.0 {
+                return None;
+            }
+            let x = origin[0] + t * dir[0];
+            let y = origin[1] + t * dir[1];
+            let gap_coarse = z_up - self.coarse_max(x, y) - 1e-4;
+            let mut step = if horizontal > 1e-9 {
+                block_m / horizontal
+            } else {
+                f64::INFINITY
+            };
+            if dir[2] > 0.0 {
+                step = step.min(gap_coarse / dir[2]);
+            }
+            if gap_coarse > 0.0 && step > fine_m {
+                t += step;
+                continue;
+            }
+            // Fine march; far away the step grows with distance (a pixel's
+            // footprint grows too, 1 mm per metre of range is below it).
+            let t_next = t + fine_m.max(FINE_STEP_PER_M * t);
+            let (gap_next, _) = above(t_next);
+            if gap_next < 0.0 {
+                let (mut lo, mut hi) = (t, t_next);
+                for _ in 0..8 {
+                    let mid = 0.5 * (lo + hi);
+                    if above(mid).0 < 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                let t_hit = 0.5 * (lo + hi);
+                if t_hit >= t_max {
+                    return None;
+                }
+                return Some(Hit {
+                    t_m: t_hit,
+                    point: above(t_hit).1,
+                });
+            }
+            t = t_next;
+        }
+        None
+    }
+}
+
+/// Deterministic hash of a lattice point to `[-1, 1]`.
+fn hash2(ix: i64, iy: i64, salt: u64) -> f64 {
+    let mut h = (ix as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (iy as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ salt.wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xC4CE_B9FE_1A85_EC53);
+    h ^= h >> 33;
+    (h >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// Smooth value noise in `[-1, 1]` with feature size `scale_m`.
+fn vnoise(x_m: f64, y_m: f64, scale_m: f64, salt: u64) -> f64 {
+    let (fx, fy) = (x_m / scale_m, y_m / scale_m);
+    let (i, j) = (fx.floor(), fy.floor());
+    let (tx, ty) = (fx - i, fy - j);
+    let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
+    let (i, j) = (i as i64, j as i64);
+    let a = hash2(i, j, salt);
+    let b = hash2(i + 1, j, salt);
+    let c = hash2(i, j + 1, salt);
+    let d = hash2(i + 1, j + 1, salt);
+    (a * (1.0 - sx) + b * sx) * (1.0 - sy) + (c * (1.0 - sx) + d * sx) * sy
+}
+
+/// Texture octave `scale_m` faded by the pixel footprint (level of detail).
+fn octave(x: f64, y: f64, scale_m: f64, footprint_m: f64, salt: u64) -> f64 {
+    let w = (1.0 - footprint_m / scale_m).clamp(0.0, 1.0);
+    if w == 0.0 {
+        0.0
+    } else {
+        w * vnoise(x, y, scale_m, salt)
+    }
+}
+
+/// Linear RGB albedo of the surface at world `(x, y)` of class `code`;
+/// `footprint_m` is the size of one pixel on the surface.
+pub(crate) fn albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [f64; 3] {
+    let o = |scale: f64, k: u64| octave(x, y, scale, footprint_m, salt.wrapping_add(k));
+    match TerrainClass::from_code(code) {
+        Some(TerrainClass::Sand) => {
+            // Uniform gray, nearly flat: broad damp patches, faint grain.
+            let broad = 0.06 * vnoise(x, y, 0.9, salt ^ 11) + 0.03 * o(0.12, 12);
+            let grain = 0.015 * o(0.01, 13);
+            let v = 0.50 * (1.0 + broad + grain);
+            [v * 1.02, v, v * 0.95]
+        }
+        Some(TerrainClass::Rock) => {
+            // Tan/orange with fine texture and darker speckle.
+            let t = 0.22 * o(0.012, 21) + 0.14 * o(0.04, 22) + 0.08 * vnoise(x, y, 0.3, salt ^ 23);
+            let speckle = if o(0.02, 24) > 0.55 { 0.55 } else { 1.0 };
+            let v = (1.0 + t) * speckle;
+            [0.60 * v, 0.43 * v, 0.28 * v]
+        }
+        Some(TerrainClass::BeachGrass) => {
+            // Mixed browns and olive with dark gaps between blades.
+            let blade = o(0.006, 31) * 0.6 + o(0.02, 32) * 0.4;
+            let mix = 0.5 + 0.5 * vnoise(x, y, 0.05, salt ^ 33);
+            let dry = [0.46, 0.37, 0.22];
+            let dark = [0.26, 0.20, 0.12];
+            let olive = [0.33, 0.34, 0.18];
+            let base = [0, 1, 2].map(|k| dry[k] * mix + (olive[k] * 0.6 + dark[k] * 0.4) * (1.0 - mix));
+            let gap_w = (1.0 - footprint_m / 0.01).clamp(0.0, 1.0);
+            let shade = if blade < -0.25 { 1.0 - 0.75 * gap_w } else { 1.0 + 0.35 * blade };
+            let avg = 1.0 - 0.2 * (1.0 - gap_w);
+            base.map(|c| c * shade * avg)
+        }
+        Some(other) => {
+            // Other classes (testbed, Mars): a per-class hue with moderate texture.
+            let hue = match other {
+                TerrainClass::Bedrock => [0.42, 0.30, 0.22],
+                TerrainClass::RippledSand => [0.58, 0.42, 0.30],
+                TerrainClass::Drift => [0.66, 0.50, 0.36],
+                TerrainClass::OrangeSand => [0.70, 0.42, 0.22],
+                TerrainClass::Bentonite => [0.55, 0.52, 0.45],
+                TerrainClass::ModelingClay => [0.40, 0.40, 0.42],
+                TerrainClass::DryTopsoil => [0.45, 0.35, 0.26],
+                TerrainClass::WetTopsoil => [0.28, 0.22, 0.17],
+                _ => [0.5, 0.5, 0.5],
+            };
+            let t = 1.0 + 0.12 * o(0.015, 41) + 0.08 * o(0.06, 42);
+            hue.map(|c| c * t)
+        }
+        None => [0.5, 0.5, 0.5],
+    }
+}
+
+/// An axis-aligned box in the rover body frame, m (for shadows and occlusion).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BodyBox {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// Slab test: entry distance of a ray (in the box's frame) into the box.
+pub(crate) fn ray_box(origin: [f64; 3], dir: [f64; 3], b: &BodyBox) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for k in 0..3 {
+        if dir[k].abs() < 1e-12 {
+            if origin[k] < b.min[k] || origin[k] > b.max[k] {
+                return None;
+            }
+            continue;
+        }
+        let inv = 1.0 / dir[k];
+        let (a, c) = ((b.min[k] - origin[k]) * inv, (b.max[k] - origin[k]) * inv);
+        t0 = t0.max(a.min(c));
+        t1 = t1.min(a.max(c));
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some(t0)
+}
+
+/// Lighting of one data set, in world coordinates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Light {
+    /// Unit vector towards the sun (world, z down: negative z).
+    pub to_sun: [f64; 3],
+    /// Sun irradiance (linear RGB) on a surface facing it.
+    pub sun_rgb: [f64; 3],
+    /// Sky irradiance (linear RGB) on flat ground.
+    pub sky_rgb: [f64; 3],
+    /// Sky radiance seen by the camera at the horizon and the zenith.
+    pub sky_horizon_rgb: [f64; 3],
+    /// Sky radiance at the zenith.
+    pub sky_zenith_rgb: [f64; 3],
+}
+
+impl Light {
+    /// From the scenario's lighting spec: flat ground receives total
+    /// irradiance 1 (before exposure), a `direct_fraction` of it from the sun.
+    pub(crate) fn from_spec(l: &super::LightingSpec) -> Self {
+        let e = l.sun_elevation_deg.to_radians();
+        let a = l.sun_azimuth_deg.to_radians();
+        let to_sun = [e.cos() * a.cos(), e.cos() * a.sin(), -e.sin()];
+        let df = l.direct_fraction;
+        // Low sun is warmer; the sky is bluer under a clear sky.
+        let warm = (1.0 - (e / 0.6).min(1.0)) * df;
+        let sun_tint = [1.0 + 0.12 * warm, 1.0 - 0.02 * warm, 1.0 - 0.2 * warm];
+        let sky_tint = [1.0 - 0.08 * df, 1.0, 1.0 + 0.15 * df];
+        let sun_scale = df / e.sin().max(0.05);
+        Light {
+            to_sun,
+            sun_rgb: sun_tint.map(|c| c * sun_scale),
+            sky_rgb: sky_tint.map(|c| c * (1.0 - df).max(0.08)),
+            sky_horizon_rgb: [0.85, 0.87, 0.9].map(|c| c * (1.0 + 0.4 * (1.0 - df))),
+            sky_zenith_rgb: [
+                0.85 - 0.45 * df,
+                0.87 - 0.3 * df,
+                0.9 - 0.05 * df,
+            ]
+            .map(|c| c * 1.2),
+        }
+    }
+
+    /// Sky radiance along a (world, z down) view direction.
+    pub(crate) fn sky(&self, dir: [f64; 3]) -> [f64; 3] {
+        let up = (-dir[2]).clamp(0.0, 1.0).sqrt();
+        [0, 1, 2].map(|k| self.sky_horizon_rgb[k] * (1.0 - up) + self.sky_zenith_rgb[k] * up)
+    }
+}
+
+/// Camera response: exposure, white balance, gamma, noise, quantization.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Response {
+    /// Gain from linear radiance to linear sensor value.
+    pub gain_rgb: [f64; 3],
+    /// Display gamma (sRGB-like).
+    pub gamma: f64,
+    /// Sensor noise standard deviation, gray levels.
+    pub noise_dn: f64,
+    /// Vignetting: fractional darkening at the image corner.
+    pub vignetting: f64,
+}
+
+impl Response {
+    /// 8-bit value of a linear channel (noise added by the caller).
+    pub(crate) fn encode(&self, linear: f64, k: usize, vignette: f64) -> f64 {
+        let v = (linear * self.gain_rgb[k] * vignette).max(0.0);
+        // Soft shoulder instead of a hard clip above 1.
+        let v = if v > 0.8 { 0.8 + 0.2 * (1.0 - (-(v - 0.8) / 0.2).exp()) } else { v };
+        255.0 * v.powf(1.0 / self.gamma)
+    }
+}

@@ -1,0 +1,174 @@
+//! Stereo range synthesized from the true geometry with SVS-like errors.
+//!
+//! We do not run a stereo matcher on a rendered right image: the errors
+//! that matter to the learner (3.1.2, App. A) are modelled directly, each
+//! for its physical reason:
+//!
+//! * **Depth noise ∝ distance².** A matcher's disparity error is a roughly
+//!   constant fraction of a pixel, `σ_d` (`disparity_noise_px`). Depth is
+//!   `z = f·B/d`, so `∂z/∂d = -z²/(f·B)` and `σ_z ≈ z²·σ_d/(f·B)`. We draw
+//!   the measured disparity `d + σ_d·N(0,1)` and recompute `z` exactly, so
+//!   the error also has the real skew (far points scatter further away).
+//!   The point moves along its pixel's ray.
+//! * **Low texture.** Correlation stereo needs image texture inside its
+//!   window: where the mean absolute gradient of the (noise-free) left
+//!   image over a 7x7 window is below `texture_threshold` gray levels per
+//!   pixel (SVS's texture filter), range drops out — on smooth sand, in
+//!   deep shadow, on distant terrain whose texture is below a pixel.
+//! * **Occlusion.** A left pixel is hidden from the right camera when a
+//!   nearer surface to its right covers its right-image position
+//!   (`u' - d(u') <= u - d(u)` for some `u' > u`), or when it falls off the
+//!   right image (`u - d < 0`); pixels at depth discontinuities (disparity
+//!   jump > 1 px to a neighbour) are dropped too (matching windows
+//!   straddling an edge).
+//! * **Beyond `max_range_m`** (8 m, App. A) range is dropped.
+//! * Sky has no range.
+
+use ndarray::Array3;
+use rayon::prelude::*;
+
+use crate::random::{normal, stream};
+
+/// Half-size of the texture window (7x7).
+const TEXTURE_HALF: usize = 3;
+/// Disparity jump marking a depth discontinuity, px.
+const DISCONTINUITY_PX: f64 = 1.0;
+
+/// Inputs of the range synthesis for one frame.
+pub(crate) struct RangeInput<'a> {
+    /// True points in the camera frame, `(h, w)` row-major, NaN for sky.
+    pub true_points: &'a [[f32; 3]],
+    /// Noise-free gray image, gray levels.
+    pub gray: &'a [f32],
+    /// Width and height, px.
+    pub width: usize,
+    /// Height, px.
+    pub height: usize,
+    /// Focal length times baseline, px m.
+    pub f_times_baseline: f64,
+    /// Disparity noise, px.
+    pub disparity_noise_px: f64,
+    /// Texture threshold, gray levels per px.
+    pub texture_threshold: f64,
+    /// Maximum range, m.
+    pub max_range_m: f64,
+    /// Seed and frame index for the noise stream.
+    pub seed: u64,
+    /// Frame index.
+    pub frame: u64,
+}
+
+/// Mean absolute gradient over a 7x7 window, per pixel.
+pub(crate) fn texture_measure(gray: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let g = |r: usize, c: usize| gray[r * w + c];
+    let mut grad = vec![0.0f64; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            let gx = if c > 0 && c + 1 < w { 0.5 * (g(r, c + 1) - g(r, c - 1)) } else { 0.0 };
+            let gy = if r > 0 && r + 1 < h { 0.5 * (g(r + 1, c) - g(r - 1, c)) } else { 0.0 };
+            grad[r * w + c] = f64::from(gx.abs() + gy.abs());
+        }
+    }
+    // Integral image.
+    let mut integral = vec![0.0f64; (w + 1) * (h + 1)];
+    for r in 0..h {
+        let mut row = 0.0;
+        for c in 0..w {
+            row += grad[r * w + c];
+            integral[(r + 1) * (w + 1) + c + 1] = integral[r * (w + 1) + c + 1] + row;
+        }
+    }
+    let mut out = vec![0.0f32; w * h];
+    for r in 0..h {
+        let (r0, r1) = (r.saturating_sub(TEXTURE_HALF), (r + TEXTURE_HALF + 1).min(h));
+        for c in 0..w {
+            let (c0, c1) = (c.saturating_sub(TEXTURE_HALF), (c + TEXTURE_HALF + 1).min(w));
+            let s = integral[r1 * (w + 1) + c1] - integral[r0 * (w + 1) + c1]
+                - integral[r1 * (w + 1) + c0]
+                + integral[r0 * (w + 1) + c0];
+            out[r * w + c] = (s / ((r1 - r0) * (c1 - c0)) as f64) as f32;
+        }
+    }
+    out
+}
+
+/// The measured range image, `(h, w, 3)` camera-frame points, NaN invalid.
+pub(crate) fn synthesize_range(input: &RangeInput<'_>) -> Array3<f32> {
+    let (w, h) = (input.width, input.height);
+    let fb = input.f_times_baseline;
+    let texture = texture_measure(input.gray, w, h);
+    let disparity: Vec<f64> = input
+        .true_points
+        .iter()
+        .map(|p| {
+            let z = f64::from(p[2]);
+            if z.is_finite() && z > 0.0 { fb / z } else { f64::NAN }
+        })
+        .collect();
+    let mut out = vec![f32::NAN; w * h * 3];
+    out.par_chunks_mut(w * 3).enumerate().for_each(|(r, row_out)| {
+        let mut rng = stream(input.seed, "camera.stereo.range", input.frame * 65_536 + r as u64);
+        let d = &disparity[r * w..(r + 1) * w];
+        // Largest disparity in the row bounds the occlusion search.
+        let max_d = d.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
+        for c in 0..w {
+            // Draw for every pixel, valid or not, so the stream does not
+            // depend on which pixels are valid.
+            let noise = normal(&mut rng);
+            let dc = d[c];
+            if !dc.is_finite() {
+                continue;
+            }
+            if f64::from(texture[r * w + c]) < input.texture_threshold {
+                continue;
+            }
+            if (c as f64) - dc < 0.0 {
+                continue;
+            }
+            let jump = |o: Option<f64>| o.is_some_and(|x| !x.is_finite() || (x - dc).abs() > DISCONTINUITY_PX);
+            let up = (r > 0).then(|| disparity[(r - 1) * w + c]);
+            let down = (r + 1 < h).then(|| disparity[(r + 1) * w + c]);
+            let left = (c > 0).then(|| d[c - 1]);
+            let right = (c + 1 < w).then(|| d[c + 1]);
+            if jump(up) || jump(down) || jump(left) || jump(right) {
+                continue;
+            }
+            let target = c as f64 - dc;
+            let reach = ((max_d - dc).max(0.0).ceil() as usize).min(w - 1 - c);
+            let occluded = (1..=reach).any(|k| {
+                let dk = d[c + k];
+                dk.is_finite() && (c + k) as f64 - dk <= target - 0.5
+            });
+            if occluded {
+                continue;
+            }
+            let measured_d = dc + input.disparity_noise_px * noise;
+            if measured_d <= 0.0 {
+                continue;
+            }
+            let p = input.true_points[r * w + c];
+            let scale = dc / measured_d;
+            let q = [0, 1, 2].map(|k| f64::from(p[k]) * scale);
+            let range = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+            if range > input.max_range_m {
+                continue;
+            }
+            for k in 0..3 {
+                row_out[c * 3 + k] = q[k] as f32;
+            }
+        }
+    });
+    // Invariant: out has h * w * 3 values.
+    Array3::from_shape_vec((h, w, 3), out).expect("h * w * 3 values")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_image_has_no_texture() {
+        let gray = vec![100.0f32; 20 * 10];
+        assert!(texture_measure(&gray, 20, 10).iter().all(|&t| t == 0.0));
+    }
+}
