@@ -42,9 +42,11 @@ fn prediction_engine_matches_libsvm_on_libsvm_models() {
                 .model
                 .predict_labels_and_probabilities(case.data.features())
                 .unwrap();
+            let mut worst = 0.0f64;
             for (i, e) in case.expected.iter().enumerate() {
                 for (k, &p) in e.probabilities.iter().enumerate() {
                     let d = (prob[[i, k]] - p).abs();
+                    worst = worst.max(d);
                     assert!(
                         d < 1e-9,
                         "{} row {i} class {k}: probability {} vs {p}",
@@ -54,6 +56,10 @@ fn prediction_engine_matches_libsvm_on_libsvm_models() {
                 }
                 assert_eq!(Some(plabels[i]), e.prob_label, "{} row {i}", case.name);
             }
+            eprintln!(
+                "{}: engine vs LIBSVM max abs probability difference {worst:.2e}",
+                case.name
+            );
         }
     }
 }

@@ -37,14 +37,18 @@
 //! time), linear by `w` per class pair (eq. D-14), polynomial by monomial
 //! weights (eq. D-18) when `(n+d)!/(n!d!) < n_sv * n`, sigmoid by a GEMM
 //! kernel block. Labels (one-vs-one votes, ties to the lower class index)
-//! and probabilities (Platt sigmoids clipped to [1e-7, 1-1e-7], Wu–Lin–Weng
-//! coupling) follow LIBSVM's code operation by operation.
+//! follow LIBSVM's `svm_predict_values`; probabilities (Platt sigmoids
+//! clipped to [1e-7, 1-1e-7], Wu–Lin–Weng coupling) follow
+//! `svm_predict_probability` step by step, 8 points per SIMD lane, with
+//! reciprocals instead of repeated divisions and the vectorized `exp`
+//! (differences from LIBSVM: rounding only, measured ≤ 1.1e-14).
 //!
 //! # Agreement with LIBSVM
 //! Tested against models, decision values and probabilities of the real
 //! LIBSVM (Python `libsvm-official` 3.37, fixtures in `tests/fixtures`):
 //! labels identical except exact ties, decision values within 1e-9
-//! relative (measured: ≤ 3e-13), probabilities within 1e-9.
+//! relative (measured: ≤ 3e-13), probabilities within 1e-9 (measured:
+//! ≤ 1.1e-14).
 
 mod coupling;
 mod error;

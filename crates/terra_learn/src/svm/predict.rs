@@ -15,8 +15,9 @@
 //!
 //! Decision values then give labels (one-vs-one vote, ties to the lower
 //! class index as in LIBSVM) or probabilities (Platt sigmoid per pair,
-//! clipped to [1e-7, 1 - 1e-7], Wu–Lin–Weng pairwise coupling), exactly as
-//! LIBSVM's `svm_predict_values` / `svm_predict_probability` do.
+//! clipped to [1e-7, 1 - 1e-7], Wu–Lin–Weng pairwise coupling in the
+//! `coupling` module), as LIBSVM's `svm_predict_values` /
+//! `svm_predict_probability` do.
 
 use ndarray::linalg::general_mat_mul;
 use ndarray::{Array2, ArrayView2, ArrayViewMut2, s};
