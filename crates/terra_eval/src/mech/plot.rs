@@ -159,9 +159,11 @@ pub(crate) fn bounds_by_case(
             continue;
         }
         chart
-            .draw_series(pts.iter().filter_map(|&(x, lo, hi)| {
-                (lo.is_none() || hi.is_none()).then(|| Cross::new((x, 0.0), 7, c.stroke_width(3)))
-            }))
+            .draw_series(
+                pts.iter()
+                    .filter(|p| p.1.is_none() || p.2.is_none())
+                    .map(|&(x, _, _)| Cross::new((x, 0.0), 7, c.stroke_width(3))),
+            )
             .map_err(|e| plot_err(path, e))?
             .label(format!("{}: no matching terrain (x)", est.name))
             .legend(move |(x, y)| Cross::new((x + 9, y), 6, c.stroke_width(3)));
