@@ -37,6 +37,8 @@ enum Command {
     /// Terramechanics: DP/W bounds from wheel torque and sinkage (Ch. 4).
     #[command(subcommand)]
     Mech(cmd::mech::MechCommand),
+    /// Show one stereo frame of a log: image, valid-range mask, 20 cm patch grid.
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Svm(command) => cmd::svm::run(command),
         Command::Experiment(command) => cmd::experiment::run(command),
         Command::Mech(command) => cmd::mech::run(command),
+        Command::View(args) => cmd::view::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

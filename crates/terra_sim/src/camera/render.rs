@@ -111,11 +111,6 @@ impl<'a> Terrain<'a> {
         }
     }
 
-    /// Highest point of the terrain, m (up).
-    pub(crate) fn max_height_m(&self) -> f64 {
-        self.max_height_m
-    }
-
     /// Appearance noise salt.
     pub(crate) fn salt(&self) -> u64 {
         self.salt
@@ -281,7 +276,7 @@ pub(crate) fn albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [
         Some(TerrainClass::Sand) => {
             // Uniform gray, nearly flat: broad damp patches, faint grain.
             let broad = 0.06 * vnoise(x, y, 0.9, salt ^ 11) + 0.03 * o(0.12, 12);
-            let grain = 0.015 * o(0.01, 13);
+            let grain = 0.03 * o(0.01, 13) + 0.02 * o(0.03, 14);
             let v = 0.50 * (1.0 + broad + grain);
             [v * 1.02, v, v * 0.95]
         }

@@ -70,7 +70,7 @@ impl Default for CameraSpec {
             belly_hfov_deg: 70.0,
             max_range_m: 8.0,
             disparity_noise_px: 0.25,
-            texture_threshold: 1.2,
+            texture_threshold: 0.45,
             pixel_noise_dn: 1.5,
             true_class_every: 20,
             lighting: LightingSpec::default(),

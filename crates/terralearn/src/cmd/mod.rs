@@ -6,3 +6,4 @@ pub mod log;
 pub mod mech;
 pub mod simulate;
 pub mod svm;
+pub mod view;

@@ -58,8 +58,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bar.set_position((f * 1000.0) as u64);
     })
     .with_context(|| format!("simulating scenario {name}"))?;
-    bar.set_message("writing");
-    sim.write(&out)
+    bar.set_message("writing (rendering camera frames)");
+    sim.write_with_progress(&out, &|done, total| {
+        bar.set_position((1000 * done / total.max(1)) as u64);
+    })
         .with_context(|| format!("writing the log to {}", out.display()))?;
     bar.finish_and_clear();
     println!(

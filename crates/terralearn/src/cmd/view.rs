@@ -1,0 +1,222 @@
+//! `terralearn view LOG_DIR --frame N [--out FILE.png]`: one stereo frame of
+//! a sensor log as a picture a person can check.
+//!
+//! The PNG has two panels side by side, both at the camera's resolution:
+//!
+//! 1. the left image with the 20 cm patch grid (`terra_core::grid`, world
+//!    frame) overlaid: yellow where the patch boundaries come from stereo
+//!    range, faint cyan where there is no range and the boundary is that of
+//!    the flat ground plane under the rover;
+//! 2. the valid-range mask: pixels with range keep their colour, pixels
+//!    without range are dark blue-gray, with the same grid.
+//!
+//! Patches are placed with the log's **odometry** pose at the frame time
+//! (the rover's own estimate, what the learner would use), the camera's
+//! `body_from_camera` and intrinsics from the manifest. A JSON summary is
+//! written beside the PNG.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use ndarray::Array3;
+use serde::Serialize;
+use terra_core::Timestamp;
+use terra_core::frames::Pose;
+use terra_core::grid::PatchIndex;
+use terra_log::{STEREO_CAMERA, read_sensor_log_with};
+use terra_vision::camera::{CameraModel, PinholeIntrinsics};
+
+/// Arguments of `terralearn view`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Sensor-log directory (written by `terralearn simulate` with cameras on).
+    pub log_dir: PathBuf,
+    /// Stereo frame index (row of `stereo/frames.npy`).
+    #[arg(long, default_value_t = 0)]
+    pub frame: usize,
+    /// Output PNG (default: results/view/<log name>-<frame>.png); a `.json`
+    /// summary is written beside it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Summary written beside the PNG.
+#[derive(Debug, Serialize)]
+struct ViewSummary {
+    log_dir: String,
+    frame: usize,
+    t_s: f64,
+    width_px: usize,
+    height_px: usize,
+    valid_range_fraction: f64,
+    valid_range_max_m: f64,
+    patches_with_range: usize,
+    pose_source: &'static str,
+    png: String,
+}
+
+const GRID_RANGE: [u8; 3] = [255, 220, 0];
+const GRID_PLANE: [u8; 3] = [80, 200, 220];
+
+/// Run the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let options = terra_log::ReadOptions {
+        load_vibration: false,
+    };
+    let log = read_sensor_log_with(&args.log_dir, &options)
+        .with_context(|| format!("reading the sensor log {}", args.log_dir.display()))?;
+    let Some(times) = &log.stereo_frames else {
+        bail!(
+            "{} has no stereo frames; simulate with a scenario whose [cameras] has enabled = true",
+            args.log_dir.display()
+        );
+    };
+    if args.frame >= times.len() {
+        bail!(
+            "--frame {} is out of range: the log has {} stereo frames (0..{})",
+            args.frame,
+            times.len(),
+            times.len().saturating_sub(1)
+        );
+    }
+    let t = times[args.frame];
+    let info = log
+        .manifest
+        .cameras
+        .iter()
+        .find(|c| c.name == STEREO_CAMERA)
+        .context("manifest lists stereo frames but no stereo_left camera")?;
+    let k = PinholeIntrinsics::new(
+        info.fx_px,
+        info.fy_px,
+        info.cx_px,
+        info.cy_px,
+        info.width_px,
+        info.height_px,
+    )
+    .context("the manifest's stereo_left intrinsics")?;
+    let camera = CameraModel::new(k, info.body_from_camera.to_isometry());
+    let frame = terra_log::read_stereo_frame(&args.log_dir, &log.manifest, args.frame)
+        .with_context(|| format!("reading stereo frame {}", args.frame))?;
+    let (pose, pose_source) = pose_at(log.odometry.as_deref(), t);
+    let wheel_radius_m = log.manifest.rover.wheel_radius_m;
+
+    let (h, w, _) = frame.left_rgb.dim();
+    // Patch of every pixel: from range where valid, else from the flat ground plane.
+    let mut patch: Vec<Option<(PatchIndex, bool)>> = vec![None; w * h];
+    let mut valid = 0usize;
+    let mut max_range_m = 0.0f64;
+    let mut patches = std::collections::BTreeSet::new();
+    let world_from_rover = pose.world_from_rover();
+    let ground_z = pose.position_m[2] + wheel_radius_m;
+    for r in 0..h {
+        for c in 0..w {
+            let p = frame.points_in_camera_m.slice(ndarray::s![r, c, ..]);
+            let (px, py, pz) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+            patch[r * w + c] = if pz.is_finite() {
+                valid += 1;
+                max_range_m = max_range_m.max((px * px + py * py + pz * pz).sqrt());
+                let q = pose.point_in_world(camera.point_in_rover([px, py, pz]));
+                let idx = PatchIndex::from_position_m(q[0], q[1]);
+                patches.insert(idx);
+                Some((idx, true))
+            } else {
+                let (o, d) = camera.ray_in_world(&world_from_rover, [c as f64, r as f64]);
+                // Ray meets the flat plane under the rover (z down): o.z + s d.z = ground_z.
+                (d[2] > 1e-6)
+                    .then(|| (ground_z - o[2]) / d[2])
+                    .filter(|s| *s > 0.0 && *s < 30.0)
+                    .map(|s| {
+                        let idx = PatchIndex::from_position_m(o[0] + s * d[0], o[1] + s * d[1]);
+                        (idx, false)
+                    })
+            };
+        }
+    }
+    let mut out = Array3::<u8>::zeros((h, 2 * w, 3));
+    for r in 0..h {
+        for c in 0..w {
+            let here = patch[r * w + c];
+            let right = (c + 1 < w).then(|| patch[r * w + c + 1]).flatten();
+            let down = (r + 1 < h).then(|| patch[(r + 1) * w + c]).flatten();
+            let boundary = here.and_then(|(a, from_range)| {
+                let differs = |o: Option<(PatchIndex, bool)>| o.is_some_and(|(b, _)| b != a);
+                (differs(right) || differs(down)).then_some(from_range)
+            });
+            let src = [0, 1, 2].map(|k| frame.left_rgb[[r, c, k]]);
+            let has_range = here.is_some_and(|(_, v)| v);
+            let masked = if has_range {
+                src
+            } else {
+                let g = (u16::from(src[0]) + u16::from(src[1]) + u16::from(src[2])) / 12;
+                [g as u8 + 20, g as u8 + 25, g as u8 + 45]
+            };
+            let (a, b) = match boundary {
+                Some(true) => (blend(src, GRID_RANGE), GRID_RANGE),
+                Some(false) => (blend(src, blend(src, GRID_PLANE)), blend(masked, GRID_PLANE)),
+                None => (src, masked),
+            };
+            for k in 0..3 {
+                out[[r, c, k]] = a[k];
+                out[[r, w + c, k]] = b[k];
+            }
+        }
+    }
+    let png = args.out.clone().unwrap_or_else(|| {
+        let name = args
+            .log_dir
+            .file_name()
+            .map_or_else(|| "log".to_owned(), |n| n.to_string_lossy().into_owned());
+        PathBuf::from("results")
+            .join("view")
+            .join(format!("{name}-{:06}.png", args.frame))
+    });
+    if let Some(parent) = png.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    let bytes = terra_log::camera::encode_png_rgb(&png, &out).context("encoding the view PNG")?;
+    std::fs::write(&png, bytes).with_context(|| format!("writing {}", png.display()))?;
+    let summary = ViewSummary {
+        log_dir: args.log_dir.display().to_string(),
+        frame: args.frame,
+        t_s: terra_log::secs_f64(t),
+        width_px: w,
+        height_px: h,
+        valid_range_fraction: valid as f64 / (w * h).max(1) as f64,
+        valid_range_max_m: max_range_m,
+        patches_with_range: patches.len(),
+        pose_source,
+        png: png.display().to_string(),
+    };
+    let json = png.with_extension("json");
+    let text = serde_json::to_string_pretty(&summary).context("encoding JSON")?;
+    std::fs::write(&json, text).with_context(|| format!("writing {}", json.display()))?;
+    println!(
+        "wrote {} and {} (frame {} at t = {:.2} s: {:.1} % of pixels with range, up to {:.2} m; {} patches of 20 cm; pose from {})",
+        png.display(),
+        json.display(),
+        args.frame,
+        summary.t_s,
+        100.0 * summary.valid_range_fraction,
+        max_range_m,
+        summary.patches_with_range,
+        pose_source
+    );
+    Ok(())
+}
+
+fn blend(a: [u8; 3], b: [u8; 3]) -> [u8; 3] {
+    [0, 1, 2].map(|k| ((u16::from(a[k]) + u16::from(b[k])) / 2) as u8)
+}
+
+/// The odometry pose at or just before `t` (the first one before the first sample).
+fn pose_at(odometry: Option<&[terra_log::PoseSample]>, t: Timestamp) -> (Pose, &'static str) {
+    match odometry {
+        Some(o) if !o.is_empty() => {
+            let i = o.partition_point(|s| s.t <= t).saturating_sub(1);
+            (o[i].pose, "odometry")
+        }
+        _ => (Pose::default(), "start pose (log has no odometry)"),
+    }
+}
