@@ -42,9 +42,35 @@ pub fn color_from_rgb_pixel(rgb: [f32; 3]) -> [f32; COLOR_FEATURE_COUNT] {
     } else {
         (r - g) / delta + 4.0
     };
-    let hue_rad = sextant * (std::f32::consts::PI / 3.0);
-    let (sin, cos) = hue_rad.sin_cos();
+    let (sin, cos) = sin_cos_of_sextant(sextant);
     [sin, cos, saturation, max]
+}
+
+/// `(sin, cos)` of the hue angle `sextant * π/3`, `sextant` in `[0, 6]`.
+///
+/// Angle addition about the centre of the sextant, `(2k + 1) π/6`, with
+/// Taylor series for the offset `|e| <= π/6` (truncation error below 1e-8,
+/// well under f32 resolution); several times faster than `f32::sin_cos`,
+/// which dominated the per-frame cost.
+fn sin_cos_of_sextant(sextant: f32) -> (f32, f32) {
+    // (sin, cos) of 30, 90, 150, 210, 270, 330 degrees.
+    const HALF: f32 = 0.5;
+    const ROOT3_2: f32 = 0.866_025_4;
+    const CENTRES: [(f32, f32); 6] = [
+        (HALF, ROOT3_2),
+        (1.0, 0.0),
+        (HALF, -ROOT3_2),
+        (-HALF, -ROOT3_2),
+        (-1.0, 0.0),
+        (-HALF, ROOT3_2),
+    ];
+    let k = (sextant as usize).min(5);
+    let e = (sextant - k as f32 - 0.5) * (std::f32::consts::PI / 3.0);
+    let e2 = e * e;
+    let sin_e = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
+    let cos_e = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
+    let (s0, c0) = CENTRES[k];
+    (s0 * cos_e + c0 * sin_e, c0 * cos_e - s0 * sin_e)
 }
 
 /// Color features of every pixel (3.1.2.1.1), in parallel over rows.
@@ -123,6 +149,17 @@ mod tests {
         assert_abs_diff_eq!(expected[2], 0.5, epsilon = 1e-6);
         assert!(out.data().iter().all(|p| *p == expected));
         Ok(())
+    }
+
+    #[test]
+    fn fast_sin_cos_matches_std() {
+        for i in 0..=6000 {
+            let sextant = i as f32 / 1000.0;
+            let (s, c) = sin_cos_of_sextant(sextant);
+            let (s_ref, c_ref) = (f64::from(sextant) * std::f64::consts::PI / 3.0).sin_cos();
+            assert!((f64::from(s) - s_ref).abs() < 3e-7, "{sextant}");
+            assert!((f64::from(c) - c_ref).abs() < 3e-7, "{sextant}");
+        }
     }
 
     proptest! {

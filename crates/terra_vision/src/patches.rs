@@ -19,11 +19,11 @@ use std::ops::Range;
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use terra_core::frames::Isometry;
-use terra_core::grid::PatchIndex;
+use terra_core::grid::{PATCH_SIZE_M, PatchIndex};
 
 use crate::color::COLOR_FEATURE_COUNT;
 use crate::error::{Result, VisionError};
-use crate::geometry::{GeometryFeatures, MIN_POINTS_FOR_GEOMETRY, geometry_from_iter};
+use crate::geometry::{GeometryFeatures, MIN_POINTS_FOR_GEOMETRY, geometry_from_points};
 use crate::image::{ColorImage, TextureImage};
 use crate::texture::TEXTURE_FEATURE_COUNT;
 
@@ -219,45 +219,55 @@ pub fn patches_from_range(
 ) -> PatchTable {
     let world_from_camera = world_from_rover * rover_from_camera;
     let points = range.points_in_camera_m();
-    // Per pixel: world point and patch, or None.
-    let mut world: Vec<Option<([f64; 3], PatchIndex)>> = vec![None; points.len()];
-    world
+    let to_world = |p: &[f32; 3]| {
+        let w = world_from_camera
+            * Point3::from(Vector3::new(
+                f64::from(p[0]),
+                f64::from(p[1]),
+                f64::from(p[2]),
+            ));
+        [w.x, w.y, w.z]
+    };
+    // Pass 1 (parallel): the patch of every pixel; invalid pixels get `None`.
+    // World points are not kept (that array would cost more in page faults
+    // than recomputing the transform for the grouped points below).
+    let mut patch_of: Vec<Option<PatchIndex>> = vec![None; points.len()];
+    patch_of
         .par_chunks_mut(PIXELS_PER_TASK)
         .zip(points.par_chunks(PIXELS_PER_TASK))
-        .for_each(|(dst, src)| {
-            for (d, p) in dst.iter_mut().zip(src) {
+        .for_each(|(patch, src)| {
+            for (q, p) in patch.iter_mut().zip(src) {
                 if p.iter().all(|v| v.is_finite()) {
-                    let q = world_from_camera
-                        * Point3::from(Vector3::new(
-                            f64::from(p[0]),
-                            f64::from(p[1]),
-                            f64::from(p[2]),
-                        ));
-                    *d = Some(([q.x, q.y, q.z], PatchIndex::from_position_m(q.x, q.y)));
+                    let w = to_world(p);
+                    *q = Some(patch_index_of(w[0], w[1]));
                 }
             }
         });
-    let valid_pixel_count = world.iter().filter(|w| w.is_some()).count();
-    let (groups, pixel_indices) = group_by_patch(&world, valid_pixel_count);
+    let valid_pixel_count = patch_of.iter().filter(|w| w.is_some()).count();
+    let (groups, pixel_indices) = group_by_patch(&patch_of, valid_pixel_count);
+    // Points in grouped order, so each patch reads one contiguous slice.
+    let grouped_world: Vec<[f64; 3]> = pixel_indices
+        .par_iter()
+        .map(|&k| to_world(&points[k as usize]))
+        .collect();
+    let camera_t = world_from_camera.translation.vector;
+    let camera_m = [camera_t.x, camera_t.y, camera_t.z];
     let patches: Vec<PatchEntry> = groups
         .par_iter()
         .map(|(index, pixels)| {
-            let ids = &pixel_indices[pixels.clone()];
-            // Invariant: grouped pixels are exactly the valid (`Some`) ones.
-            let world_point = |k: u32| world[k as usize].map_or([f64::NAN; 3], |(p, _)| p);
-            let range_sum_m: f64 = ids
+            // Distance from the camera: isometries preserve it, so measure in the world frame.
+            let range_sum_m: f64 = grouped_world[pixels.clone()]
                 .iter()
-                .map(|&k| {
-                    let p = points[k as usize];
-                    let [x, y, z] = p.map(f64::from);
-                    (x * x + y * y + z * z).sqrt()
+                .map(|p| {
+                    let d = [p[0] - camera_m[0], p[1] - camera_m[1], p[2] - camera_m[2]];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
                 })
                 .sum();
-            let point_count = ids.len();
+            let point_count = pixels.len();
             let geometry = if point_count < MIN_POINTS_FOR_GEOMETRY {
                 PatchGeometry::TooFewPoints { point_count }
             } else {
-                match geometry_from_iter(ids.iter().map(|&k| world_point(k))) {
+                match geometry_from_points(&grouped_world[pixels.clone()]) {
                     Ok(f) => PatchGeometry::Features(f),
                     // Unreachable in practice (points are finite, count checked),
                     // but reported rather than trusted.
@@ -282,6 +292,23 @@ pub fn patches_from_range(
     }
 }
 
+/// Same result as [`PatchIndex::from_position_m`] (floor, saturating at the
+/// i32 range), without the libm `floor` call that costs 5 % of a frame on
+/// targets lacking SSE4.1.
+fn patch_index_of(x_m: f64, y_m: f64) -> PatchIndex {
+    let cell = |v_m: f64| {
+        let t = v_m / PATCH_SIZE_M;
+        // Truncation toward zero, corrected down for negative non-integers = floor.
+        let i = t as i64;
+        let floor = if (i as f64) > t { i - 1 } else { i };
+        floor.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
+    };
+    PatchIndex {
+        forward: cell(x_m),
+        right: cell(y_m),
+    }
+}
+
 /// Group valid pixels by patch: sorted `(patch, range into pixel list)` and the pixel list.
 ///
 /// Counting sort over the bounding box of the frame's patches (a few
@@ -289,17 +316,17 @@ pub fn patches_from_range(
 /// outlying points make the box too large. Pixels stay in ascending order
 /// within each patch either way.
 fn group_by_patch(
-    world: &[Option<([f64; 3], PatchIndex)>],
+    patch_of: &[Option<PatchIndex>],
     valid_pixel_count: usize,
 ) -> (Vec<(PatchIndex, Range<usize>)>, Vec<u32>) {
-    let mut lo = (i32::MAX, i32::MAX);
-    let mut hi = (i32::MIN, i32::MIN);
-    for (_, p) in world.iter().flatten() {
-        lo = (lo.0.min(p.forward), lo.1.min(p.right));
-        hi = (hi.0.max(p.forward), hi.1.max(p.right));
-    }
     if valid_pixel_count == 0 {
         return (Vec::new(), Vec::new());
+    }
+    let mut lo = (i32::MAX, i32::MAX);
+    let mut hi = (i32::MIN, i32::MIN);
+    for p in patch_of.iter().flatten() {
+        lo = (lo.0.min(p.forward), lo.1.min(p.right));
+        hi = (hi.0.max(p.forward), hi.1.max(p.right));
     }
     let rows = (i64::from(hi.0) - i64::from(lo.0) + 1) as u64;
     let cols = (i64::from(hi.1) - i64::from(lo.1) + 1) as u64;
@@ -310,7 +337,7 @@ fn group_by_patch(
         let cell_of =
             |p: &PatchIndex| (p.forward - lo.0) as usize * cols + (p.right - lo.1) as usize;
         let mut counts = vec![0u32; cells as usize + 1];
-        for (_, p) in world.iter().flatten() {
+        for p in patch_of.iter().flatten() {
             counts[cell_of(p) + 1] += 1;
         }
         let mut groups = Vec::new();
@@ -328,8 +355,8 @@ fn group_by_patch(
         }
         let mut next = counts;
         let mut pixels = vec![0u32; valid_pixel_count];
-        for (k, w) in world.iter().enumerate() {
-            if let Some((_, p)) = w {
+        for (k, w) in patch_of.iter().enumerate() {
+            if let Some(p) = w {
                 let slot = &mut next[cell_of(p)];
                 pixels[*slot as usize] = k as u32;
                 *slot += 1;
@@ -337,10 +364,10 @@ fn group_by_patch(
         }
         (groups, pixels)
     } else {
-        let mut keyed: Vec<(PatchIndex, u32)> = world
+        let mut keyed: Vec<(PatchIndex, u32)> = patch_of
             .iter()
             .enumerate()
-            .filter_map(|(k, w)| w.map(|(_, p)| (p, k as u32)))
+            .filter_map(|(k, w)| w.map(|p| (p, k as u32)))
             .collect();
         keyed.par_sort_unstable();
         let mut groups: Vec<(PatchIndex, Range<usize>)> = Vec::new();
@@ -366,6 +393,23 @@ mod tests {
         let height = points.len() / width;
         // Invariant: the callers pass width * height points.
         RangeImage::new(width, height, points).expect("consistent test image")
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn fast_patch_index_matches_terra_core(x in -1.0e4f64..1.0e4, y in -1.0e4f64..1.0e4, k in -50i32..50) {
+            proptest::prop_assert_eq!(patch_index_of(x, y), PatchIndex::from_position_m(x, y));
+            // Exact patch boundaries.
+            let b = f64::from(k) * PATCH_SIZE_M;
+            proptest::prop_assert_eq!(patch_index_of(b, -b), PatchIndex::from_position_m(b, -b));
+        }
+    }
+
+    #[test]
+    fn far_points_saturate_like_terra_core() {
+        for v in [1.0e12, -1.0e12, 4.0e8, -4.0e8] {
+            assert_eq!(patch_index_of(v, -v), PatchIndex::from_position_m(v, -v));
+        }
     }
 
     #[test]
