@@ -16,7 +16,7 @@
 
 use std::ops::Range;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use terra_core::frames::Isometry;
 use terra_core::grid::{PATCH_SIZE_M, PatchIndex};
@@ -219,13 +219,12 @@ pub fn patches_from_range(
 ) -> PatchTable {
     let world_from_camera = world_from_rover * rover_from_camera;
     let points = range.points_in_camera_m();
+    // A plain 3x3 matrix: applying the isometry's quaternion per point costs twice as much.
+    let rotation = world_from_camera.rotation.to_rotation_matrix().into_inner();
+    let translation = world_from_camera.translation.vector;
     let to_world = |p: &[f32; 3]| {
-        let w = world_from_camera
-            * Point3::from(Vector3::new(
-                f64::from(p[0]),
-                f64::from(p[1]),
-                f64::from(p[2]),
-            ));
+        let w = rotation * Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))
+            + translation;
         [w.x, w.y, w.z]
     };
     // Pass 1 (parallel): the patch of every pixel; invalid pixels get `None`.
