@@ -166,6 +166,120 @@ pub(crate) fn synthesize_range(input: &RangeInput<'_>) -> Array3<f32> {
 mod tests {
     use super::*;
 
+    const FB: f64 = 554.3 * 0.19;
+
+    /// A fronto-parallel textured wall at `depth_m` seen by a 320x40 camera.
+    fn wall(depth_m: f32, max_range_m: f64, textured: bool) -> Array3<f32> {
+        let (w, h) = (320usize, 40usize);
+        let (fx, cx, cy) = (554.3f32, 159.5f32, 19.5f32);
+        let points: Vec<[f32; 3]> = (0..h)
+            .flat_map(|r| {
+                (0..w).map(move |c| {
+                    [(c as f32 - cx) / fx * depth_m, (r as f32 - cy) / fx * depth_m, depth_m]
+                })
+            })
+            .collect();
+        let gray: Vec<f32> = (0..h * w)
+            .map(|i| if textured { ((i * 7919) % 23) as f32 * 3.0 } else { 90.0 })
+            .collect();
+        synthesize_range(&RangeInput {
+            true_points: &points,
+            gray: &gray,
+            width: w,
+            height: h,
+            f_times_baseline: FB,
+            disparity_noise_px: 0.25,
+            texture_threshold: 0.45,
+            max_range_m,
+            seed: 5,
+            frame: 0,
+        })
+    }
+
+    fn depth_errors(range: &Array3<f32>, true_z: f32) -> Vec<f64> {
+        range
+            .outer_iter()
+            .flat_map(|row| {
+                row.outer_iter()
+                    .map(|p| f64::from(p[2] - true_z))
+                    .filter(|e| e.is_finite())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+
+    fn std(v: &[f64]) -> f64 {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    }
+
+    #[test]
+    fn depth_error_grows_with_distance_squared() {
+        let near = depth_errors(&wall(2.0, 100.0, true), 2.0);
+        let far = depth_errors(&wall(6.0, 100.0, true), 6.0);
+        assert!(near.len() > 5000 && far.len() > 5000, "{} {}", near.len(), far.len());
+        let (s2, s6) = (std(&near), std(&far));
+        // sigma_z = z^2 sigma_d / (f B).
+        let model = |z: f64| z * z * 0.25 / FB;
+        assert!((s2 / model(2.0) - 1.0).abs() < 0.1, "{s2} vs {}", model(2.0));
+        assert!((s6 / model(6.0) - 1.0).abs() < 0.15, "{s6} vs {}", model(6.0));
+        let ratio = s6 / s2;
+        assert!((ratio / 9.0 - 1.0).abs() < 0.15, "std ratio {ratio}, expected 9");
+    }
+
+    #[test]
+    fn no_range_beyond_max_range() {
+        let far = wall(9.0, 8.0, true);
+        assert!(far.iter().all(|v| v.is_nan()));
+        let near = wall(7.0, 8.0, true);
+        let valid = near.iter().filter(|v| v.is_finite()).count() / 3;
+        assert!(valid > 320 * 40 / 2, "{valid}");
+        for p in near.outer_iter().flat_map(|r| r.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>()) {
+            if p[2].is_finite() {
+                let range = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                assert!(range <= 8.0, "{range}");
+            }
+        }
+    }
+
+    #[test]
+    fn low_texture_drops_out() {
+        assert!(wall(3.0, 8.0, false).iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn occluded_background_drops_out() {
+        // Left half far (6 m), right half near (1.5 m): background pixels just
+        // left of the edge are hidden from the right camera.
+        let (w, h) = (200usize, 4usize);
+        let points: Vec<[f32; 3]> = (0..h * w)
+            .map(|i| {
+                let z = if i % w < 100 { 6.0 } else { 1.5 };
+                [0.0, 0.0, z]
+            })
+            .collect();
+        let gray: Vec<f32> = (0..h * w).map(|i| ((i * 7919) % 23) as f32 * 3.0).collect();
+        let range = synthesize_range(&RangeInput {
+            true_points: &points,
+            gray: &gray,
+            width: w,
+            height: h,
+            f_times_baseline: FB,
+            disparity_noise_px: 0.0,
+            texture_threshold: 0.45,
+            max_range_m: 100.0,
+            seed: 1,
+            frame: 0,
+        });
+        let d_near = FB / 1.5;
+        let d_far = FB / 6.0;
+        let hidden = (d_near - d_far).floor() as usize;
+        for c in (100 - hidden + 1)..100 {
+            assert!(range[[1, c, 2]].is_nan(), "column {c} should be occluded");
+        }
+        assert!(range[[1, 100 - hidden - 3, 2]].is_finite());
+    }
+
     #[test]
     fn flat_image_has_no_texture() {
         let gray = vec![100.0f32; 20 * 10];

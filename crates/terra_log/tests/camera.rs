@@ -1,0 +1,144 @@
+//! Camera frames in the log: round trip and bad input.
+
+use ndarray::{Array2, Array3};
+use terra_core::Timestamp;
+use terra_log::*;
+
+fn camera_info(name: &str, folder: &str, w: u32, h: u32) -> CameraInfo {
+    CameraInfo {
+        name: name.to_owned(),
+        folder: folder.to_owned(),
+        rate_hz: 1.0,
+        width_px: w,
+        height_px: h,
+        fx_px: 50.0,
+        fy_px: 50.0,
+        cx_px: (f64::from(w) - 1.0) / 2.0,
+        cy_px: (f64::from(h) - 1.0) / 2.0,
+        body_from_camera: RigidTransform {
+            translation_m: [0.1, -0.095, -0.8],
+            rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
+        },
+        description: String::new(),
+    }
+}
+
+fn log_with_cameras() -> SensorLog {
+    let span = TimeSpan {
+        start: Timestamp::ZERO,
+        end: Timestamp::from_secs_f64(3.0),
+    };
+    let mut m = Manifest::new(Platform::Rover, "cam", 1, RoverGeometry::tortoise(), span);
+    m.cameras = vec![
+        camera_info(STEREO_CAMERA, "stereo", 8, 6),
+        camera_info(BELLY_CAMERA, "belly", 4, 3),
+    ];
+    let mut log = SensorLog::new(m);
+    log.stereo_frames = Some(vec![Timestamp::ZERO, Timestamp::from_secs_f64(1.5)]);
+    log.belly_frames = Some(vec![Timestamp::from_secs_f64(0.5)]);
+    log
+}
+
+fn stereo_frame(seed: u8) -> StereoFrame {
+    StereoFrame {
+        left_rgb: Array3::from_shape_fn((6, 8, 3), |(r, c, k)| seed.wrapping_add((r * 40 + c * 5 + k) as u8)),
+        points_in_camera_m: Array3::from_shape_fn((6, 8, 3), |(r, c, k)| {
+            if r == 0 { f32::NAN } else { (r * 8 + c) as f32 * 0.1 + k as f32 }
+        }),
+    }
+}
+
+fn bits(f: &StereoFrame) -> Vec<u32> {
+    f.points_in_camera_m.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn frames_round_trip_and_bytes_are_deterministic() -> Result<(), Box<dyn std::error::Error>> {
+    let log = log_with_cameras();
+    let dirs = [tempfile::tempdir()?, tempfile::tempdir()?];
+    for dir in &dirs {
+        write_log(dir.path(), &log, None)?;
+        for k in 0..2 {
+            write_stereo_frame(dir.path(), &log.manifest, k, &stereo_frame(k as u8))?;
+        }
+        let belly = Array3::from_elem((3, 4, 3), 77u8);
+        write_belly_frame(dir.path(), &log.manifest, 0, &belly)?;
+        write_true_class_image(dir.path(), 0, &Array2::from_elem((6, 8), 2u8))?;
+    }
+    let back = read_sensor_log(dirs[0].path())?;
+    assert_eq!(back, log);
+    for k in 0..2 {
+        let f = read_stereo_frame(dirs[0].path(), &back.manifest, k)?;
+        assert_eq!(f.left_rgb, stereo_frame(k as u8).left_rgb);
+        assert_eq!(bits(&f), bits(&stereo_frame(k as u8)));
+        assert!(!f.has_range(0, 0) && f.has_range(1, 0));
+    }
+    assert_eq!(read_belly_frame(dirs[0].path(), &back.manifest, 0)?, Array3::from_elem((3, 4, 3), 77u8));
+    assert_eq!(read_true_class_image(dirs[0].path(), 0)?, Some(Array2::from_elem((6, 8), 2u8)));
+    assert_eq!(read_true_class_image(dirs[0].path(), 1)?, None);
+    for f in ["manifest.json", "stereo/frames.npy", "stereo/000001_left.png", "stereo/000001_range.npy", "belly/000000.png"] {
+        assert_eq!(std::fs::read(dirs[0].path().join(f))?, std::fs::read(dirs[1].path().join(f))?, "{f}");
+    }
+    // The transform survives the trip through an isometry.
+    let iso = back.manifest.cameras[0].body_from_camera.to_isometry();
+    let again = RigidTransform::from_isometry(&iso);
+    for (a, b) in again.rotation_wxyz.iter().zip(log.manifest.cameras[0].body_from_camera.rotation_wxyz) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    Ok(())
+}
+
+#[test]
+fn wrong_png_size_or_depth_is_an_error_naming_the_file() -> Result<(), Box<dyn std::error::Error>> {
+    let log = log_with_cameras();
+    let dir = tempfile::tempdir()?;
+    write_log(dir.path(), &log, None)?;
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    let left = dir.path().join("stereo/000000_left.png");
+    // Wrong size: a valid 5x5 RGB PNG.
+    let small = terra_log::camera::encode_png_rgb(&left, &Array3::zeros((5, 5, 3)))?;
+    std::fs::write(&left, small)?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted a 5x5 PNG")?;
+    assert!(matches!(err, LogError::Shape { .. }), "{err}");
+    assert!(err.to_string().contains("000000_left.png"), "{err}");
+    // Wrong depth: a 16-bit gray PNG of the right size.
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 6);
+    img.save(&left)?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted a 16-bit PNG")?;
+    assert!(err.to_string().contains("8-bit RGB"), "{err}");
+    // Not a PNG at all.
+    std::fs::write(&left, b"hello")?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted text")?;
+    assert!(err.to_string().contains("not a valid PNG"), "{err}");
+    // Range of the wrong shape.
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    let wrong = StereoFrame { left_rgb: Array3::zeros((6, 8, 3)), points_in_camera_m: Array3::zeros((6, 7, 3)) };
+    assert!(write_stereo_frame(dir.path(), &log.manifest, 1, &wrong).is_err());
+    // Missing frame.
+    let err = read_stereo_frame(dir.path(), &log.manifest, 5).err().ok_or("read a missing frame")?;
+    assert!(matches!(err, LogError::Missing { .. }), "{err}");
+    Ok(())
+}
+
+#[test]
+fn camera_manifest_rules() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = tempfile::tempdir()?;
+    // Frames without a camera entry.
+    let mut log = log_with_cameras();
+    log.manifest.cameras.truncate(1);
+    assert!(write_log(dir.path(), &log, None).is_err());
+    // Camera entry without frames.
+    let mut log = log_with_cameras();
+    log.stereo_frames = None;
+    assert!(write_log(dir.path(), &log, None).is_err());
+    // Non-increasing frame times.
+    let mut log = log_with_cameras();
+    log.stereo_frames = Some(vec![Timestamp::from_secs_f64(1.0), Timestamp::from_secs_f64(1.0)]);
+    assert!(write_log(dir.path(), &log, None).is_err());
+    // Not a unit quaternion.
+    let mut log = log_with_cameras();
+    log.manifest.cameras[0].body_from_camera.rotation_wxyz = [1.0, 1.0, 0.0, 0.0];
+    let err = write_log(dir.path(), &log, None).err().ok_or("accepted a bad quaternion")?;
+    assert!(err.to_string().contains("unit quaternion"), "{err}");
+    Ok(())
+}
