@@ -13,6 +13,8 @@ type TestResult = Result<(), Box<dyn std::error::Error>>;
 fn short_beach(distance_m: f64) -> Result<Scenario, SimError> {
     let mut s = Scenario::builtin("beach")?;
     s.drive.distance_m = distance_m;
+    // Proprioception only: the cameras have their own tests (tests/camera.rs).
+    s.cameras.enabled = false;
     Ok(s)
 }
 
@@ -358,6 +360,7 @@ fn every_builtin_simulates_for_several_seeds() -> TestResult {
     for name in ["beach", "mars", "testbed"] {
         let mut scenario = Scenario::builtin(name)?;
         scenario.drive.distance_m = 0.25;
+        scenario.cameras.enabled = false;
         for seed in [21, 22, 23] {
             let sim = simulate(&scenario, seed)?;
             let dir = tempfile::tempdir()?;
