@@ -128,7 +128,10 @@ pub fn encode_png_rgb(path_for_errors: &Path, rgb: &Array3<u8>) -> Result<Vec<u8
     if c != 3 || h == 0 || w == 0 {
         return Err(LogError::invalid(
             path_for_errors,
-            format!("image must be (H, W, 3) RGB with H, W >= 1, got {:?}", rgb.dim()),
+            format!(
+                "image must be (H, W, 3) RGB with H, W >= 1, got {:?}",
+                rgb.dim()
+            ),
         ));
     }
     let data = rgb.as_standard_layout();
@@ -232,8 +235,10 @@ pub fn read_stereo_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<St
     let info = camera(dir, manifest, STEREO_CAMERA)?;
     let (h, w) = (info.height_px as usize, info.width_px as usize);
     let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
-    let points_in_camera_m =
-        read_array_nd::<f32, ndarray::Ix3>(&stereo_range_path(dir, k), &[Some(h), Some(w), Some(3)])?;
+    let points_in_camera_m = read_array_nd::<f32, ndarray::Ix3>(
+        &stereo_range_path(dir, k),
+        &[Some(h), Some(w), Some(3)],
+    )?;
     Ok(StereoFrame {
         left_rgb,
         points_in_camera_m,
@@ -244,7 +249,12 @@ pub fn read_stereo_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<St
 ///
 /// # Errors
 /// As [`write_stereo_frame`].
-pub fn write_belly_frame(dir: &Path, manifest: &Manifest, k: usize, rgb: &Array3<u8>) -> Result<()> {
+pub fn write_belly_frame(
+    dir: &Path,
+    manifest: &Manifest,
+    k: usize,
+    rgb: &Array3<u8>,
+) -> Result<()> {
     let info = camera(dir, manifest, BELLY_CAMERA)?;
     let path = belly_path(dir, k);
     check_size(&path, rgb.shape(), info)?;
@@ -287,7 +297,11 @@ pub fn read_true_class_image(dir: &Path, k: usize) -> Result<Option<Array2<u8>>>
 }
 
 /// Write `folder/frames.npy`.
-pub(crate) fn write_frame_times(dir: &Path, folder: &str, times: &[terra_core::Timestamp]) -> Result<()> {
+pub(crate) fn write_frame_times(
+    dir: &Path,
+    folder: &str,
+    times: &[terra_core::Timestamp],
+) -> Result<()> {
     let path = dir.join(folder).join(FRAMES_FILE);
     create_parent(&path)?;
     let rows = times.iter().map(|&t| vec![crate::secs::secs_f64(t)]);
@@ -313,17 +327,29 @@ pub(crate) fn validate_cameras(dir: &Path, log: &crate::SensorLog) -> Result<()>
     let m = &log.manifest;
     let mpath = dir.join(crate::MANIFEST_FILE);
     for (i, c) in m.cameras.iter().enumerate() {
-        let bad = |msg: String| Err(LogError::invalid(&mpath, format!("cameras[{i}] ({:?}): {msg}", c.name)));
+        let bad = |msg: String| {
+            Err(LogError::invalid(
+                &mpath,
+                format!("cameras[{i}] ({:?}): {msg}", c.name),
+            ))
+        };
         if m.cameras[..i].iter().any(|o| o.name == c.name) {
             return bad("camera listed twice".into());
         }
         let expected_folder = match c.name.as_str() {
             STEREO_CAMERA => STEREO_DIR,
             BELLY_CAMERA => BELLY_DIR,
-            other => return bad(format!("unknown camera name {other:?}; expected {STEREO_CAMERA:?} or {BELLY_CAMERA:?}")),
+            other => {
+                return bad(format!(
+                    "unknown camera name {other:?}; expected {STEREO_CAMERA:?} or {BELLY_CAMERA:?}"
+                ));
+            }
         };
         if c.folder != expected_folder {
-            return bad(format!("folder must be {expected_folder:?}, not {:?}", c.folder));
+            return bad(format!(
+                "folder must be {expected_folder:?}, not {:?}",
+                c.folder
+            ));
         }
         if c.width_px == 0 || c.height_px == 0 {
             return bad(format!("image size {}x{} px", c.width_px, c.height_px));
@@ -341,33 +367,64 @@ pub(crate) fn validate_cameras(dir: &Path, log: &crate::SensorLog) -> Result<()>
         }
         let q = c.body_from_camera.rotation_wxyz;
         let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !((norm - 1.0).abs() < 1e-6) || c.body_from_camera.translation_m.iter().any(|x| !x.is_finite()) {
-            return bad(format!("body_from_camera must be a finite translation and a unit quaternion (|q| = {norm})"));
+        if !((norm - 1.0).abs() < 1e-6)
+            || c.body_from_camera
+                .translation_m
+                .iter()
+                .any(|x| !x.is_finite())
+        {
+            return bad(format!(
+                "body_from_camera must be a finite translation and a unit quaternion (|q| = {norm})"
+            ));
         }
     }
     let span = m.time_span;
-    for (name, frames) in [(STEREO_CAMERA, &log.stereo_frames), (BELLY_CAMERA, &log.belly_frames)] {
+    for (name, frames) in [
+        (STEREO_CAMERA, &log.stereo_frames),
+        (BELLY_CAMERA, &log.belly_frames),
+    ] {
         let listed = m.cameras.iter().any(|c| c.name == name);
         match frames {
             Some(times) => {
                 if !listed {
-                    return Err(LogError::invalid(&mpath, format!("the log has {name} frames but cameras lists no {name:?} entry")));
+                    return Err(LogError::invalid(
+                        &mpath,
+                        format!("the log has {name} frames but cameras lists no {name:?} entry"),
+                    ));
                 }
-                let folder = if name == STEREO_CAMERA { STEREO_DIR } else { BELLY_DIR };
+                let folder = if name == STEREO_CAMERA {
+                    STEREO_DIR
+                } else {
+                    BELLY_DIR
+                };
                 let path = dir.join(folder).join(FRAMES_FILE);
                 for (k, w) in times.windows(2).enumerate() {
                     if w[1] <= w[0] {
-                        return Err(LogError::invalid(&path, format!("frame {}: time {} is not after frame {k}'s {}", k + 1, w[1], w[0])));
+                        return Err(LogError::invalid(
+                            &path,
+                            format!(
+                                "frame {}: time {} is not after frame {k}'s {}",
+                                k + 1,
+                                w[1],
+                                w[0]
+                            ),
+                        ));
                     }
                 }
                 if let (Some(first), Some(last)) = (times.first(), times.last())
                     && (*first < span.start || *last > span.end)
                 {
-                    return Err(LogError::invalid(&path, format!("frame times {first}..{last} leave the manifest's time_span")));
+                    return Err(LogError::invalid(
+                        &path,
+                        format!("frame times {first}..{last} leave the manifest's time_span"),
+                    ));
                 }
             }
             None if listed => {
-                return Err(LogError::invalid(&mpath, format!("cameras lists {name:?} but the log has no frame list for it")));
+                return Err(LogError::invalid(
+                    &mpath,
+                    format!("cameras lists {name:?} but the log has no frame list for it"),
+                ));
             }
             None => {}
         }
@@ -389,7 +446,10 @@ mod tests {
         assert_eq!(a, b);
         write_png(&p, &rgb)?;
         assert_eq!(read_png_rgb(&p, Some((5, 7)))?, rgb);
-        assert!(matches!(read_png_rgb(&p, Some((7, 5))), Err(LogError::Shape { .. })));
+        assert!(matches!(
+            read_png_rgb(&p, Some((7, 5))),
+            Err(LogError::Shape { .. })
+        ));
         Ok(())
     }
 }

@@ -150,10 +150,16 @@ pub fn read_sensor_log_with(dir: &Path, options: &ReadOptions) -> Result<SensorL
     }
     let has_camera = |name: &str| log.manifest.cameras.iter().any(|c| c.name == name);
     if has_camera(crate::camera::STEREO_CAMERA) {
-        log.stereo_frames = Some(crate::camera::read_frame_times(dir, crate::camera::STEREO_DIR)?);
+        log.stereo_frames = Some(crate::camera::read_frame_times(
+            dir,
+            crate::camera::STEREO_DIR,
+        )?);
     }
     if has_camera(crate::camera::BELLY_CAMERA) {
-        log.belly_frames = Some(crate::camera::read_frame_times(dir, crate::camera::BELLY_DIR)?);
+        log.belly_frames = Some(crate::camera::read_frame_times(
+            dir,
+            crate::camera::BELLY_DIR,
+        )?);
     }
     crate::validate::validate_sensor_log_impl(dir, &log, options.load_vibration)?;
     Ok(log)

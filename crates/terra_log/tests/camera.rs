@@ -41,9 +41,15 @@ fn log_with_cameras() -> SensorLog {
 
 fn stereo_frame(seed: u8) -> StereoFrame {
     StereoFrame {
-        left_rgb: Array3::from_shape_fn((6, 8, 3), |(r, c, k)| seed.wrapping_add((r * 40 + c * 5 + k) as u8)),
+        left_rgb: Array3::from_shape_fn((6, 8, 3), |(r, c, k)| {
+            seed.wrapping_add((r * 40 + c * 5 + k) as u8)
+        }),
         points_in_camera_m: Array3::from_shape_fn((6, 8, 3), |(r, c, k)| {
-            if r == 0 { f32::NAN } else { (r * 8 + c) as f32 * 0.1 + k as f32 }
+            if r == 0 {
+                f32::NAN
+            } else {
+                (r * 8 + c) as f32 * 0.1 + k as f32
+            }
         }),
     }
 }
@@ -73,16 +79,36 @@ fn frames_round_trip_and_bytes_are_deterministic() -> Result<(), Box<dyn std::er
         assert_eq!(bits(&f), bits(&stereo_frame(k as u8)));
         assert!(!f.has_range(0, 0) && f.has_range(1, 0));
     }
-    assert_eq!(read_belly_frame(dirs[0].path(), &back.manifest, 0)?, Array3::from_elem((3, 4, 3), 77u8));
-    assert_eq!(read_true_class_image(dirs[0].path(), 0)?, Some(Array2::from_elem((6, 8), 2u8)));
+    assert_eq!(
+        read_belly_frame(dirs[0].path(), &back.manifest, 0)?,
+        Array3::from_elem((3, 4, 3), 77u8)
+    );
+    assert_eq!(
+        read_true_class_image(dirs[0].path(), 0)?,
+        Some(Array2::from_elem((6, 8), 2u8))
+    );
     assert_eq!(read_true_class_image(dirs[0].path(), 1)?, None);
-    for f in ["manifest.json", "stereo/frames.npy", "stereo/000001_left.png", "stereo/000001_range.npy", "belly/000000.png"] {
-        assert_eq!(std::fs::read(dirs[0].path().join(f))?, std::fs::read(dirs[1].path().join(f))?, "{f}");
+    for f in [
+        "manifest.json",
+        "stereo/frames.npy",
+        "stereo/000001_left.png",
+        "stereo/000001_range.npy",
+        "belly/000000.png",
+    ] {
+        assert_eq!(
+            std::fs::read(dirs[0].path().join(f))?,
+            std::fs::read(dirs[1].path().join(f))?,
+            "{f}"
+        );
     }
     // The transform survives the trip through an isometry.
     let iso = back.manifest.cameras[0].body_from_camera.to_isometry();
     let again = RigidTransform::from_isometry(&iso);
-    for (a, b) in again.rotation_wxyz.iter().zip(log.manifest.cameras[0].body_from_camera.rotation_wxyz) {
+    for (a, b) in again
+        .rotation_wxyz
+        .iter()
+        .zip(log.manifest.cameras[0].body_from_camera.rotation_wxyz)
+    {
         assert!((a - b).abs() < 1e-12);
     }
     Ok(())
@@ -98,24 +124,35 @@ fn wrong_png_size_or_depth_is_an_error_naming_the_file() -> Result<(), Box<dyn s
     // Wrong size: a valid 5x5 RGB PNG.
     let small = terra_log::camera::encode_png_rgb(&left, &Array3::zeros((5, 5, 3)))?;
     std::fs::write(&left, small)?;
-    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted a 5x5 PNG")?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0)
+        .err()
+        .ok_or("accepted a 5x5 PNG")?;
     assert!(matches!(err, LogError::Shape { .. }), "{err}");
     assert!(err.to_string().contains("000000_left.png"), "{err}");
     // Wrong depth: a 16-bit gray PNG of the right size.
     let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 6);
     img.save(&left)?;
-    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted a 16-bit PNG")?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0)
+        .err()
+        .ok_or("accepted a 16-bit PNG")?;
     assert!(err.to_string().contains("8-bit RGB"), "{err}");
     // Not a PNG at all.
     std::fs::write(&left, b"hello")?;
-    let err = read_stereo_frame(dir.path(), &log.manifest, 0).err().ok_or("accepted text")?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 0)
+        .err()
+        .ok_or("accepted text")?;
     assert!(err.to_string().contains("not a valid PNG"), "{err}");
     // Range of the wrong shape.
     write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
-    let wrong = StereoFrame { left_rgb: Array3::zeros((6, 8, 3)), points_in_camera_m: Array3::zeros((6, 7, 3)) };
+    let wrong = StereoFrame {
+        left_rgb: Array3::zeros((6, 8, 3)),
+        points_in_camera_m: Array3::zeros((6, 7, 3)),
+    };
     assert!(write_stereo_frame(dir.path(), &log.manifest, 1, &wrong).is_err());
     // Missing frame.
-    let err = read_stereo_frame(dir.path(), &log.manifest, 5).err().ok_or("read a missing frame")?;
+    let err = read_stereo_frame(dir.path(), &log.manifest, 5)
+        .err()
+        .ok_or("read a missing frame")?;
     assert!(matches!(err, LogError::Missing { .. }), "{err}");
     Ok(())
 }
@@ -133,12 +170,17 @@ fn camera_manifest_rules() -> Result<(), Box<dyn std::error::Error>> {
     assert!(write_log(dir.path(), &log, None).is_err());
     // Non-increasing frame times.
     let mut log = log_with_cameras();
-    log.stereo_frames = Some(vec![Timestamp::from_secs_f64(1.0), Timestamp::from_secs_f64(1.0)]);
+    log.stereo_frames = Some(vec![
+        Timestamp::from_secs_f64(1.0),
+        Timestamp::from_secs_f64(1.0),
+    ]);
     assert!(write_log(dir.path(), &log, None).is_err());
     // Not a unit quaternion.
     let mut log = log_with_cameras();
     log.manifest.cameras[0].body_from_camera.rotation_wxyz = [1.0, 1.0, 0.0, 0.0];
-    let err = write_log(dir.path(), &log, None).err().ok_or("accepted a bad quaternion")?;
+    let err = write_log(dir.path(), &log, None)
+        .err()
+        .ok_or("accepted a bad quaternion")?;
     assert!(err.to_string().contains("unit quaternion"), "{err}");
     Ok(())
 }

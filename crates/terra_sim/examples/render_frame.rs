@@ -16,17 +16,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cams = sim.cameras.ok_or("no cameras")?;
     let t0 = std::time::Instant::now();
     let r = cams.render_stereo(k.min(cams.stereo.len() - 1));
-    eprintln!("stereo frame rendered in {:.3} s", t0.elapsed().as_secs_f64());
+    eprintln!(
+        "stereo frame rendered in {:.3} s",
+        t0.elapsed().as_secs_f64()
+    );
     let t0 = std::time::Instant::now();
     let belly = cams.render_belly(0);
-    eprintln!("belly frame rendered in {:.3} s", t0.elapsed().as_secs_f64());
+    eprintln!(
+        "belly frame rendered in {:.3} s",
+        t0.elapsed().as_secs_f64()
+    );
     std::fs::create_dir_all(&out)?;
-    std::fs::write(out.join("left.png"), terra_log::camera::encode_png_rgb(&out, &r.frame.left_rgb)?)?;
-    std::fs::write(out.join("belly.png"), terra_log::camera::encode_png_rgb(&out, &belly)?)?;
+    std::fs::write(
+        out.join("left.png"),
+        terra_log::camera::encode_png_rgb(&out, &r.frame.left_rgb)?,
+    )?;
+    std::fs::write(
+        out.join("belly.png"),
+        terra_log::camera::encode_png_rgb(&out, &belly)?,
+    )?;
     let (h, w, _) = r.frame.points_in_camera_m.dim();
-    let mask = ndarray::Array3::from_shape_fn((h, w, 3), |(i, j, _)| if r.frame.has_range(i, j) { 255u8 } else { 0 });
-    std::fs::write(out.join("mask.png"), terra_log::camera::encode_png_rgb(&out, &mask)?)?;
-    let valid = (0..h).flat_map(|i| (0..w).map(move |j| (i, j))).filter(|&(i, j)| r.frame.has_range(i, j)).count();
-    eprintln!("valid range: {:.1} %", 100.0 * valid as f64 / (h * w) as f64);
+    let mask =
+        ndarray::Array3::from_shape_fn(
+            (h, w, 3),
+            |(i, j, _)| if r.frame.has_range(i, j) { 255u8 } else { 0 },
+        );
+    std::fs::write(
+        out.join("mask.png"),
+        terra_log::camera::encode_png_rgb(&out, &mask)?,
+    )?;
+    let valid = (0..h)
+        .flat_map(|i| (0..w).map(move |j| (i, j)))
+        .filter(|&(i, j)| r.frame.has_range(i, j))
+        .count();
+    eprintln!(
+        "valid range: {:.1} %",
+        100.0 * valid as f64 / (h * w) as f64
+    );
     Ok(())
 }

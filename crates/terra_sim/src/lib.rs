@@ -57,8 +57,8 @@ mod traverse;
 pub mod vibration;
 pub mod world;
 
-pub use error::{Result, SimError};
 pub use camera::{CameraRig, CameraSpec, LightingSpec, StereoRender};
+pub use error::{Result, SimError};
 pub use output::{CameraFrames, Simulation, Summary};
 pub use scenario::{BUILTINS, Scenario, ScenarioKind, builtin_names};
 pub use world::World;

@@ -428,10 +428,11 @@ pub(crate) fn traverse_simulation(
             let i = samples.partition_point(|s| s.t <= t).saturating_sub(1);
             samples.get(i)
         };
-        let stereo: Vec<_> = crate::camera::frame_times(scenario.cameras.stereo_rate_hz, record.end)
-            .into_iter()
-            .filter_map(|t| at(t).map(|s| (t, s.pose)))
-            .collect();
+        let stereo: Vec<_> =
+            crate::camera::frame_times(scenario.cameras.stereo_rate_hz, record.end)
+                .into_iter()
+                .filter_map(|t| at(t).map(|s| (t, s.pose)))
+                .collect();
         let belly: Vec<_> = crate::camera::frame_times(scenario.cameras.belly_rate_hz, record.end)
             .into_iter()
             .filter_map(|t| at(t).map(|s| (t, s.pose, s.wheel_angle_rad[FR])))

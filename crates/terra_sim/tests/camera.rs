@@ -17,14 +17,24 @@ fn small_beach() -> Result<Scenario, SimError> {
 #[test]
 fn rendering_is_deterministic_and_seed_dependent() -> Result<(), SimError> {
     let s = small_beach()?;
-    let a = simulate(&s, 11)?.cameras.ok_or(SimError::Log("no cameras".into()))?;
-    let b = simulate(&s, 11)?.cameras.ok_or(SimError::Log("no cameras".into()))?;
-    let c = simulate(&s, 12)?.cameras.ok_or(SimError::Log("no cameras".into()))?;
+    let a = simulate(&s, 11)?
+        .cameras
+        .ok_or(SimError::Log("no cameras".into()))?;
+    let b = simulate(&s, 11)?
+        .cameras
+        .ok_or(SimError::Log("no cameras".into()))?;
+    let c = simulate(&s, 12)?
+        .cameras
+        .ok_or(SimError::Log("no cameras".into()))?;
     let (ra, rb, rc) = (a.render_stereo(0), b.render_stereo(0), c.render_stereo(0));
     assert_eq!(ra.frame.left_rgb, rb.frame.left_rgb);
     // NaN != NaN: compare bit patterns.
     let bits = |r: &terra_sim::StereoRender| {
-        r.frame.points_in_camera_m.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        r.frame
+            .points_in_camera_m
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
     };
     assert_eq!(bits(&ra), bits(&rb));
     assert_eq!(ra.true_class, rb.true_class);
@@ -43,7 +53,8 @@ fn cameras_off_by_default_for_the_proprio_scenarios() -> Result<(), SimError> {
         let s = Scenario::builtin(name)?;
         assert!(!s.cameras.enabled, "{name}");
     }
-    assert!(Scenario::builtin("beach")?.cameras.enabled);
+    // The beach has its lighting and camera table but renders only on request.
+    assert!(!Scenario::builtin("beach")?.cameras.enabled);
     Ok(())
 }
 
@@ -69,8 +80,17 @@ fn written_log_has_frames_and_truth_class_images() -> Result<(), Box<dyn std::er
     // Same scenario and seed, same bytes.
     let dir2 = tempfile::tempdir()?;
     simulate(&s, 3)?.write(dir2.path())?;
-    for f in ["stereo/000000_left.png", "stereo/000000_range.npy", "belly/000000.png", "manifest.json"] {
-        assert_eq!(std::fs::read(dir.path().join(f))?, std::fs::read(dir2.path().join(f))?, "{f}");
+    for f in [
+        "stereo/000000_left.png",
+        "stereo/000000_range.npy",
+        "belly/000000.png",
+        "manifest.json",
+    ] {
+        assert_eq!(
+            std::fs::read(dir.path().join(f))?,
+            std::fs::read(dir2.path().join(f))?,
+            "{f}"
+        );
     }
     Ok(())
 }

@@ -13,13 +13,15 @@ fn tiny_beach_toml(cameras: bool) -> String {
         .iter()
         .find(|(n, _)| *n == "beach")
         .map_or("", |(_, t)| *t);
-    beach.replace("distance_m = 10.0", "distance_m = 0.1").replace(
-        "[cameras]\nenabled = true",
-        &format!(
-            "[cameras]\nenabled = {cameras}\nstereo_width_px = 96\nstereo_height_px = 72\n\
+    beach
+        .replace("distance_m = 10.0", "distance_m = 0.1")
+        .replace(
+            "[cameras]\nenabled = false",
+            &format!(
+                "[cameras]\nenabled = {cameras}\nstereo_width_px = 96\nstereo_height_px = 72\n\
              belly_width_px = 48\nbelly_height_px = 36\nbelly_rate_hz = 0.5"
-        ),
-    )
+            ),
+        )
 }
 
 fn simulate(dir: &std::path::Path, cameras: bool) -> TestResult {
@@ -31,7 +33,11 @@ fn simulate(dir: &std::path::Path, cameras: bool) -> TestResult {
         .arg("--out")
         .arg(dir.join(format!("log-{cameras}")))
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     Ok(())
 }
 
@@ -46,14 +52,26 @@ fn view_writes_a_two_panel_png_and_json() -> TestResult {
         .args(["--frame", "1", "--out"])
         .arg(&png)
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout)?;
-    assert!(text.contains("view.png") && text.contains("with range"), "{text}");
-    let img = image::open(&png)?;
-    assert_eq!((img.width(), img.height()), (2 * 96, 72));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(png.with_extension("json"))?)?;
+    assert!(
+        text.contains("view.png") && text.contains("with range"),
+        "{text}"
+    );
+    let img = terra_log::camera::read_png_rgb(&png, None)?;
+    assert_eq!(img.dim(), (72, 2 * 96, 3));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(png.with_extension("json"))?)?;
     assert_eq!(json["frame"], 1);
-    assert!(json["valid_range_fraction"].as_f64().is_some_and(|f| (0.0..=1.0).contains(&f)));
+    assert!(
+        json["valid_range_fraction"]
+            .as_f64()
+            .is_some_and(|f| (0.0..=1.0).contains(&f))
+    );
 
     // A frame the log does not have.
     let out = Command::new(BIN)
@@ -70,9 +88,15 @@ fn view_writes_a_two_panel_png_and_json() -> TestResult {
 fn view_of_a_log_without_cameras_says_what_to_do() -> TestResult {
     let tmp = tempfile::tempdir()?;
     simulate(tmp.path(), false)?;
-    let out = Command::new(BIN).arg("view").arg(tmp.path().join("log-false")).output()?;
+    let out = Command::new(BIN)
+        .arg("view")
+        .arg(tmp.path().join("log-false"))
+        .output()?;
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no stereo frames") && err.contains("enabled = true"), "{err}");
+    assert!(
+        err.contains("no stereo frames") && err.contains("enabled = true"),
+        "{err}"
+    );
     Ok(())
 }

@@ -26,14 +26,26 @@ pub(crate) fn body_boxes(g: &RoverGeometry) -> Vec<BodyBox> {
     let top = -(0.9 - r);
     let mut boxes = vec![
         // Main body between the wheels.
-        BodyBox { min: [-0.33, -(b - ww - 0.01), -0.30], max: [0.33, b - ww - 0.01, -0.06] },
+        BodyBox {
+            min: [-0.33, -(b - ww - 0.01), -0.30],
+            max: [0.33, b - ww - 0.01, -0.06],
+        },
         // Mast.
-        BodyBox { min: [0.06, -0.03, top + 0.06], max: [0.14, 0.03, -0.30] },
+        BodyBox {
+            min: [0.06, -0.03, top + 0.06],
+            max: [0.14, 0.03, -0.30],
+        },
         // Stereo head.
-        BodyBox { min: [0.07, -0.15, top - 0.01], max: [0.16, 0.15, top + 0.06] },
+        BodyBox {
+            min: [0.07, -0.15, top - 0.01],
+            max: [0.16, 0.15, top + 0.06],
+        },
     ];
     for (x, y) in [(a, -b), (-a, -b), (-a, b)] {
-        boxes.push(BodyBox { min: [x - r, y - ww, -r], max: [x + r, y + ww, r] });
+        boxes.push(BodyBox {
+            min: [x - r, y - ww, -r],
+            max: [x + r, y + ww, r],
+        });
     }
     boxes
 }
@@ -71,7 +83,11 @@ impl Wheel {
 
     /// Nearest hit of a body-frame ray with the wheel (tread or inner face).
     pub(crate) fn intersect(&self, o: [f64; 3], d: [f64; 3]) -> Option<WheelHit> {
-        let rel = [o[0] - self.center[0], o[1] - self.center[1], o[2] - self.center[2]];
+        let rel = [
+            o[0] - self.center[0],
+            o[1] - self.center[1],
+            o[2] - self.center[2],
+        ];
         let outer = self.radius_m + self.grouser_m;
         let mut best: Option<WheelHit> = None;
         // Tread: |(x, z)| = outer, |y| <= half width.
@@ -113,7 +129,13 @@ impl Wheel {
                     let phi = z.atan2(x) + self.angle_rad;
                     let spoke = (phi * 3.0).cos() > 0.7 && rho < 0.85 * self.radius_m;
                     let hub = rho < 0.25 * self.radius_m;
-                    let tone = if hub { 0.25 } else if spoke { 0.62 } else { 0.5 };
+                    let tone = if hub {
+                        0.25
+                    } else if spoke {
+                        0.62
+                    } else {
+                        0.5
+                    };
                     best = Some(WheelHit {
                         t_m: t,
                         normal_in_rover: [0.0, side, 0.0],

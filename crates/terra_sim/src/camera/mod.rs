@@ -80,7 +80,8 @@ impl CameraRig {
     pub fn new(scenario: &Scenario, seed: u64) -> Result<Self> {
         let spec = scenario.cameras.clone();
         let geometry = RoverGeometry::from_scenario(scenario);
-        let bad = |e: terra_vision::camera::CameraError| SimError::Log(format!("camera model: {e}"));
+        let bad =
+            |e: terra_vision::camera::CameraError| SimError::Log(format!("camera model: {e}"));
         let k = PinholeIntrinsics::from_horizontal_fov(
             spec.stereo_width_px,
             spec.stereo_height_px,
@@ -108,7 +109,9 @@ impl CameraRig {
         let mut rng = stream(seed, "camera.response", 0);
         let l = &spec.lighting;
         let exposure = l.exposure * (l.exposure_jitter * normal(&mut rng)).exp();
-        let wb = l.white_balance.map(|g| g * (1.0 + l.white_balance_jitter * normal(&mut rng)));
+        let wb = l
+            .white_balance
+            .map(|g| g * (1.0 + l.white_balance_jitter * normal(&mut rng)));
         // Auto-exposure: flat sand (albedo ~0.5, irradiance 1) maps to 0.42 linear.
         let auto = 0.42 / 0.5;
         let stereo_response = Response {
@@ -230,7 +233,13 @@ impl CameraRig {
 
     /// Render belly frame `k` at the true pose with the right-front wheel at
     /// rotation `wheel_angle_rad`.
-    pub fn render_belly(&self, world: &World, k: usize, pose: &Pose, wheel_angle_rad: f64) -> Array3<u8> {
+    pub fn render_belly(
+        &self,
+        world: &World,
+        k: usize,
+        pose: &Pose,
+        wheel_angle_rad: f64,
+    ) -> Array3<u8> {
         let terrain = Terrain::new(world, self.seed);
         let wheel = belly::Wheel::right_front(&self.geometry, wheel_angle_rad);
         let view = render_view(
@@ -308,41 +317,65 @@ fn render_view(
                 let d = rot * nalgebra::Vector3::new(ray_c[0], ray_c[1], ray_c[2]);
                 let dir = [d.x, d.y, d.z];
                 let hit = terrain.intersect(origin, dir, 0.0, render::MAX_RAY_M);
-                let wheel_hit = wheel.and_then(|wh| wh.intersect(to_rover(origin), dir_to_rover(dir)));
+                let wheel_hit =
+                    wheel.and_then(|wh| wh.intersect(to_rover(origin), dir_to_rover(dir)));
                 let (radiance, t, code) = match (hit, wheel_hit) {
                     (_, Some(wh)) if hit.is_none_or(|hh| wh.t_m < hh.t_m) => {
                         let n = wh.normal_in_rover;
-                        let lambert = (n[0] * sun_in_rover[0] + n[1] * sun_in_rover[1] + n[2] * sun_in_rover[2]).max(0.0);
+                        let lambert = (n[0] * sun_in_rover[0]
+                            + n[1] * sun_in_rover[1]
+                            + n[2] * sun_in_rover[2])
+                            .max(0.0);
                         let sky = 0.55 + 0.45 * (-n[2]).max(0.0);
-                        let rad = [0, 1, 2].map(|q| wh.albedo[q] * (light.sun_rgb[q] * lambert * 0.8 + light.sky_rgb[q] * sky));
+                        let rad = [0, 1, 2].map(|q| {
+                            wh.albedo[q]
+                                * (light.sun_rgb[q] * lambert * 0.8 + light.sky_rgb[q] * sky)
+                        });
                         (rad, wh.t_m, SKY_CODE)
                     }
                     (Some(hh), _) => {
                         let p = hh.point;
                         let n = terrain.normal(p[0], p[1]);
                         let code = terrain.class_code(p[0], p[1]);
-                        let cos_view = (dir[0] * n[0] + dir[1] * n[1] + dir[2] * n[2]).abs().max(0.15);
+                        let cos_view = (dir[0] * n[0] + dir[1] * n[1] + dir[2] * n[2])
+                            .abs()
+                            .max(0.15);
                         let footprint = hh.t_m / k.fx_px / cos_view;
                         let alb = render::albedo(code, p[0], p[1], footprint, salt);
                         let s = light.to_sun;
                         let lambert = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]).max(0.0);
                         let lit = if lambert > 0.0 {
-                            let start = [p[0] + 0.004 * n[0], p[1] + 0.004 * n[1], p[2] + 0.004 * n[2]];
-                            let blocked_by_terrain = terrain.intersect(start, s, 0.0, 20.0).is_some();
+                            let start = [
+                                p[0] + 0.004 * n[0],
+                                p[1] + 0.004 * n[1],
+                                p[2] + 0.004 * n[2],
+                            ];
+                            let blocked_by_terrain =
+                                terrain.intersect(start, s, 0.0, 20.0).is_some();
                             let start_r = to_rover(start);
-                            let blocked_by_rover = bodies.iter().any(|b| render::ray_box(start_r, sun_in_rover, b).is_some())
-                                || wheel.is_some_and(|wh| wh.intersect(start_r, sun_in_rover).is_some());
-                            if blocked_by_terrain || blocked_by_rover { 0.0 } else { lambert }
+                            let blocked_by_rover = bodies
+                                .iter()
+                                .any(|b| render::ray_box(start_r, sun_in_rover, b).is_some())
+                                || wheel.is_some_and(|wh| {
+                                    wh.intersect(start_r, sun_in_rover).is_some()
+                                });
+                            if blocked_by_terrain || blocked_by_rover {
+                                0.0
+                            } else {
+                                lambert
+                            }
                         } else {
                             0.0
                         };
                         let sky = 0.55 + 0.45 * (-n[2]).max(0.0);
-                        let rad = [0, 1, 2].map(|q| alb[q] * (light.sun_rgb[q] * lit + light.sky_rgb[q] * sky));
+                        let rad = [0, 1, 2]
+                            .map(|q| alb[q] * (light.sun_rgb[q] * lit + light.sky_rgb[q] * sky));
                         (rad, hh.t_m, code)
                     }
                     (None, _) => (light.sky(dir), f64::NAN, SKY_CODE),
                 };
-                let radial = (((c as f64 - k.cx_px).powi(2) + (r as f64 - k.cy_px).powi(2)).sqrt()) / half_diag;
+                let radial = (((c as f64 - k.cx_px).powi(2) + (r as f64 - k.cy_px).powi(2)).sqrt())
+                    / half_diag;
                 let vignette = 1.0 - response.vignetting * radial * radial;
                 let clean = [0, 1, 2].map(|q| response.encode(radiance[q], q, vignette));
                 gray.push((0.299 * clean[0] + 0.587 * clean[1] + 0.114 * clean[2]) as f32);

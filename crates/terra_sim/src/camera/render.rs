@@ -294,9 +294,14 @@ pub(crate) fn albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [
             let dry = [0.46, 0.37, 0.22];
             let dark = [0.26, 0.20, 0.12];
             let olive = [0.33, 0.34, 0.18];
-            let base = [0, 1, 2].map(|k| dry[k] * mix + (olive[k] * 0.6 + dark[k] * 0.4) * (1.0 - mix));
+            let base =
+                [0, 1, 2].map(|k| dry[k] * mix + (olive[k] * 0.6 + dark[k] * 0.4) * (1.0 - mix));
             let gap_w = (1.0 - footprint_m / 0.01).clamp(0.0, 1.0);
-            let shade = if blade < -0.25 { 1.0 - 0.75 * gap_w } else { 1.0 + 0.35 * blade };
+            let shade = if blade < -0.25 {
+                1.0 - 0.75 * gap_w
+            } else {
+                1.0 + 0.35 * blade
+            };
             let avg = 1.0 - 0.2 * (1.0 - gap_w);
             base.map(|c| c * shade * avg)
         }
@@ -381,12 +386,7 @@ impl Light {
             sun_rgb: sun_tint.map(|c| c * sun_scale),
             sky_rgb: sky_tint.map(|c| c * (1.0 - df).max(0.08)),
             sky_horizon_rgb: [0.85, 0.87, 0.9].map(|c| c * (1.0 + 0.4 * (1.0 - df))),
-            sky_zenith_rgb: [
-                0.85 - 0.45 * df,
-                0.87 - 0.3 * df,
-                0.9 - 0.05 * df,
-            ]
-            .map(|c| c * 1.2),
+            sky_zenith_rgb: [0.85 - 0.45 * df, 0.87 - 0.3 * df, 0.9 - 0.05 * df].map(|c| c * 1.2),
         }
     }
 
@@ -415,7 +415,11 @@ impl Response {
     pub(crate) fn encode(&self, linear: f64, k: usize, vignette: f64) -> f64 {
         let v = (linear * self.gain_rgb[k] * vignette).max(0.0);
         // Soft shoulder instead of a hard clip above 1.
-        let v = if v > 0.8 { 0.8 + 0.2 * (1.0 - (-(v - 0.8) / 0.2).exp()) } else { v };
+        let v = if v > 0.8 {
+            0.8 + 0.2 * (1.0 - (-(v - 0.8) / 0.2).exp())
+        } else {
+            v
+        };
         255.0 * v.powf(1.0 / self.gamma)
     }
 }

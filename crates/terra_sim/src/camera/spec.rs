@@ -133,13 +133,38 @@ impl CameraSpec {
         };
         range("stereo_rate_hz", self.stereo_rate_hz, 0.0, 30.0)?;
         range("belly_rate_hz", self.belly_rate_hz, 0.0, 30.0)?;
-        range("stereo_width_px", f64::from(self.stereo_width_px), 8.0, 4096.0)?;
-        range("stereo_height_px", f64::from(self.stereo_height_px), 8.0, 4096.0)?;
-        range("belly_width_px", f64::from(self.belly_width_px), 8.0, 4096.0)?;
-        range("belly_height_px", f64::from(self.belly_height_px), 8.0, 4096.0)?;
+        range(
+            "stereo_width_px",
+            f64::from(self.stereo_width_px),
+            8.0,
+            4096.0,
+        )?;
+        range(
+            "stereo_height_px",
+            f64::from(self.stereo_height_px),
+            8.0,
+            4096.0,
+        )?;
+        range(
+            "belly_width_px",
+            f64::from(self.belly_width_px),
+            8.0,
+            4096.0,
+        )?;
+        range(
+            "belly_height_px",
+            f64::from(self.belly_height_px),
+            8.0,
+            4096.0,
+        )?;
         range("stereo_hfov_deg", self.stereo_hfov_deg, 10.0, 150.0)?;
         range("belly_hfov_deg", self.belly_hfov_deg, 10.0, 150.0)?;
-        range("stereo_pitch_down_deg", self.stereo_pitch_down_deg, -10.0, 80.0)?;
+        range(
+            "stereo_pitch_down_deg",
+            self.stereo_pitch_down_deg,
+            -10.0,
+            80.0,
+        )?;
         range("mast_height_m", self.mast_height_m, 0.2, 5.0)?;
         range("mast_forward_m", self.mast_forward_m, -1.0, 1.0)?;
         range("baseline_m", self.baseline_m, 0.01, 2.0)?;
@@ -154,7 +179,12 @@ impl CameraSpec {
         range("lighting.direct_fraction", l.direct_fraction, 0.0, 1.0)?;
         range("lighting.exposure", l.exposure, 0.05, 20.0)?;
         range("lighting.exposure_jitter", l.exposure_jitter, 0.0, 1.0)?;
-        range("lighting.white_balance_jitter", l.white_balance_jitter, 0.0, 0.5)?;
+        range(
+            "lighting.white_balance_jitter",
+            l.white_balance_jitter,
+            0.0,
+            0.5,
+        )?;
         for (k, &g) in l.white_balance.iter().enumerate() {
             range(&format!("lighting.white_balance[{k}]"), g, 0.1, 10.0)?;
         }

@@ -64,8 +64,16 @@ pub(crate) fn texture_measure(gray: &[f32], w: usize, h: usize) -> Vec<f32> {
     let mut grad = vec![0.0f64; w * h];
     for r in 0..h {
         for c in 0..w {
-            let gx = if c > 0 && c + 1 < w { 0.5 * (g(r, c + 1) - g(r, c - 1)) } else { 0.0 };
-            let gy = if r > 0 && r + 1 < h { 0.5 * (g(r + 1, c) - g(r - 1, c)) } else { 0.0 };
+            let gx = if c > 0 && c + 1 < w {
+                0.5 * (g(r, c + 1) - g(r, c - 1))
+            } else {
+                0.0
+            };
+            let gy = if r > 0 && r + 1 < h {
+                0.5 * (g(r + 1, c) - g(r - 1, c))
+            } else {
+                0.0
+            };
             grad[r * w + c] = f64::from(gx.abs() + gy.abs());
         }
     }
@@ -80,10 +88,17 @@ pub(crate) fn texture_measure(gray: &[f32], w: usize, h: usize) -> Vec<f32> {
     }
     let mut out = vec![0.0f32; w * h];
     for r in 0..h {
-        let (r0, r1) = (r.saturating_sub(TEXTURE_HALF), (r + TEXTURE_HALF + 1).min(h));
+        let (r0, r1) = (
+            r.saturating_sub(TEXTURE_HALF),
+            (r + TEXTURE_HALF + 1).min(h),
+        );
         for c in 0..w {
-            let (c0, c1) = (c.saturating_sub(TEXTURE_HALF), (c + TEXTURE_HALF + 1).min(w));
-            let s = integral[r1 * (w + 1) + c1] - integral[r0 * (w + 1) + c1]
+            let (c0, c1) = (
+                c.saturating_sub(TEXTURE_HALF),
+                (c + TEXTURE_HALF + 1).min(w),
+            );
+            let s = integral[r1 * (w + 1) + c1]
+                - integral[r0 * (w + 1) + c1]
                 - integral[r1 * (w + 1) + c0]
                 + integral[r0 * (w + 1) + c0];
             out[r * w + c] = (s / ((r1 - r0) * (c1 - c0)) as f64) as f32;
@@ -102,62 +117,78 @@ pub(crate) fn synthesize_range(input: &RangeInput<'_>) -> Array3<f32> {
         .iter()
         .map(|p| {
             let z = f64::from(p[2]);
-            if z.is_finite() && z > 0.0 { fb / z } else { f64::NAN }
+            if z.is_finite() && z > 0.0 {
+                fb / z
+            } else {
+                f64::NAN
+            }
         })
         .collect();
     let mut out = vec![f32::NAN; w * h * 3];
-    out.par_chunks_mut(w * 3).enumerate().for_each(|(r, row_out)| {
-        let mut rng = stream(input.seed, "camera.stereo.range", input.frame * 65_536 + r as u64);
-        let d = &disparity[r * w..(r + 1) * w];
-        // Largest disparity in the row bounds the occlusion search.
-        let max_d = d.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
-        for c in 0..w {
-            // Draw for every pixel, valid or not, so the stream does not
-            // depend on which pixels are valid.
-            let noise = normal(&mut rng);
-            let dc = d[c];
-            if !dc.is_finite() {
-                continue;
+    out.par_chunks_mut(w * 3)
+        .enumerate()
+        .for_each(|(r, row_out)| {
+            let mut rng = stream(
+                input.seed,
+                "camera.stereo.range",
+                input.frame * 65_536 + r as u64,
+            );
+            let d = &disparity[r * w..(r + 1) * w];
+            // Largest disparity in the row bounds the occlusion search.
+            let max_d = d
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .fold(0.0, f64::max);
+            for c in 0..w {
+                // Draw for every pixel, valid or not, so the stream does not
+                // depend on which pixels are valid.
+                let noise = normal(&mut rng);
+                let dc = d[c];
+                if !dc.is_finite() {
+                    continue;
+                }
+                if f64::from(texture[r * w + c]) < input.texture_threshold {
+                    continue;
+                }
+                if (c as f64) - dc < 0.0 {
+                    continue;
+                }
+                let jump = |o: Option<f64>| {
+                    o.is_some_and(|x| !x.is_finite() || (x - dc).abs() > DISCONTINUITY_PX)
+                };
+                let up = (r > 0).then(|| disparity[(r - 1) * w + c]);
+                let down = (r + 1 < h).then(|| disparity[(r + 1) * w + c]);
+                let left = (c > 0).then(|| d[c - 1]);
+                let right = (c + 1 < w).then(|| d[c + 1]);
+                if jump(up) || jump(down) || jump(left) || jump(right) {
+                    continue;
+                }
+                let target = c as f64 - dc;
+                let reach = ((max_d - dc).max(0.0).ceil() as usize).min(w - 1 - c);
+                let occluded = (1..=reach).any(|k| {
+                    let dk = d[c + k];
+                    dk.is_finite() && (c + k) as f64 - dk <= target - 0.5
+                });
+                if occluded {
+                    continue;
+                }
+                let measured_d = dc + input.disparity_noise_px * noise;
+                if measured_d <= 0.0 {
+                    continue;
+                }
+                let p = input.true_points[r * w + c];
+                let scale = dc / measured_d;
+                let q = [0, 1, 2].map(|k| f64::from(p[k]) * scale);
+                let range = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                if range > input.max_range_m {
+                    continue;
+                }
+                for k in 0..3 {
+                    row_out[c * 3 + k] = q[k] as f32;
+                }
             }
-            if f64::from(texture[r * w + c]) < input.texture_threshold {
-                continue;
-            }
-            if (c as f64) - dc < 0.0 {
-                continue;
-            }
-            let jump = |o: Option<f64>| o.is_some_and(|x| !x.is_finite() || (x - dc).abs() > DISCONTINUITY_PX);
-            let up = (r > 0).then(|| disparity[(r - 1) * w + c]);
-            let down = (r + 1 < h).then(|| disparity[(r + 1) * w + c]);
-            let left = (c > 0).then(|| d[c - 1]);
-            let right = (c + 1 < w).then(|| d[c + 1]);
-            if jump(up) || jump(down) || jump(left) || jump(right) {
-                continue;
-            }
-            let target = c as f64 - dc;
-            let reach = ((max_d - dc).max(0.0).ceil() as usize).min(w - 1 - c);
-            let occluded = (1..=reach).any(|k| {
-                let dk = d[c + k];
-                dk.is_finite() && (c + k) as f64 - dk <= target - 0.5
-            });
-            if occluded {
-                continue;
-            }
-            let measured_d = dc + input.disparity_noise_px * noise;
-            if measured_d <= 0.0 {
-                continue;
-            }
-            let p = input.true_points[r * w + c];
-            let scale = dc / measured_d;
-            let q = [0, 1, 2].map(|k| f64::from(p[k]) * scale);
-            let range = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            if range > input.max_range_m {
-                continue;
-            }
-            for k in 0..3 {
-                row_out[c * 3 + k] = q[k] as f32;
-            }
-        }
-    });
+        });
     // Invariant: out has h * w * 3 values.
     Array3::from_shape_vec((h, w, 3), out).expect("h * w * 3 values")
 }
@@ -175,12 +206,22 @@ mod tests {
         let points: Vec<[f32; 3]> = (0..h)
             .flat_map(|r| {
                 (0..w).map(move |c| {
-                    [(c as f32 - cx) / fx * depth_m, (r as f32 - cy) / fx * depth_m, depth_m]
+                    [
+                        (c as f32 - cx) / fx * depth_m,
+                        (r as f32 - cy) / fx * depth_m,
+                        depth_m,
+                    ]
                 })
             })
             .collect();
         let gray: Vec<f32> = (0..h * w)
-            .map(|i| if textured { ((i * 7919) % 23) as f32 * 3.0 } else { 90.0 })
+            .map(|i| {
+                if textured {
+                    ((i * 7919) % 23) as f32 * 3.0
+                } else {
+                    90.0
+                }
+            })
             .collect();
         synthesize_range(&RangeInput {
             true_points: &points,
@@ -217,14 +258,30 @@ mod tests {
     fn depth_error_grows_with_distance_squared() {
         let near = depth_errors(&wall(2.0, 100.0, true), 2.0);
         let far = depth_errors(&wall(6.0, 100.0, true), 6.0);
-        assert!(near.len() > 5000 && far.len() > 5000, "{} {}", near.len(), far.len());
+        assert!(
+            near.len() > 5000 && far.len() > 5000,
+            "{} {}",
+            near.len(),
+            far.len()
+        );
         let (s2, s6) = (std(&near), std(&far));
         // sigma_z = z^2 sigma_d / (f B).
         let model = |z: f64| z * z * 0.25 / FB;
-        assert!((s2 / model(2.0) - 1.0).abs() < 0.1, "{s2} vs {}", model(2.0));
-        assert!((s6 / model(6.0) - 1.0).abs() < 0.15, "{s6} vs {}", model(6.0));
+        assert!(
+            (s2 / model(2.0) - 1.0).abs() < 0.1,
+            "{s2} vs {}",
+            model(2.0)
+        );
+        assert!(
+            (s6 / model(6.0) - 1.0).abs() < 0.15,
+            "{s6} vs {}",
+            model(6.0)
+        );
         let ratio = s6 / s2;
-        assert!((ratio / 9.0 - 1.0).abs() < 0.15, "std ratio {ratio}, expected 9");
+        assert!(
+            (ratio / 9.0 - 1.0).abs() < 0.15,
+            "std ratio {ratio}, expected 9"
+        );
     }
 
     #[test]
@@ -234,7 +291,10 @@ mod tests {
         let near = wall(7.0, 8.0, true);
         let valid = near.iter().filter(|v| v.is_finite()).count() / 3;
         assert!(valid > 320 * 40 / 2, "{valid}");
-        for p in near.outer_iter().flat_map(|r| r.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>()) {
+        for p in near
+            .outer_iter()
+            .flat_map(|r| r.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>())
+        {
             if p[2].is_finite() {
                 let range = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
                 assert!(range <= 8.0, "{range}");

@@ -24,6 +24,13 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Render the stereo and belly cameras (`[cameras] enabled = true`),
+    /// whatever the scenario says; frames are rendered while writing.
+    #[arg(long, conflicts_with = "no_cameras")]
+    pub cameras: bool,
+    /// Do not render cameras, whatever the scenario says.
+    #[arg(long)]
+    pub no_cameras: bool,
 }
 
 /// Run the subcommand.
@@ -38,7 +45,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     // Invariant: clap requires --scenario unless --list.
     let name = args.scenario.context("--scenario is required")?;
-    let scenario = terra_sim::Scenario::load(&name).context("loading the scenario")?;
+    let mut scenario = terra_sim::Scenario::load(&name).context("loading the scenario")?;
+    if args.cameras || args.no_cameras {
+        scenario.cameras.enabled = args.cameras;
+    }
     let out = args.out.unwrap_or_else(|| {
         std::path::PathBuf::from("logs").join(format!("{}-{}", scenario.name, args.seed))
     });

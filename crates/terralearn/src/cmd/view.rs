@@ -67,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("reading the sensor log {}", args.log_dir.display()))?;
     let Some(times) = &log.stereo_frames else {
         bail!(
-            "{} has no stereo frames; simulate with a scenario whose [cameras] has enabled = true",
+            "{} has no stereo frames; simulate with `terralearn simulate --cameras` (or [cameras] enabled = true in the scenario)",
             args.log_dir.display()
         );
     };
@@ -153,7 +153,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             let (a, b) = match boundary {
                 Some(true) => (blend(src, GRID_RANGE), GRID_RANGE),
-                Some(false) => (blend(src, blend(src, GRID_PLANE)), blend(masked, GRID_PLANE)),
+                Some(false) => (
+                    blend(src, blend(src, GRID_PLANE)),
+                    blend(masked, GRID_PLANE),
+                ),
                 None => (src, masked),
             };
             for k in 0..3 {
