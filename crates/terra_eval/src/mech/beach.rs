@@ -198,6 +198,8 @@ pub fn run(config: &MechBeachConfig, out: &mut OutputDir) -> Result<MechBeachRep
     }
     let mut scenario =
         Scenario::load(&config.scenario).map_err(|e| EvalError::Config(e.to_string()))?;
+    // Chapter 4 needs no images: skip rendering the cameras (minutes per traverse).
+    scenario.cameras.enabled = false;
     if let Some(d) = config.distance_m {
         let name = scenario.name.clone();
         scenario = with_drive(scenario, &name, BehaviorKind::IncrementalSlip, d)?;

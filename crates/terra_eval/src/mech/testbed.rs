@@ -227,6 +227,8 @@ fn margin_row(
 pub fn run(config: &MechTestbedConfig, out: &mut OutputDir) -> Result<MechTestbedReport> {
     let mut scenario =
         Scenario::load(&config.scenario).map_err(|e| EvalError::Config(e.to_string()))?;
+    // Chapter 4 needs no images: skip rendering the cameras (minutes per traverse).
+    scenario.cameras.enabled = false;
     if let (Some(max), Some(tb)) = (config.max_combos, scenario.testbed.as_mut()) {
         tb.combos.truncate(max.max(1));
     }
