@@ -7,7 +7,10 @@
 //! loaded machine. The target is not met: about 2200 SLSQP iterations over
 //! 40 runs (12 projected random starts x min/max, plus elimination starts)
 //! remain, with ~12 us of solver overhead per iteration besides ~5 us per
-//! force evaluation.
+//! force evaluation. scipy 1.17.1 SLSQP on the same formulation
+//! (benches/reference/bas_scipy.py: 12 projected starts, min and max,
+//! numerical gradients) takes 13.5 s for the same measurement and finds the
+//! same bounds (0.2306, 0.3828).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
