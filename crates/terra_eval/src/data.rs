@@ -64,7 +64,8 @@ pub fn simulate_traverse(scenario: &Scenario, seed: u64, work_dir: &Path) -> Res
 }
 
 /// Set a traverse scenario's behavior and distance, making the terrain long
-/// enough to hold the drive (the simulator's world ends at `terrain.length_m`).
+/// enough to hold the drive (the simulator's world ends at `terrain.length_m`),
+/// with the cameras off (the proprioceptive experiments do not use them).
 ///
 /// # Errors
 /// [`EvalError::Config`] if the scenario rejects the values.
@@ -77,6 +78,9 @@ pub fn with_drive(
     scenario.name = name.to_string();
     scenario.drive.behavior = behavior;
     scenario.drive.distance_m = distance_m;
+    // Chapter 2 uses proprioception only: rendering stereo and belly frames
+    // would multiply the simulation time and log size for nothing.
+    scenario.cameras.enabled = false;
     // Margin for the rover's length and the final state.
     scenario.terrain.length_m = scenario.terrain.length_m.max(distance_m + 2.0);
     scenario
