@@ -51,6 +51,7 @@
 //! ≤ 1.1e-14).
 
 mod coupling;
+mod dense;
 mod error;
 mod exp;
 mod format;

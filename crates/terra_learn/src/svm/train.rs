@@ -23,6 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use terra_core::learn::Fit;
 
+use super::dense;
 use super::error::{Result, SvmError};
 use super::model::{ModelParts, SvmModel};
 use super::params::{Kernel, SvmKind, SvmParams};
@@ -91,6 +92,19 @@ pub(crate) fn train_with(
     } else {
         Vec::new()
     };
+    if params.kind == SvmKind::CSvc && !use_gram {
+        let class_order = classes_in_libsvm_order(&classes);
+        let weighted_c: Vec<f64> = class_order
+            .iter()
+            .map(|&label| {
+                weights
+                    .iter()
+                    .filter(|(l, _)| *l == label)
+                    .fold(params.c, |c, (_, w)| c * w)
+            })
+            .collect();
+        return train_dense(params, data, &class_order, &weighted_c);
+    }
     let x = data.features();
     let instances: Vec<Vec<SvmNode>> = if use_gram {
         gram_instances(x, params.kernel)
@@ -135,6 +149,149 @@ pub(crate) fn train_with(
         parts.prob_b = platt.iter().map(|p| p.1).collect();
     }
     SvmModel::from_parts(parts)
+}
+
+/// C-SVC on dense rows (the `dense` module), with our Platt cross-validation.
+fn train_dense(
+    params: &SvmParams,
+    data: &Dataset,
+    class_order: &[i32],
+    weighted_c: &[f64],
+) -> Result<SvmModel> {
+    let x = data.features();
+    let labels = data.labels();
+    let fit = || {
+        dense::train_multiclass(
+            x,
+            labels,
+            class_order,
+            weighted_c,
+            params.kernel,
+            params.tolerance,
+            params.shrinking,
+            params.cache_size_mb,
+        )
+    };
+    let (mc, platt) = if params.probability {
+        rayon::join(fit, || {
+            platt_dense(x, labels, class_order, weighted_c, params)
+        })
+    } else {
+        (fit(), Vec::new())
+    };
+    SvmModel::from_parts(ModelParts {
+        kind: SvmKind::CSvc,
+        kernel: params.kernel,
+        labels: class_order.to_vec(),
+        n_sv_per_class: mc.n_sv_per_class,
+        support_vectors: mc.support_vectors,
+        sv_coef: mc.sv_coef,
+        rho: mc.rho,
+        prob_a: platt.iter().map(|p| p.0).collect(),
+        prob_b: platt.iter().map(|p| p.1).collect(),
+        prob_density_marks: Vec::new(),
+    })
+}
+
+/// [`platt_parameters`] for the dense trainer: the same seeded folds, the
+/// same sub-problems in LIBSVM's order (positives, then negatives).
+fn platt_dense(
+    x: ArrayView2<'_, f64>,
+    labels: &[i32],
+    class_order: &[i32],
+    weighted_c: &[f64],
+    params: &SvmParams,
+) -> Vec<(f64, f64)> {
+    let n = x.ncols();
+    let mut pairs = Vec::new();
+    for i in 0..class_order.len() {
+        for j in i + 1..class_order.len() {
+            pairs.push((i, j));
+        }
+    }
+    pairs
+        .par_iter()
+        .enumerate()
+        .map(|(p, &(i, j))| {
+            let mut rows: Vec<usize> = Vec::new();
+            let mut y: Vec<f64> = Vec::new();
+            for &(class, sign) in &[(class_order[i], 1.0), (class_order[j], -1.0)] {
+                for (r, &l) in labels.iter().enumerate() {
+                    if l == class {
+                        rows.push(r);
+                        y.push(sign);
+                    }
+                }
+            }
+            let l = rows.len();
+            let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+            rng.set_stream(p as u64);
+            let mut perm: Vec<usize> = (0..l).collect();
+            for a in 0..l {
+                let b = rng.random_range(a..l);
+                perm.swap(a, b);
+            }
+            let folds: Vec<(usize, usize)> = (0..PROBABILITY_FOLDS)
+                .map(|f| (f * l / PROBABILITY_FOLDS, (f + 1) * l / PROBABILITY_FOLDS))
+                .collect();
+            let (cp, cn) = (weighted_c[i], weighted_c[j]);
+            let fold_values: Vec<Vec<f64>> = folds
+                .par_iter()
+                .map(|&(begin, end)| {
+                    let train: Vec<usize> =
+                        perm[..begin].iter().chain(&perm[end..]).copied().collect();
+                    // LIBSVM groups the fold problem: +1 rows first, then -1, stably.
+                    let ordered: Vec<usize> = train
+                        .iter()
+                        .copied()
+                        .filter(|&k| y[k] > 0.0)
+                        .chain(train.iter().copied().filter(|&k| y[k] <= 0.0))
+                        .collect();
+                    let p_count = train.iter().filter(|&&k| y[k] > 0.0).count();
+                    let n_count = train.len() - p_count;
+                    if p_count == 0 && n_count == 0 {
+                        vec![0.0; end - begin]
+                    } else if n_count == 0 {
+                        vec![1.0; end - begin]
+                    } else if p_count == 0 {
+                        vec![-1.0; end - begin]
+                    } else {
+                        let mut xs = Vec::with_capacity(ordered.len() * n);
+                        let mut ys = Vec::with_capacity(ordered.len());
+                        for &k in &ordered {
+                            xs.extend(x.row(rows[k]).iter());
+                            ys.push(if y[k] > 0.0 { 1i8 } else { -1i8 });
+                        }
+                        let b = dense::solve_binary(
+                            xs.clone(),
+                            n,
+                            ys,
+                            params.kernel,
+                            cp,
+                            cn,
+                            params.tolerance,
+                            params.shrinking,
+                            params.cache_size_mb,
+                        );
+                        perm[begin..end]
+                            .iter()
+                            .map(|&k| {
+                                let z: Vec<f64> = x.row(rows[k]).to_vec();
+                                dense::binary_decision(&b, &xs, n, params.kernel, &z)
+                            })
+                            .collect()
+                    }
+                })
+                .collect();
+            let mut dec = vec![0.0; l];
+            for (&(begin, end), values) in folds.iter().zip(fold_values) {
+                for (&k, v) in perm[begin..end].iter().zip(values) {
+                    dec[k] = v;
+                }
+            }
+            libsvm_rs::probability::sigmoid_train(&dec, &y)
+        })
+        .collect()
 }
 
 /// LIBSVM's class order: first appearance, except that binary `{-1, +1}`
