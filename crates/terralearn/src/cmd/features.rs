@@ -1,13 +1,18 @@
-//! `terralearn features vibration|torque` — the Chapter 2 feature extractors
-//! on plain files, for scripting and cross-checking against other tools.
+//! `terralearn features vibration|torque|color|texture|geometry` — the
+//! Chapter 2 and 3.1.2.1 feature extractors on plain files, for scripting and
+//! cross-checking against other tools.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use ndarray::{Array1, Array2};
+use ndarray::{Array1, Array2, Array3};
 use ndarray_npy::{read_npy, write_npy};
 use terra_signal::torque::{TORQUE_FEATURE_COUNT, features_from_state};
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
+use terra_vision::color::color_from_rgb;
+use terra_vision::geometry::{GEOMETRY_FEATURE_COUNT, geometry_from_points};
+use terra_vision::texture::{texture_from_gray, texture_from_rgb};
+use terra_vision::{Image, RgbImage};
 
 /// Subcommands of `terralearn features`.
 #[derive(Debug, clap::Subcommand)]
@@ -45,6 +50,45 @@ pub enum FeaturesCommand {
         /// Output .npy (float64, states x 5).
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Color features (3.1.2.1.1): [sin(hue), cos(hue), saturation, value] per pixel.
+    Color {
+        /// Input image: 8- or 16-bit RGB/RGBA PNG (16-bit scaled by 1/65535,
+        /// alpha ignored), or an H x W x 3 float32/float64 .npy with values in [0, 1].
+        #[arg(long = "in")]
+        input: PathBuf,
+        /// Output .npy (float32, H x W x 4).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Wavelet texture features (eqs. 3-1 to 3-21): 9 per pixel,
+    /// [fh3, fd3, fv3, fh2, fd2, fv2, fh1, fd1, fv1] (mean coefficient magnitudes).
+    Texture {
+        /// Input image as for `color`; a grayscale PNG is used directly as the
+        /// gray image of eq. 3-1.
+        #[arg(long = "in")]
+        input: PathBuf,
+        /// Output .npy (float32, H x W x 9).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Geometry features (eqs. 3-22 to 3-27, Table E-2): [slope_rad, plane
+    /// residual m^2, height variance m^2, height range m].
+    Geometry {
+        /// Input: N x 3 float64/float32 .npy of points, world frame
+        /// [forward, right, down], metres.
+        #[arg(long = "in")]
+        input: PathBuf,
+        /// Output .npy (float64): the 4 features of all points, or with
+        /// --per-patch a table with one row per 20 cm patch: [forward_index,
+        /// right_index, point_count, has_geometry (0/1), slope_rad,
+        /// residual_m2, height_variance_m2, height_range_m]; patches with
+        /// fewer than 3 points have has_geometry = 0 and zero features.
+        #[arg(long)]
+        out: PathBuf,
+        /// Group the points into 20 cm patches first.
+        #[arg(long)]
+        per_patch: bool,
     },
 }
 
@@ -122,6 +166,37 @@ pub fn run(command: FeaturesCommand) -> Result<()> {
             );
             Ok(())
         }
+        FeaturesCommand::Color { input, out } => {
+            let rgb = read_rgb(&input, false)?.into_rgb(&input)?;
+            let features = color_from_rgb(&rgb);
+            write_image_npy(&out, &features)?;
+            println!(
+                "wrote {} ({} x {} x 4: sin(hue), cos(hue), saturation, value; unitless)",
+                out.display(),
+                features.height(),
+                features.width()
+            );
+            Ok(())
+        }
+        FeaturesCommand::Texture { input, out } => {
+            let features = match read_rgb(&input, true)? {
+                Picture::Rgb(rgb) => texture_from_rgb(&rgb),
+                Picture::Gray(gray) => texture_from_gray(&gray),
+            };
+            write_image_npy(&out, &features)?;
+            println!(
+                "wrote {} ({} x {} x 9: fh3, fd3, fv3, fh2, fd2, fv2, fh1, fd1, fv1; mean |wavelet coefficient| in gray levels of [0, 1])",
+                out.display(),
+                features.height(),
+                features.width()
+            );
+            Ok(())
+        }
+        FeaturesCommand::Geometry {
+            input,
+            out,
+            per_patch,
+        } => run_geometry(&input, &out, per_patch),
         FeaturesCommand::Torque { input, states, out } => {
             let series: Array2<f64> = read_npy(&input)
                 .with_context(|| format!("reading {} as a 2-D float64 .npy", input.display()))?;
@@ -273,4 +348,233 @@ fn read_intervals(path: &Path) -> Result<Vec<(usize, (f64, f64))>> {
         out.push((k + 1, (parse(i0)?, parse(i1)?)));
     }
     Ok(out)
+}
+
+/// An input picture: RGB, or (texture only) grayscale.
+enum Picture {
+    Rgb(RgbImage),
+    Gray(Image<1>),
+}
+
+impl Picture {
+    fn into_rgb(self, path: &Path) -> Result<RgbImage> {
+        match self {
+            Picture::Rgb(rgb) => Ok(rgb),
+            Picture::Gray(_) => bail!(
+                "{}: grayscale image has no hue; color features need an RGB PNG",
+                path.display()
+            ),
+        }
+    }
+}
+
+/// Read a PNG (8/16-bit RGB, RGBA, or with `allow_gray` grayscale) or an H x W x 3 float .npy.
+fn read_rgb(path: &Path, allow_gray: bool) -> Result<Picture> {
+    let is_npy = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    if is_npy {
+        let array: Array3<f32> = read_npy::<_, Array3<f32>>(path)
+            .or_else(|_| read_npy::<_, Array3<f64>>(path).map(|a| a.mapv(|v| v as f32)))
+            .with_context(|| {
+                format!(
+                    "reading {} as an H x W x 3 float32/float64 .npy",
+                    path.display()
+                )
+            })?;
+        let (height, width, channels) = array.dim();
+        if channels != 3 {
+            bail!(
+                "{}: expected H x W x 3 (RGB), found {height} x {width} x {channels}",
+                path.display()
+            );
+        }
+        let mut data = Vec::with_capacity(height * width);
+        for ((r, c), px) in (0..height)
+            .flat_map(|r| (0..width).map(move |c| (r, c)))
+            .map(|(r, c)| {
+                (
+                    (r, c),
+                    [array[[r, c, 0]], array[[r, c, 1]], array[[r, c, 2]]],
+                )
+            })
+        {
+            let p = px;
+            if !p.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
+                bail!(
+                    "{}: pixel (row {r}, column {c}) = {p:?}; RGB values must be finite and in [0, 1]",
+                    path.display()
+                );
+            }
+            data.push(p);
+        }
+        let rgb = RgbImage::new(width, height, data)
+            .with_context(|| format!("{}: image size", path.display()))?;
+        return Ok(Picture::Rgb(rgb));
+    }
+    let decoded = image::ImageReader::open(path)
+        .with_context(|| format!("opening {}", path.display()))?
+        .with_guessed_format()
+        .with_context(|| format!("reading {}", path.display()))?
+        .decode()
+        .with_context(|| format!("decoding {} (expected a PNG or a .npy)", path.display()))?;
+    let (width, height) = (decoded.width() as usize, decoded.height() as usize);
+    let picture = match decoded {
+        image::DynamicImage::ImageRgb8(img) => {
+            Picture::Rgb(RgbImage::from_rgb8(width, height, img.as_raw())?)
+        }
+        image::DynamicImage::ImageRgba8(img) => {
+            let rgb: Vec<u8> = img
+                .as_raw()
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            Picture::Rgb(RgbImage::from_rgb8(width, height, &rgb)?)
+        }
+        image::DynamicImage::ImageRgb16(img) => Picture::Rgb(RgbImage::new(
+            width,
+            height,
+            img.as_raw()
+                .chunks_exact(3)
+                .map(|p| [0, 1, 2].map(|k| f32::from(p[k]) / 65535.0))
+                .collect(),
+        )?),
+        image::DynamicImage::ImageRgba16(img) => Picture::Rgb(RgbImage::new(
+            width,
+            height,
+            img.as_raw()
+                .chunks_exact(4)
+                .map(|p| [0, 1, 2].map(|k| f32::from(p[k]) / 65535.0))
+                .collect(),
+        )?),
+        image::DynamicImage::ImageLuma8(img) if allow_gray => Picture::Gray(Image::new(
+            width,
+            height,
+            img.as_raw()
+                .iter()
+                .map(|&v| [f32::from(v) / 255.0])
+                .collect(),
+        )?),
+        image::DynamicImage::ImageLuma16(img) if allow_gray => Picture::Gray(Image::new(
+            width,
+            height,
+            img.as_raw()
+                .iter()
+                .map(|&v| [f32::from(v) / 65535.0])
+                .collect(),
+        )?),
+        image::DynamicImage::ImageLuma8(_)
+        | image::DynamicImage::ImageLuma16(_)
+        | image::DynamicImage::ImageLumaA8(_)
+        | image::DynamicImage::ImageLumaA16(_) => bail!(
+            "{}: grayscale PNG has no hue; color features need an RGB PNG (8 or 16 bit)",
+            path.display()
+        ),
+        other => bail!(
+            "{}: unsupported pixel format {:?}; use an 8- or 16-bit RGB PNG",
+            path.display(),
+            other.color()
+        ),
+    };
+    Ok(picture)
+}
+
+fn write_image_npy<const C: usize>(path: &Path, image: &Image<C>) -> Result<()> {
+    let array = Array3::from_shape_vec(
+        (image.height(), image.width(), C),
+        image.as_flat().collect(),
+    )
+    .context("assembling feature array")?;
+    write_npy(path, &array).with_context(|| format!("writing {}", path.display()))
+}
+
+fn run_geometry(input: &Path, out: &Path, per_patch: bool) -> Result<()> {
+    let array: Array2<f64> = read_npy::<_, Array2<f64>>(input)
+        .or_else(|_| read_npy::<_, Array2<f32>>(input).map(|a| a.mapv(f64::from)))
+        .with_context(|| {
+            format!(
+                "reading {} as an N x 3 float64/float32 .npy",
+                input.display()
+            )
+        })?;
+    if array.ncols() != 3 {
+        bail!(
+            "{}: expected N x 3 points [forward, right, down] m, found {} columns",
+            input.display(),
+            array.ncols()
+        );
+    }
+    let points: Vec<[f64; 3]> = array.outer_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    if !per_patch {
+        let g = geometry_from_points(&points)
+            .with_context(|| format!("{}: geometry features", input.display()))?;
+        write_npy(out, &Array1::from(g.to_array().to_vec()))
+            .with_context(|| format!("writing {}", out.display()))?;
+        println!(
+            "wrote {} (4: slope {:.4} rad, plane residual {:.3e} m^2, height variance {:.3e} m^2, height range {:.4} m; points {:?})",
+            out.display(),
+            g.slope_rad,
+            g.plane_residual_m2,
+            g.height_variance_m2,
+            g.height_range_m,
+            g.spread
+        );
+        return Ok(());
+    }
+    let finite: Vec<[f64; 3]> = points
+        .iter()
+        .copied()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .collect();
+    let dropped = points.len() - finite.len();
+    if dropped > 0 {
+        eprintln!(
+            "warning: {}: dropped {dropped} points with NaN or infinite coordinates",
+            input.display()
+        );
+    }
+    let mut by_patch: std::collections::BTreeMap<terra_core::grid::PatchIndex, Vec<[f64; 3]>> =
+        std::collections::BTreeMap::new();
+    for p in finite {
+        by_patch
+            .entry(terra_core::grid::PatchIndex::from_position_m(p[0], p[1]))
+            .or_default()
+            .push(p);
+    }
+    const COLUMNS: usize = 4 + GEOMETRY_FEATURE_COUNT;
+    let mut rows = Vec::with_capacity(by_patch.len() * COLUMNS);
+    let mut without = 0usize;
+    for (index, pts) in &by_patch {
+        rows.extend([
+            f64::from(index.forward),
+            f64::from(index.right),
+            pts.len() as f64,
+        ]);
+        match geometry_from_points(pts) {
+            Ok(g) => {
+                rows.push(1.0);
+                rows.extend(g.to_array());
+            }
+            Err(_) => {
+                without += 1;
+                rows.push(0.0);
+                rows.extend([0.0; GEOMETRY_FEATURE_COUNT]);
+            }
+        }
+    }
+    let table = Array2::from_shape_vec((by_patch.len(), COLUMNS), rows)
+        .context("assembling patch table")?;
+    write_npy(out, &table).with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "wrote {} ({} patches x [forward_index, right_index, point_count, has_geometry, slope_rad, residual_m2, height_variance_m2, height_range_m]; {without} patches with fewer than 3 points{})",
+        out.display(),
+        by_patch.len(),
+        if by_patch.is_empty() {
+            "; no valid points: empty table"
+        } else {
+            ""
+        }
+    );
+    Ok(())
 }
