@@ -23,6 +23,10 @@
 //! Same data, same parameters, same seed ⇒ the same model, whatever ran
 //! before, on any number of threads. Pairs and folds train in parallel.
 //!
+//! C-SVC on narrow data runs `libsvm-rs`'s SMO `Solver` on our own dense
+//! Q matrix (private `dense` module: kernel columns four at a time, dot
+//! products summed in LIBSVM's order), with LIBSVM's sub-problem set-up and
+//! model assembly; one-class SVMs use `libsvm-rs`'s `svm_train` directly.
 //! Wide data (≥ 32 features, ≤ 4000 samples) is handed to `libsvm-rs` as a
 //! precomputed Gram matrix computed with one GEMM, which turns each of the
 //! solver's kernel evaluations into a lookup (7x faster than sparse kernel
