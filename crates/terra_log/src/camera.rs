@@ -367,7 +367,8 @@ pub(crate) fn validate_cameras(dir: &Path, log: &crate::SensorLog) -> Result<()>
         }
         let q = c.body_from_camera.rotation_wxyz;
         let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !((norm - 1.0).abs() < 1e-6)
+        let is_unit = (norm - 1.0).abs() < 1e-6;
+        if !is_unit
             || c.body_from_camera
                 .translation_m
                 .iter()

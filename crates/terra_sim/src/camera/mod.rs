@@ -269,6 +269,9 @@ struct View {
     class: Vec<u8>,
 }
 
+/// One rendered image row: RGB bytes, clean gray, true points, class codes.
+type ViewRow = (Vec<u8>, Vec<f32>, Vec<[f32; 3]>, Vec<u8>);
+
 /// Ray cast one camera view.
 #[allow(clippy::too_many_arguments)]
 fn render_view(
@@ -303,7 +306,7 @@ fn render_view(
     let salt = terrain.salt();
     let (seed, name, index) = noise_stream;
 
-    let rows: Vec<(Vec<u8>, Vec<f32>, Vec<[f32; 3]>, Vec<u8>)> = (0..h)
+    let rows: Vec<ViewRow> = (0..h)
         .into_par_iter()
         .map(|r| {
             let mut rng = stream(seed, name, index * 65_536 + r as u64);
