@@ -383,6 +383,7 @@ fn group_by_patch(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::PointSpread;
     use approx::assert_abs_diff_eq;
     use terra_core::frames::Pose;
 
@@ -409,6 +410,59 @@ mod tests {
         for v in [1.0e12, -1.0e12, 4.0e8, -4.0e8] {
             assert_eq!(patch_index_of(v, -v), PatchIndex::from_position_m(v, -v));
         }
+    }
+
+    /// Range of a mast camera over ground flat in the rover frame (0.1 m below the axle).
+    fn mast_camera_over_flat_ground() -> (RangeImage, Isometry) {
+        use crate::camera::{CameraModel, PinholeIntrinsics};
+        // Invariant: valid constants.
+        let intrinsics =
+            PinholeIntrinsics::from_horizontal_fov(160, 120, 0.9).expect("valid intrinsics");
+        let rover_from_camera =
+            CameraModel::rover_from_camera_mount([0.2, 0.0, -0.8], 25f64.to_radians(), 0.0);
+        let camera = CameraModel::new(intrinsics, rover_from_camera);
+        let mut points = Vec::new();
+        for r in 0..120 {
+            for c in 0..160 {
+                let (o, d) = camera.ray_in_rover([f64::from(c), f64::from(r)]);
+                let t = (0.1 - o[2]) / d[2];
+                let ray = intrinsics.ray_in_camera([f64::from(c), f64::from(r)]);
+                if d[2] > 1e-6 && t < 8.0 {
+                    points.push(ray.map(|v| (v * t) as f32));
+                } else {
+                    points.push([f32::NAN; 3]);
+                }
+            }
+        }
+        (range_of(points, 160), rover_from_camera)
+    }
+
+    #[test]
+    fn flat_ground_through_the_camera_model_and_a_pitched_pose() -> Result<()> {
+        let (range, rover_from_camera) = mast_camera_over_flat_ground();
+        for pitch_rad in [0.0, 0.1] {
+            let pose = Pose::from_xyz_rpy([2.0, -1.0, 0.0], [0.0, pitch_rad, 0.3]);
+            let t = patches_from_range(&range, &rover_from_camera, &pose.world_from_rover());
+            assert!(t.patches.len() > 20, "{}", t.patches.len());
+            assert_eq!(t.pixel_indices.len(), t.valid_pixel_count);
+            let total: usize = t.patches.iter().map(|p| p.point_count).sum();
+            assert_eq!(total, t.valid_pixel_count);
+            for p in &t.patches {
+                assert!(
+                    p.mean_range_m > 0.8 && p.mean_range_m < 8.0,
+                    "{}",
+                    p.mean_range_m
+                );
+                if let Some(g) = p.geometry.features() {
+                    if g.spread != PointSpread::Line && g.point_count >= 10 {
+                        // Ground flat in the rover frame tilts with the rover's pitch.
+                        assert!((g.slope_rad - pitch_rad).abs() < 2e-3, "{g:?}");
+                        assert!(g.plane_residual_m2 < 1e-8, "{g:?}");
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     #[test]
