@@ -453,12 +453,13 @@ mod tests {
                     "{}",
                     p.mean_range_m
                 );
-                if let Some(g) = p.geometry.features() {
-                    if g.spread != PointSpread::Line && g.point_count >= 10 {
-                        // Ground flat in the rover frame tilts with the rover's pitch.
-                        assert!((g.slope_rad - pitch_rad).abs() < 2e-3, "{g:?}");
-                        assert!(g.plane_residual_m2 < 1e-8, "{g:?}");
-                    }
+                if let Some(g) = p.geometry.features()
+                    && g.spread != PointSpread::Line
+                    && g.point_count >= 10
+                {
+                    // Ground flat in the rover frame tilts with the rover's pitch.
+                    assert!((g.slope_rad - pitch_rad).abs() < 2e-3, "{g:?}");
+                    assert!(g.plane_residual_m2 < 1e-8, "{g:?}");
                 }
             }
         }
