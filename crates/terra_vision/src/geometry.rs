@@ -61,7 +61,7 @@ pub struct GeometryFeatures {
 }
 
 impl GeometryFeatures {
-    /// The feature vector `[φ, σ⊥², σz², r_z]` (f32, as stored beside the image features).
+    /// The feature vector `[φ, σ⊥², σz², r_z]` (rad, m², m², m).
     pub fn to_array(&self) -> [f64; GEOMETRY_FEATURE_COUNT] {
         [
             self.slope_rad,

@@ -52,3 +52,18 @@ pub mod texture;
 
 pub use error::{Result, VisionError};
 pub use image::{ColorImage, Image, RgbImage, TextureImage};
+
+#[cfg(test)]
+mod tests {
+    /// Public types can cross threads (the learner runs stages on rayon).
+    #[test]
+    fn autotraits() {
+        fn check<T: Send + Sync>() {}
+        check::<crate::RgbImage>();
+        check::<crate::TextureImage>();
+        check::<crate::patches::RangeImage>();
+        check::<crate::patches::PatchTable>();
+        check::<crate::geometry::GeometryFeatures>();
+        check::<crate::VisionError>();
+    }
+}
