@@ -29,7 +29,7 @@ use crate::world::World;
 /// Cells per coarse block side.
 const BLOCK_CELLS: usize = 16;
 /// Fine-march step growth with distance along the ray, m per m.
-const FINE_STEP_PER_M: f64 = 0.0015;
+const FINE_STEP_PER_M: f64 = 0.003;
 /// Rays stop after this distance, m.
 pub(crate) const MAX_RAY_M: f64 = 40.0;
 /// Code of "no terrain" (sky) in class images.
@@ -203,7 +203,7 @@ impl<'a> Terrain<'a> {
                 continue;
             }
             // Fine march; far away the step grows with distance (a pixel's
-            // footprint grows too, 1 mm per metre of range is below it).
+            // footprint grows too, 3 mm per metre of range stays below it).
             let t_next = t + fine_m.max(FINE_STEP_PER_M * t);
             let (gap_next, _) = above(t_next);
             if gap_next < 0.0 {
