@@ -72,7 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     sim.write_with_progress(&out, &|done, total| {
         bar.set_position((1000 * done / total.max(1)) as u64);
     })
-        .with_context(|| format!("writing the log to {}", out.display()))?;
+    .with_context(|| format!("writing the log to {}", out.display()))?;
     bar.finish_and_clear();
     println!(
         "wrote {} ({:.1} s wall)",
