@@ -12,6 +12,8 @@
 //! * [`grid`] — the 20 cm terrain patch grid (thesis 1.4.2, 5.1.2.4).
 //! * [`class`] — terrain classes by appearance ([`TerrainClass`]) and by
 //!   traction ([`TractionClass`], Table 5-3).
+//! * [`appearance`] — what one stereo frame saw of one patch
+//!   ([`appearance::PatchAppearance`]), the 17-element feature layout.
 //! * [`learn`] — the `Fit` / `Predict` / `DecisionFunction` traits shared
 //!   by every learner.
 //!
@@ -26,6 +28,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod appearance;
 pub mod class;
 pub mod frames;
 pub mod grid;
