@@ -4,9 +4,11 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use terra_core::Timestamp;
 use terra_core::frames::{Isometry, Pose};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
 use terra_vision::color::color_from_rgb;
+use terra_vision::frame::{FrameOptions, frame_appearances};
 use terra_vision::patches::{RangeImage, patches_from_range};
 use terra_vision::texture::texture_from_rgb;
 use terra_vision::{Image, RgbImage};
@@ -103,6 +105,32 @@ fn bench_features(c: &mut Criterion) {
     c.bench_function("patches_and_geometry_640x480", |b| {
         b.iter(|| patches_from_range(black_box(&range), &rover_from_camera, &world_from_rover))
     });
+    // The whole per-frame pipeline (the learner's per-frame budget is 100 ms).
+    let time = Timestamp::from_secs_f64(1.5);
+    for (name, options) in [
+        ("frame_appearances_640x480", FrameOptions::default()),
+        (
+            "frame_appearances_640x480_cap200_8m",
+            FrameOptions {
+                max_pixels_per_patch: Some(200),
+                max_range_m: Some(MAX_RANGE_M),
+                seed: 1,
+            },
+        ),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                frame_appearances(
+                    black_box(&rgb),
+                    black_box(&range),
+                    &rover_from_camera,
+                    &world_from_rover,
+                    time,
+                    &options,
+                )
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench_features);

@@ -54,6 +54,24 @@ pub enum VisionError {
         /// Index of the first bad point.
         index: usize,
     },
+    /// A sample of an input image is NaN or infinite (e.g. an RGB channel).
+    #[error("{what}: sample at pixel {index} is not finite; supply finite values")]
+    NonFiniteSample {
+        /// Which input.
+        what: &'static str,
+        /// Row-major index of the first bad pixel.
+        index: usize,
+    },
+    /// An option outside its documented range.
+    #[error("option {name} = {value} is invalid: {expected}")]
+    InvalidOption {
+        /// Option name.
+        name: &'static str,
+        /// The offending value, printed.
+        value: String,
+        /// What is allowed.
+        expected: &'static str,
+    },
 }
 
 /// `Result` with [`VisionError`] as the default error.

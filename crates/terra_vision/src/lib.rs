@@ -17,6 +17,11 @@
 //! * [`patches::patches_from_range`] — pixels to patches via `rover_from_camera`
 //!   and the pose estimate: a [`patches::PatchTable`] per frame.
 //! * [`camera`] — pinhole camera model and `rover_from_camera`.
+//! * [`frame::frame_appearances`] — the whole per-frame pipeline: left image +
+//!   range + pose estimate → one `terra_core::appearance::PatchAppearance` per
+//!   seen patch (color + texture per pixel, geometry per patch), with the
+//!   frame's accounting ([`FrameAppearances`]: valid pixels, patches without
+//!   geometry, pixels past the range limit or the per-patch cap).
 //!
 //! Features are f32 (image data), geometry is f64. No file I/O; nothing printed.
 //!
@@ -45,12 +50,14 @@
 pub mod camera;
 pub mod color;
 pub mod error;
+pub mod frame;
 pub mod geometry;
 pub mod image;
 pub mod patches;
 pub mod texture;
 
 pub use error::{Result, VisionError};
+pub use frame::{FrameAppearances, FrameOptions, frame_appearances};
 pub use image::{ColorImage, Image, RgbImage, TextureImage};
 
 #[cfg(test)]
@@ -65,5 +72,6 @@ mod tests {
         check::<crate::patches::PatchTable>();
         check::<crate::geometry::GeometryFeatures>();
         check::<crate::VisionError>();
+        check::<crate::FrameAppearances>();
     }
 }
