@@ -16,6 +16,9 @@
 //!   per Incremental Slip cycle (4.3.2, 5.2.2.2) or per testbed
 //!   terrain/load/slip (4.3.1), ready for `terra_mech`'s DP/W bounds
 //!   (the Ch. 5 proprioceptive classifier's input).
+//! * [`frames`] — a logged stereo frame (`terra_log::StereoFrame` +
+//!   `CameraInfo`) to `terra_vision` inputs, and
+//!   [`frames::stereo_frame_appearances`]: one `PatchAppearance` per seen patch.
 //!
 //! Still to come: the learner object itself (`on_stereo_frame`,
 //! `on_proprio_segment`, `on_pose`), remote training and the map.
@@ -34,4 +37,5 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod frames;
 pub mod mech_measure;

@@ -1,0 +1,343 @@
+//! Stereo frames from a sensor log, as `terra_vision` wants them.
+//!
+//! The log stores a stereo frame as a left 8-bit RGB image and a range
+//! array of camera-frame points, both `(H, W, ...)` ndarrays
+//! ([`terra_log::StereoFrame`]), and the camera as a manifest entry
+//! ([`terra_log::CameraInfo`]: pinhole intrinsics and `body_from_camera`).
+//! This module turns them into a [`terra_vision::RgbImage`] (channels in
+//! `[0, 1]`), a [`terra_vision::patches::RangeImage`] (NaN = no range) and a
+//! [`terra_vision::camera::CameraModel`] (`rover_from_camera`), checking every
+//! shape against the manifest, and runs [`terra_vision::frame_appearances`]
+//! on them ([`stereo_frame_appearances`]).
+//!
+//! Sensors only: nothing here reads ground truth; the pose passed in is the
+//! learner's estimate.
+
+use terra_core::Timestamp;
+use terra_core::frames::Isometry;
+use terra_log::{CameraInfo, Manifest, STEREO_CAMERA, StereoFrame};
+use terra_vision::camera::{CameraModel, PinholeIntrinsics};
+use terra_vision::patches::RangeImage;
+use terra_vision::{FrameAppearances, FrameOptions, RgbImage, VisionError};
+use thiserror::Error;
+
+/// Why a logged stereo frame cannot be turned into vision inputs.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FrameError {
+    /// The manifest has no camera of this name.
+    #[error("manifest.json lists no camera named {name:?}; this log has no such frames")]
+    NoCamera {
+        /// The camera asked for.
+        name: String,
+    },
+    /// The camera entry cannot make a camera model.
+    #[error("camera {camera:?} in manifest.json: {problem}")]
+    BadCamera {
+        /// Camera name.
+        camera: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// An array of the frame has the wrong shape.
+    #[error("stereo frame {what}: shape {found:?}, expected {expected}")]
+    Shape {
+        /// Which array (`left image`, `range`).
+        what: &'static str,
+        /// Its shape.
+        found: Vec<usize>,
+        /// What the camera entry asks for.
+        expected: String,
+    },
+    /// `terra_vision` refused the converted frame.
+    #[error("stereo frame: {0}")]
+    Vision(#[from] VisionError),
+}
+
+/// `Result` with [`FrameError`].
+pub type Result<T, E = FrameError> = std::result::Result<T, E>;
+
+/// The left camera of a stereo frame, ready for `terra_vision`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisionFrame {
+    /// Left image, channels in `[0, 1]`.
+    pub rgb: RgbImage,
+    /// Per-pixel points in the left camera frame, metres (NaN = no range).
+    pub range: RangeImage,
+    /// Intrinsics and `rover_from_camera` of the left camera.
+    pub camera: CameraModel,
+}
+
+/// The stereo pair's left camera entry (the reference camera of range).
+///
+/// # Errors
+/// [`FrameError::NoCamera`] if the log has no stereo camera.
+pub fn stereo_camera_info(manifest: &Manifest) -> Result<&CameraInfo> {
+    manifest
+        .cameras
+        .iter()
+        .find(|c| c.name == STEREO_CAMERA)
+        .ok_or_else(|| FrameError::NoCamera {
+            name: STEREO_CAMERA.to_owned(),
+        })
+}
+
+/// The camera model (intrinsics, `rover_from_camera`) of a manifest camera entry.
+///
+/// # Errors
+/// [`FrameError::BadCamera`] for invalid intrinsics, a non-finite
+/// translation or a rotation quaternion that is not (close to) unit length.
+pub fn camera_model(info: &CameraInfo) -> Result<CameraModel> {
+    let bad = |problem: String| FrameError::BadCamera {
+        camera: info.name.clone(),
+        problem,
+    };
+    let intrinsics = PinholeIntrinsics::new(
+        info.fx_px,
+        info.fy_px,
+        info.cx_px,
+        info.cy_px,
+        info.width_px,
+        info.height_px,
+    )
+    .map_err(|e| bad(e.to_string()))?;
+    let t = info.body_from_camera.translation_m;
+    if !t.iter().all(|v| v.is_finite()) {
+        return Err(bad(format!(
+            "body_from_camera.translation_m {t:?} is not finite"
+        )));
+    }
+    let q = info.body_from_camera.rotation_wxyz;
+    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(norm.is_finite() && (norm - 1.0).abs() < 1e-3) {
+        return Err(bad(format!(
+            "body_from_camera.rotation_wxyz {q:?} has norm {norm}, expected a unit quaternion"
+        )));
+    }
+    Ok(CameraModel::new(
+        intrinsics,
+        info.body_from_camera.to_isometry(),
+    ))
+}
+
+/// Convert a logged stereo frame into `terra_vision` inputs, checking both
+/// arrays against the camera entry's size.
+///
+/// # Errors
+/// [`FrameError::Shape`] if the image is not `(height_px, width_px, 3)` or
+/// the range not `(height_px, width_px, 3)`; [`FrameError::BadCamera`] as
+/// [`camera_model`].
+pub fn vision_frame(frame: &StereoFrame, info: &CameraInfo) -> Result<VisionFrame> {
+    let camera = camera_model(info)?;
+    let (h, w) = (info.height_px as usize, info.width_px as usize);
+    let expected = || format!("({h}, {w}, 3) as camera {:?} says", info.name);
+    if frame.left_rgb.dim() != (h, w, 3) {
+        return Err(FrameError::Shape {
+            what: "left image",
+            found: frame.left_rgb.shape().to_vec(),
+            expected: expected(),
+        });
+    }
+    if frame.points_in_camera_m.dim() != (h, w, 3) {
+        return Err(FrameError::Shape {
+            what: "range",
+            found: frame.points_in_camera_m.shape().to_vec(),
+            expected: expected(),
+        });
+    }
+    let rgb_bytes = frame.left_rgb.as_standard_layout();
+    let rgb = match rgb_bytes.as_slice() {
+        Some(bytes) => RgbImage::from_rgb8(w, h, bytes)?,
+        // Unreachable: a standard-layout array is contiguous.
+        None => RgbImage::from_rgb8(w, h, &rgb_bytes.iter().copied().collect::<Vec<_>>())?,
+    };
+    let points: Vec<[f32; 3]> = frame
+        .points_in_camera_m
+        .outer_iter()
+        .flat_map(|row| {
+            row.outer_iter()
+                .map(|p| [p[0], p[1], p[2]])
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let range = RangeImage::new(w, h, points)?;
+    Ok(VisionFrame { rgb, range, camera })
+}
+
+/// The appearance of every patch a logged stereo frame saw, under the pose
+/// estimate `world_from_rover` at the frame's `time`.
+///
+/// # Errors
+/// As [`vision_frame`], and [`FrameError::Vision`] for options out of range.
+///
+/// ```
+/// use ndarray::Array3;
+/// use terra_core::{Timestamp, frames::Isometry};
+/// use terra_log::{CameraInfo, RigidTransform, StereoFrame};
+/// use terra_system::frames::stereo_frame_appearances;
+/// use terra_vision::FrameOptions;
+/// // A 4x2 camera looking straight down (camera axes = body axes) 1 m above the ground.
+/// let info = CameraInfo {
+///     name: "stereo_left".into(), folder: "stereo".into(), rate_hz: 0.66,
+///     width_px: 4, height_px: 2, fx_px: 40.0, fy_px: 40.0, cx_px: 1.5, cy_px: 0.5,
+///     body_from_camera: RigidTransform::from_isometry(&Isometry::identity()),
+///     description: String::new(),
+/// };
+/// let frame = StereoFrame {
+///     left_rgb: Array3::from_elem((2, 4, 3), 128),
+///     points_in_camera_m: Array3::from_shape_fn((2, 4, 3), |(r, c, k)| {
+///         [0.03 * c as f32 + 0.01, 0.03 * r as f32 + 0.01, 1.0][k]
+///     }),
+/// };
+/// let seen = stereo_frame_appearances(&frame, &info, &Isometry::identity(),
+///     Timestamp::from_secs_f64(1.5), &FrameOptions::default())?;
+/// assert_eq!(seen.patches.len(), 1); // all 8 pixels on patch (0, 0)
+/// assert_eq!(seen.patches[0].pixel_count(), 8);
+/// # Ok::<(), terra_system::frames::FrameError>(())
+/// ```
+pub fn stereo_frame_appearances(
+    frame: &StereoFrame,
+    info: &CameraInfo,
+    world_from_rover: &Isometry,
+    time: Timestamp,
+    options: &FrameOptions,
+) -> Result<FrameAppearances> {
+    let v = vision_frame(frame, info)?;
+    Ok(terra_vision::frame_appearances(
+        &v.rgb,
+        &v.range,
+        &v.camera.rover_from_camera,
+        world_from_rover,
+        time,
+        options,
+    )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array3;
+    use terra_log::RigidTransform;
+
+    fn info(w: u32, h: u32) -> CameraInfo {
+        CameraInfo {
+            name: STEREO_CAMERA.to_owned(),
+            folder: "stereo".to_owned(),
+            rate_hz: 0.66,
+            width_px: w,
+            height_px: h,
+            fx_px: 100.0,
+            fy_px: 100.0,
+            cx_px: 0.5 * (f64::from(w) - 1.0),
+            cy_px: 0.5 * (f64::from(h) - 1.0),
+            body_from_camera: RigidTransform::from_isometry(&CameraModel::rover_from_camera_mount(
+                [0.2, 0.0, -0.9],
+                0.5,
+                0.0,
+            )),
+            description: String::new(),
+        }
+    }
+
+    fn frame(w: usize, h: usize) -> StereoFrame {
+        StereoFrame {
+            left_rgb: Array3::from_shape_fn((h, w, 3), |(r, c, k)| (r * 10 + c + k) as u8),
+            points_in_camera_m: Array3::from_shape_fn((h, w, 3), |(r, c, k)| {
+                if r == 0 && c == 0 {
+                    f32::NAN
+                } else {
+                    [0.01 * c as f32, 0.01 * r as f32, 2.0][k]
+                }
+            }),
+        }
+    }
+
+    #[test]
+    fn pixels_keep_row_major_order_and_scale() -> Result<()> {
+        let v = vision_frame(&frame(5, 3), &info(5, 3))?;
+        assert_eq!((v.rgb.width(), v.rgb.height()), (5, 3));
+        // Pixel (row 2, col 4), channel 1: 2 * 10 + 4 + 1 = 25.
+        assert_eq!(v.rgb.pixel(2, 4)[1], 25.0 / 255.0);
+        let p = v.range.points_in_camera_m()[2 * 5 + 4];
+        assert_eq!(p, [0.04, 0.02, 2.0]);
+        assert!(v.range.points_in_camera_m()[0][0].is_nan());
+        let expect = CameraModel::rover_from_camera_mount([0.2, 0.0, -0.9], 0.5, 0.0);
+        assert!(
+            v.camera
+                .rover_from_camera
+                .rotation
+                .angle_to(&expect.rotation)
+                < 1e-12
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn appearances_from_a_logged_frame() -> Result<()> {
+        let seen = stereo_frame_appearances(
+            &frame(5, 3),
+            &info(5, 3),
+            &Isometry::identity(),
+            Timestamp::from_secs_f64(1.0),
+            &FrameOptions::default(),
+        )?;
+        assert_eq!(seen.valid_pixel_count, 14);
+        let total: usize = seen.patches.iter().map(|p| p.pixel_count()).sum();
+        assert_eq!(total, 14);
+        Ok(())
+    }
+
+    #[test]
+    fn wrong_shapes_are_named() {
+        let err = vision_frame(&frame(5, 3), &info(6, 3));
+        assert!(
+            matches!(
+                err,
+                Err(FrameError::Shape {
+                    what: "left image",
+                    ..
+                })
+            ),
+            "{err:?}"
+        );
+        let mut f = frame(5, 3);
+        f.points_in_camera_m = Array3::zeros((3, 5, 2));
+        let err = vision_frame(&f, &info(5, 3));
+        match err {
+            Err(e @ FrameError::Shape { what: "range", .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("(3, 5, 3)"), "{msg}");
+            }
+            other => panic!("expected a range shape error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_camera_entries_are_errors() {
+        let mut i = info(5, 3);
+        i.fx_px = 0.0;
+        assert!(matches!(
+            camera_model(&i),
+            Err(FrameError::BadCamera { .. })
+        ));
+        let mut i = info(5, 3);
+        i.body_from_camera.rotation_wxyz = [0.0; 4];
+        assert!(matches!(
+            camera_model(&i),
+            Err(FrameError::BadCamera { .. })
+        ));
+        let mut i = info(5, 3);
+        i.body_from_camera.translation_m[1] = f64::NAN;
+        assert!(matches!(
+            camera_model(&i),
+            Err(FrameError::BadCamera { .. })
+        ));
+        let (log, _truth) = terra_log::sample::rover_log(1.0);
+        let mut m = log.manifest;
+        m.cameras.clear();
+        assert!(matches!(
+            stereo_camera_info(&m),
+            Err(FrameError::NoCamera { .. })
+        ));
+    }
+}
