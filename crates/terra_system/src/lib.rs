@@ -37,5 +37,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod events;
 pub mod frames;
 pub mod mech_measure;
+pub mod proprio;
