@@ -55,6 +55,8 @@
 
 pub mod data;
 mod error;
+pub mod index;
+pub mod learning_system;
 pub mod mech;
 pub mod output;
 pub mod pca;
