@@ -34,6 +34,7 @@
 //! use terra_sim::{simulate, Scenario};
 //! let mut scenario = Scenario::builtin("beach")?;
 //! scenario.drive.distance_m = 0.3; // a short traverse
+//! scenario.cameras.enabled = false; // proprioception only (cameras: tests/camera.rs)
 //! let sim = simulate(&scenario, 7)?;
 //! assert!(sim.log.torque.as_ref().is_some_and(|t| !t.is_empty()));
 //! assert!(sim.truth.class_raster.is_some());

@@ -48,13 +48,22 @@ fn rendering_is_deterministic_and_seed_dependent() -> Result<(), SimError> {
 }
 
 #[test]
-fn cameras_off_by_default_for_the_proprio_scenarios() -> Result<(), SimError> {
-    for name in ["testbed", "mars"] {
-        let s = Scenario::builtin(name)?;
-        assert!(!s.cameras.enabled, "{name}");
+fn cameras_on_by_default_for_beach_and_mars_only() -> Result<(), SimError> {
+    // The field scenarios render their cameras (issue 5: `simulate --scenario beach`
+    // writes stereo and belly frames); the lab testbed has none.
+    for name in ["beach", "mars"] {
+        assert!(Scenario::builtin(name)?.cameras.enabled, "{name}");
     }
-    // The beach has its lighting and camera table but renders only on request.
-    assert!(!Scenario::builtin("beach")?.cameras.enabled);
+    assert!(!Scenario::builtin("testbed")?.cameras.enabled);
+    // A scenario file without a `[cameras]` table has no cameras.
+    let beach = terra_sim::BUILTINS
+        .iter()
+        .find(|(n, _)| *n == "beach")
+        .map_or("", |(_, t)| *t);
+    let start = beach.find("[cameras]").unwrap_or(beach.len());
+    let without = &beach[..start];
+    let s = Scenario::from_toml_str(without, "beach without cameras")?;
+    assert!(!s.cameras.enabled);
     Ok(())
 }
 

@@ -22,7 +22,16 @@ fn simulate_writes_a_readable_log_and_reports_it() -> TestResult {
     std::fs::write(&scenario, short_beach_toml(0.4))?;
     let out_dir = tmp.path().join("log");
     let out = Command::new(BIN)
-        .args(["simulate", "--quiet", "--seed", "3", "--scenario"])
+        // Proprioception only: rendering full-size frames would take minutes
+        // in the dev profile (camera logs: view_cli.rs, log_cli.rs).
+        .args([
+            "simulate",
+            "--quiet",
+            "--no-cameras",
+            "--seed",
+            "3",
+            "--scenario",
+        ])
         .arg(&scenario)
         .arg("--out")
         .arg(&out_dir)
@@ -41,6 +50,9 @@ fn simulate_writes_a_readable_log_and_reports_it() -> TestResult {
     let log = terra_log::read_sensor_log(&out_dir)?;
     assert_eq!(log.manifest.seed, 3);
     assert!(log.vibration.is_some() && log.torque.is_some() && log.odometry.is_some());
+    // The beach renders cameras by default; --no-cameras left them out.
+    assert!(log.stereo_frames.is_none() && log.belly_frames.is_none());
+    assert!(log.manifest.cameras.is_empty());
     assert!(out_dir.join("truth").join("manifest.json").exists());
     Ok(())
 }

@@ -16,7 +16,7 @@ fn tiny_beach_toml(cameras: bool) -> String {
     beach
         .replace("distance_m = 10.0", "distance_m = 0.1")
         .replace(
-            "[cameras]\nenabled = false",
+            "[cameras]\nenabled = true",
             &format!(
                 "[cameras]\nenabled = {cameras}\nstereo_width_px = 96\nstereo_height_px = 72\n\
              belly_width_px = 48\nbelly_height_px = 36\nbelly_rate_hz = 0.5"
