@@ -17,6 +17,12 @@
 //!   distribution-model novelty baseline (3.2.2.3.2).
 //! * [`metrics`] — ROC curves, P(A), best operating point, %TP/(%TP+%FP),
 //!   maximum clustering accuracy (2.2.4), confidence intervals.
+//! * [`visual`] — the visual terrain classifier (linear SVM per sensing
+//!   mode, geometric means over a patch's pixels, naive-Bayes fusion,
+//!   3.1.2.2), the novel-terrain detector (known vs world RBF SVM, majority
+//!   vote, 3.2.2.2), its one-class SVM and mixture-of-Gaussians baselines
+//!   (3.2.2.3), and the two-stage probabilities of eqs. 5-1, 5-2; on
+//!   `terra_core::appearance::PatchAppearance`.
 //! * [`Dataset`] — validated dense rows with integer labels.
 //!
 //! ## Example
@@ -47,5 +53,6 @@ pub mod kmeans;
 pub mod metrics;
 pub mod mixture;
 pub mod svm;
+pub mod visual;
 
 pub use data::{Dataset, DatasetError, check_finite};
