@@ -299,7 +299,13 @@ fn patch_index_of(x_m: f64, y_m: f64) -> PatchIndex {
         let t = v_m / PATCH_SIZE_M;
         // Truncation toward zero, corrected down for negative non-integers = floor.
         let i = t as i64;
-        let floor = if (i as f64) > t { i - 1 } else { i };
+        // `t as i64` saturates (NaN cannot occur: callers pass finite points),
+        // so far points beyond the i64 range must not wrap when corrected.
+        let floor = if (i as f64) > t {
+            i.saturating_sub(1)
+        } else {
+            i
+        };
         floor.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
     };
     PatchIndex {
@@ -407,7 +413,16 @@ mod tests {
 
     #[test]
     fn far_points_saturate_like_terra_core() {
-        for v in [1.0e12, -1.0e12, 4.0e8, -4.0e8] {
+        for v in [
+            1.0e12,
+            -1.0e12,
+            4.0e8,
+            -4.0e8,
+            1.0e30,
+            -1.0e30,
+            f64::MAX,
+            -f64::MAX,
+        ] {
             assert_eq!(patch_index_of(v, -v), PatchIndex::from_position_m(v, -v));
         }
     }
