@@ -20,8 +20,32 @@
 //!   `CameraInfo`) to `terra_vision` inputs, and
 //!   [`frames::stereo_frame_appearances`]: one `PatchAppearance` per seen patch.
 //!
-//! Still to come: the learner object itself (`on_stereo_frame`,
-//! `on_proprio_segment`, `on_pose`), remote training and the map.
+//! * [`proprio`] — sensor-side segmentation (vibration segments, slip
+//!   cycles, wheel patches) and the two proprioceptive labelers: vibration
+//!   SVM (5.1) and DP/W lower bound → traction class A-E (5.2, Table 5-3).
+//! * [`events`] — time-ordered [`events::Event`]s from a log (poses,
+//!   proprioceptive outcomes, frame times) and [`events::FrameSource`] for
+//!   the pixels, so replay and a live rover feed the learner alike.
+//! * [`learner`] — the online learner of Fig. 5-11: [`learner::Learner`]
+//!   (`on_odometry`, `on_proprio`, `on_stereo_frame`, `map`, `report`),
+//!   instantiated by [`learner::LearnerConfig::traction`] (5.2) or
+//!   [`learner::LearnerConfig::vibration_supervised`] (5.1).
+//!
+//! Replaying a log through the learner:
+//! ```no_run
+//! use terra_system::events::LogFrames;
+//! use terra_system::learner::{Learner, LearnerConfig};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = std::path::Path::new("mars-log");
+//! let log = terra_log::read_sensor_log(dir)?;
+//! let mut learner = Learner::new(LearnerConfig::traction(), &log.manifest)?;
+//! let events = learner.events_from_log(&log)?;
+//! let mut frames = LogFrames::new(dir, &log.manifest);
+//! let per_frame = learner.replay(&events, &mut frames, &mut |_, _| {});
+//! println!("{} frames, {} map cells", per_frame.len(), learner.map().len());
+//! println!("skipped: {:?}", learner.report());
+//! # Ok(()) }
+//! ```
 //!
 //! ## Example
 //! ```
@@ -39,5 +63,6 @@
 
 pub mod events;
 pub mod frames;
+pub mod learner;
 pub mod mech_measure;
 pub mod proprio;

@@ -161,7 +161,7 @@ pub fn driving_windows(log: &SensorLog, window_s: f64, settle_s: f64) -> Option<
     let (t_s, tau) = torque_series(log)?;
     let states = log.behavior.as_ref()?;
     let mut out = Vec::new();
-    if !(window_s > 0.0) {
+    if window_s.is_nan() || window_s <= 0.0 {
         return Some(out);
     }
     for b in states.iter().filter(|b| b.state == BehaviorState::Drive) {
@@ -595,7 +595,7 @@ impl TractionLabeler {
 #[derive(Debug, Clone)]
 pub enum ProprioLabeler {
     /// Vibration-supervised (5.1).
-    Vibration(VibrationLabeler),
+    Vibration(Box<VibrationLabeler>),
     /// Traction classes from DP/W bounds (5.2).
     Traction(TractionLabeler),
 }

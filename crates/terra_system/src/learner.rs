@@ -1,0 +1,1196 @@
+//! The online self-supervised terrain learner (thesis Fig. 5-11; 5.1.2,
+//! 5.2.2).
+//!
+//! A [`Learner`] is fed time-ordered events ([`crate::events::Event`]) —
+//! poses, proprioceptive labels, stereo frames — and keeps a
+//! [`TerrainMap`]. One stereo frame ([`Learner::on_stereo_frame`]) is, top
+//! to bottom:
+//!
+//! 1. the pose estimate at frame time (latest odometry sample);
+//! 2. `terra_vision::frame_appearances`: per-pixel color + texture, pixels
+//!    to 20 cm patches, patch geometry → one `PatchAppearance` per patch;
+//! 3. the first [`LearnerConfig::world_frames`] frames with range give the
+//!    novelty detector's unlabeled "world" pixels (3.2.3: 2000 pixels from
+//!    the first ten frames, a seeded uniform reservoir sample);
+//! 4. if labels arrived since the last frame, retrain the visual
+//!    classifiers from the training buffer (lazily: once per frame, not
+//!    per label);
+//! 5. classify every patch: the known-class classifier's naive-Bayes
+//!    posterior `P(class | known)` and, with novelty on, the detector's
+//!    `P(novel)`: `P(class) = P(class | known) P(known)`, `P(Unknown) =
+//!    P(novel)` (eqs. 5-1, 5-2);
+//! 6. update the map (topography, geometry, probabilities; conservative
+//!    DP/W at 80 %, 5.2.2.5);
+//! 7. store the appearances in the remote-training memory (5.1.2.4.2).
+//!
+//! A proprioceptive label ([`Learner::on_proprio`]) is mapped to the
+//! patches under the right-front wheel during its interval by the pose
+//! estimate, observed in `terra_map::PatchLabels` (5.1.2.2: a patch whose
+//! segments disagree gives no training data), and — once the wheel has
+//! left the patch — the patch's stored appearance is recalled and added to
+//! the training buffer by footnote 27's rule.
+//!
+//! Before any label, every patch is *Unknown*. With one known class the
+//! known-class stage is trivial (`P(class | known) = 1`).
+//!
+//! **Faults are reported, never fatal**: dropped frames, frames with no
+//! valid range, frames or labels without a pose, odometry jumps (an
+//! implausible pose step), proprioceptive gaps and `NoMatchingTerrain`,
+//! labels for patches the cameras never saw, failed retrains — all land
+//! in [`LearnerReport`].
+//!
+//! **Invariant:** sensors only. Nothing here reads ground truth.
+
+use std::collections::BTreeMap;
+
+use ndarray::Array2;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use terra_core::appearance::{FULL_DIM, PatchAppearance};
+use terra_core::grid::PatchIndex;
+use terra_core::{TerrainClass, Timestamp, TractionClass};
+use terra_learn::svm::SvmModel;
+use terra_learn::visual::{
+    ModeSet, NoveltyDetector, NoveltyParams, NoveltyScorer, VisualClassifier,
+    VisualClassifierParams,
+};
+use terra_log::{CameraInfo, Manifest, PoseSample, StereoFrame};
+use terra_map::{
+    AppearanceMemory, ClassLegend, DpwBounds, FrameObservation, MemoryConfig, PatchLabels,
+    PatchTopography, ProprioCell, TerrainMap, TrainingBuffer, TrainingBufferConfig,
+};
+use terra_vision::FrameOptions;
+
+use crate::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource};
+use crate::proprio::{
+    ProprioClass, ProprioError, ProprioLabel, ProprioLabeler, ProprioOutcome, TractionLabeler,
+    VibrationLabeler,
+};
+
+/// Right-front wheel contact point in the body frame when the manifest
+/// lacks the rover geometry: TORTOISE's half wheelbase and half track
+/// (Table A-1), `[forward, right, down]` m.
+const TORTOISE_RIGHT_FRONT_IN_ROVER_M: [f64; 3] = [0.30, 0.2245, 0.0];
+
+/// Errors that stop the learner from being built.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LearnerError {
+    /// A configuration value is out of range.
+    #[error("learner configuration: {0}")]
+    Config(String),
+    /// The log's manifest has no usable stereo camera.
+    #[error("stereo camera: {0}")]
+    Camera(#[from] crate::frames::FrameError),
+    /// The map or memory refused the configuration.
+    #[error("terrain map: {0}")]
+    Map(#[from] terra_map::MapError),
+    /// The proprioceptive labeler cannot run on the log.
+    #[error("proprioceptive labels: {0}")]
+    Proprio(#[from] ProprioError),
+}
+
+/// `Result` with [`LearnerError`].
+pub type Result<T, E = LearnerError> = std::result::Result<T, E>;
+
+/// Which instantiation of the learner (5.1 or 5.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LearnerKind {
+    /// 5.1: vibration-supervised, known material classes, no novelty stage,
+    /// most probable class in the map.
+    VibrationSupervised,
+    /// 5.2: traction classes A-E from the BAS lower bound, two-stage
+    /// classifier with novelty, conservative DP/W.
+    Traction,
+}
+
+/// Everything the learner is configured with (hyperparameters only).
+#[derive(Debug, Clone)]
+pub struct LearnerConfig {
+    /// 5.1 or 5.2.
+    pub kind: LearnerKind,
+    /// The proprioceptive labeler (used by [`Learner::events_from_log`]).
+    pub labeler: ProprioLabeler,
+    /// The known classes, in map-legend order.
+    pub classes: Vec<ProprioClass>,
+    /// Use the novelty detector (5.2: yes; 5.1: no, 5.1.2.3).
+    pub use_novelty: bool,
+    /// Known-class visual classifier (3.1.2.2).
+    pub visual: VisualClassifierParams,
+    /// Novelty detector (3.2.2.2).
+    pub novelty: NoveltyParams,
+    /// Training buffer (footnote 27).
+    pub buffer: TrainingBufferConfig,
+    /// Remote-training memory.
+    pub memory: MemoryConfig,
+    /// Per-frame vision options (range limit, pixel cap per patch).
+    pub frame: FrameOptions,
+    /// Frames with range whose pixels make the novelty detector's world
+    /// data (3.2.3: the first ten).
+    pub world_frames: usize,
+    /// World pixels kept (3.2.3: 2000).
+    pub world_pixels: usize,
+    /// Confidence of the conservative DP/W (5.2.2.5: 0.8).
+    pub confidence: f64,
+    /// A pose step longer than `jump_tolerance_m + max_speed_m_per_s * dt`
+    /// is an odometry jump.
+    pub max_speed_m_per_s: f64,
+    /// See [`LearnerConfig::max_speed_m_per_s`], m.
+    pub jump_tolerance_m: f64,
+    /// A frame or label whose newest pose is older than this has no pose, s.
+    pub max_pose_age_s: f64,
+    /// A pending labelled patch is committed to training once no label has
+    /// touched it for this long, s.
+    pub settle_s: f64,
+    /// Poses older than this before the newest are forgotten, s.
+    pub pose_history_s: f64,
+    /// Seed of every random choice (world sample, buffer, classifiers).
+    pub seed: u64,
+}
+
+impl LearnerConfig {
+    /// Settings shared by both instantiations.
+    fn base(kind: LearnerKind, labeler: ProprioLabeler, classes: Vec<ProprioClass>) -> Self {
+        LearnerConfig {
+            kind,
+            labeler,
+            classes,
+            use_novelty: kind == LearnerKind::Traction,
+            visual: VisualClassifierParams::thesis(),
+            novelty: NoveltyParams::thesis(),
+            buffer: TrainingBufferConfig::default(),
+            memory: MemoryConfig::default(),
+            frame: FrameOptions {
+                max_pixels_per_patch: None,
+                // App. A: 20 cm cells are resolvable to about 8 m.
+                max_range_m: Some(8.0),
+                seed: 0,
+            },
+            world_frames: 10,
+            world_pixels: 2000,
+            confidence: terra_map::THESIS_CONFIDENCE,
+            max_speed_m_per_s: 0.5,
+            jump_tolerance_m: 0.05,
+            max_pose_age_s: 1.0,
+            settle_s: 3.0,
+            pose_history_s: 120.0,
+            seed: 0,
+        }
+    }
+
+    /// The 5.1 learner: labels from an a-priori trained vibration SVM over
+    /// `classes`, no novelty stage.
+    ///
+    /// # Errors
+    /// [`LearnerError::Proprio`] when the model has no probability model
+    /// or does not know a class.
+    pub fn vibration_supervised(model: SvmModel, classes: Vec<TerrainClass>) -> Result<Self> {
+        let known = classes.iter().map(|&c| ProprioClass::Material(c)).collect();
+        let labeler = VibrationLabeler::new(model, classes)?;
+        Ok(Self::base(
+            LearnerKind::VibrationSupervised,
+            ProprioLabeler::Vibration(Box::new(labeler)),
+            known,
+        ))
+    }
+
+    /// The 5.2 learner: traction classes A-E from the BAS lower bound at the
+    /// 67 % Incremental Slip stage, two-stage classifier with novelty,
+    /// conservative DP/W at 80 %.
+    pub fn traction() -> Self {
+        Self::base(
+            LearnerKind::Traction,
+            ProprioLabeler::Traction(TractionLabeler::default()),
+            TractionClass::ALL
+                .iter()
+                .map(|&c| ProprioClass::Traction(c))
+                .collect(),
+        )
+    }
+
+    /// The same configuration with every seed derived from `seed`.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self.visual.seed = seed;
+        self.novelty.seed = seed.wrapping_add(1);
+        self.buffer.seed = seed.wrapping_add(2);
+        self.frame.seed = seed.wrapping_add(3);
+        self
+    }
+
+    fn check(&self) -> Result<()> {
+        let bad = |m: String| Err(LearnerError::Config(m));
+        if self.classes.is_empty() {
+            return bad("no known classes".into());
+        }
+        if !(self.confidence > 0.0 && self.confidence < 1.0) {
+            return bad(format!("confidence {} must be in (0, 1)", self.confidence));
+        }
+        for (name, v) in [
+            ("max_speed_m_per_s", self.max_speed_m_per_s),
+            ("jump_tolerance_m", self.jump_tolerance_m),
+            ("max_pose_age_s", self.max_pose_age_s),
+            ("settle_s", self.settle_s),
+            ("pose_history_s", self.pose_history_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} = {v} must be finite and positive"));
+            }
+        }
+        if self.use_novelty && self.world_pixels < terra_learn::visual::MIN_NOVELTY_ROWS {
+            return bad(format!(
+                "world_pixels = {} is below the novelty detector's minimum {}",
+                self.world_pixels,
+                terra_learn::visual::MIN_NOVELTY_ROWS
+            ));
+        }
+        self.frame
+            .validate()
+            .map_err(|e| LearnerError::Config(e.to_string()))?;
+        Ok(())
+    }
+
+    fn legend(&self) -> Result<ClassLegend> {
+        match self.kind {
+            LearnerKind::Traction => Ok(ClassLegend::traction(self.confidence)?),
+            LearnerKind::VibrationSupervised => {
+                let names: Vec<String> = self.classes.iter().map(|c| c.name()).collect();
+                let letters = class_letters(&names);
+                let pairs: Vec<(&str, char)> = names
+                    .iter()
+                    .map(String::as_str)
+                    .zip(letters.iter().copied())
+                    .collect();
+                Ok(ClassLegend::named(&pairs)?)
+            }
+        }
+    }
+}
+
+/// One distinct plan-view letter per class name: the first letter of a
+/// word not taken yet (and not `U`, reserved for *Unknown*), else a digit.
+fn class_letters(names: &[String]) -> Vec<char> {
+    let mut taken: Vec<char> = vec!['U'];
+    names
+        .iter()
+        .map(|n| {
+            let candidates = n
+                .split('_')
+                .filter_map(|w| w.chars().next())
+                .chain(n.chars())
+                .map(|c| c.to_ascii_uppercase())
+                .filter(char::is_ascii_alphabetic);
+            let letter = candidates
+                .chain('0'..='9')
+                .find(|c| !taken.contains(c))
+                .unwrap_or('?');
+            taken.push(letter);
+            letter
+        })
+        .collect()
+}
+
+/// An implausible step of the pose estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OdometryJump {
+    /// Time of the pose after the step, s.
+    pub time_s: f64,
+    /// Horizontal length of the step, m.
+    pub step_m: f64,
+    /// Time since the previous pose, s.
+    pub dt_s: f64,
+}
+
+/// What happened to one stereo frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "outcome", rename_all = "snake_case")]
+pub enum FrameOutcome {
+    /// Classified and mapped.
+    Mapped,
+    /// The frame's pixels could not be fetched (dropped or unreadable).
+    Dropped {
+        /// Missing or invalid.
+        kind: FrameFetchErrorKind,
+        /// The message, naming the file.
+        message: String,
+    },
+    /// No pose estimate at frame time.
+    NoPose,
+    /// No pixel of the frame has valid range: nothing to map.
+    NoValidRange,
+    /// The frame's arrays do not fit the camera model, or vision refused them.
+    Invalid {
+        /// What was wrong.
+        message: String,
+    },
+}
+
+/// Per-frame summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameReport {
+    /// Frame time, s.
+    pub time_s: f64,
+    /// What happened.
+    pub outcome: FrameOutcome,
+    /// Patches seen in the frame.
+    pub patches: usize,
+    /// Pixels with valid range.
+    pub valid_pixels: usize,
+    /// Patches whose most probable entry is *Unknown* (or with no guarantee).
+    pub unknown_patches: usize,
+    /// Whether the classifiers were retrained before this frame.
+    pub retrained: bool,
+    /// Known classes the known-class classifier had for this frame.
+    pub known_classes: usize,
+    /// Whether a novelty detector was used.
+    pub has_novelty_detector: bool,
+    /// Map cells after the update.
+    pub map_cells: usize,
+    /// Observations the map rejected (with reasons in the learner report).
+    pub map_rejected: usize,
+}
+
+impl FrameReport {
+    fn skipped(time: Timestamp, outcome: FrameOutcome) -> Self {
+        FrameReport {
+            time_s: time.as_secs_f64(),
+            outcome,
+            patches: 0,
+            valid_pixels: 0,
+            unknown_patches: 0,
+            retrained: false,
+            known_classes: 0,
+            has_novelty_detector: false,
+            map_cells: 0,
+            map_rejected: 0,
+        }
+    }
+}
+
+/// Most detail notes kept in [`LearnerReport::notes`] (counts are exact).
+pub const MAX_NOTES: usize = 200;
+
+/// Counts (and reasons) of everything the learner did and skipped.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LearnerReport {
+    /// Stereo frames offered.
+    pub frames_offered: usize,
+    /// Frames classified and mapped.
+    pub frames_mapped: usize,
+    /// Frames whose files were missing.
+    pub frames_dropped: usize,
+    /// Frames whose files or arrays were unusable.
+    pub frames_invalid: usize,
+    /// Frames with no valid range.
+    pub frames_without_range: usize,
+    /// Frames with no pose estimate.
+    pub frames_without_pose: usize,
+    /// Odometry samples accepted.
+    pub poses: usize,
+    /// Odometry samples rejected (non-finite, or earlier than the last).
+    pub poses_rejected: usize,
+    /// Implausible pose steps (the pose is kept: it is the rover's belief).
+    pub odometry_jumps: Vec<OdometryJump>,
+    /// Proprioceptive labels received.
+    pub labels: usize,
+    /// Segments or cycles without a label, by reason
+    /// (`terra_system::proprio::SkipReason::key`).
+    pub proprio_skipped: BTreeMap<String, usize>,
+    /// Labels with no pose estimate over their interval.
+    pub labels_without_pose: usize,
+    /// Labels whose interval spans an odometry jump (patch unreliable).
+    pub labels_across_jump: usize,
+    /// Patches with an agreed label committed to training.
+    pub patches_labelled: usize,
+    /// Patches whose segments disagreed (no training data, 5.1.2.2).
+    pub patches_disagreed: usize,
+    /// Labelled patches the cameras never saw (nothing to recall).
+    pub labels_for_unseen_patches: usize,
+    /// Labelled patches recalled without geometry (no 17-element rows).
+    pub labels_without_geometry: usize,
+    /// Feature sets added to the training buffer.
+    pub training_sets_added: usize,
+    /// Retrains of the visual classifiers.
+    pub retrains: usize,
+    /// Retrains that failed (the previous classifiers stay in use).
+    pub retrain_failures: usize,
+    /// Retrains whose known-class classifier had to leave out geometry
+    /// (too few distinct patch geometries per class).
+    pub retrains_without_geometry: usize,
+    /// Map observations rejected.
+    pub map_rejected: usize,
+    /// Appearances the memory rejected (non-finite).
+    pub memory_rejected: usize,
+    /// World pixels collected for the novelty detector.
+    pub world_pixels: usize,
+    /// The first [`MAX_NOTES`] details, `"t=12.3 s: ..."`.
+    pub notes: Vec<String>,
+}
+
+impl LearnerReport {
+    fn note(&mut self, time: Timestamp, message: impl std::fmt::Display) {
+        if self.notes.len() < MAX_NOTES {
+            self.notes
+                .push(format!("t={:.2} s: {message}", time.as_secs_f64()));
+        }
+    }
+}
+
+/// The known-class stage as trained now.
+#[derive(Debug, Clone)]
+enum KnownStage {
+    /// No label yet: every patch is Unknown.
+    Untrained,
+    /// One class: `P(class | known) = 1`.
+    Single(i32),
+    /// The SVM classifier.
+    Svm(Box<VisualClassifier>),
+}
+
+/// A labelled patch waiting for the wheel to leave it.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    last_touch: Timestamp,
+    dpw_bounds: Option<(f64, f64)>,
+}
+
+/// The online learner (see the module docs).
+#[derive(Debug)]
+pub struct Learner {
+    config: LearnerConfig,
+    camera: CameraInfo,
+    wheel_in_rover_m: [f64; 3],
+    legend: ClassLegend,
+    /// Visual label of each legend class, in legend order.
+    class_labels: Vec<i32>,
+    poses: Vec<PoseSample>,
+    jump_times: Vec<Timestamp>,
+    patch_labels: PatchLabels<i32>,
+    pending: BTreeMap<PatchIndex, Pending>,
+    memory: AppearanceMemory,
+    buffer: TrainingBuffer<i32>,
+    trained_revision: Option<u64>,
+    known: KnownStage,
+    novelty: Option<NoveltyDetector>,
+    world: Vec<[f64; FULL_DIM]>,
+    world_seen: usize,
+    world_frames_seen: usize,
+    world_rng: ChaCha8Rng,
+    map: TerrainMap,
+    report: LearnerReport,
+}
+
+impl Learner {
+    /// A learner for the log (or rover) described by `manifest`: its stereo
+    /// camera model and right-front wheel position.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] for bad settings, [`LearnerError::Camera`]
+    /// when the manifest has no usable stereo camera.
+    pub fn new(config: LearnerConfig, manifest: &Manifest) -> Result<Self> {
+        config.check()?;
+        let camera = crate::frames::stereo_camera_info(manifest)?.clone();
+        crate::frames::camera_model(&camera)?;
+        let wheel_in_rover_m = crate::proprio::right_front_wheel_in_rover_m(manifest)
+            .unwrap_or(TORTOISE_RIGHT_FRONT_IN_ROVER_M);
+        let legend = config.legend()?;
+        let class_labels = config.classes.iter().map(|c| c.label()).collect();
+        let memory = AppearanceMemory::new(config.memory)?;
+        let buffer = TrainingBuffer::new(config.buffer)?;
+        let map = TerrainMap::new(legend.clone());
+        let world_rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x05ee_d0f3_011d);
+        Ok(Learner {
+            camera,
+            wheel_in_rover_m,
+            legend,
+            class_labels,
+            poses: Vec::new(),
+            jump_times: Vec::new(),
+            patch_labels: PatchLabels::new(),
+            pending: BTreeMap::new(),
+            memory,
+            buffer,
+            trained_revision: None,
+            known: KnownStage::Untrained,
+            novelty: None,
+            world: Vec::new(),
+            world_seen: 0,
+            world_frames_seen: 0,
+            world_rng,
+            map,
+            report: LearnerReport::default(),
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LearnerConfig {
+        &self.config
+    }
+
+    /// The terrain property map so far.
+    pub fn map(&self) -> &TerrainMap {
+        &self.map
+    }
+
+    /// Counts and reasons of everything done and skipped so far.
+    pub fn report(&self) -> &LearnerReport {
+        &self.report
+    }
+
+    /// The remote-training memory.
+    pub fn memory(&self) -> &AppearanceMemory {
+        &self.memory
+    }
+
+    /// The training buffer.
+    pub fn training_buffer(&self) -> &TrainingBuffer<i32> {
+        &self.buffer
+    }
+
+    /// The latest pose estimate.
+    pub fn pose(&self) -> Option<&PoseSample> {
+        self.poses.last()
+    }
+
+    /// The events of `log` under this learner's proprioceptive labeler.
+    ///
+    /// # Errors
+    /// [`LearnerError::Proprio`] when the labeler cannot run on the log.
+    pub fn events_from_log(&self, log: &terra_log::SensorLog) -> Result<Vec<Event>> {
+        Ok(crate::events::events_from_log(
+            log,
+            Some(&self.config.labeler),
+        )?)
+    }
+
+    /// Feed one event; stereo frames fetch their pixels from `frames`.
+    /// Returns the frame report for frame events.
+    pub fn on_event(&mut self, event: &Event, frames: &mut dyn FrameSource) -> Option<FrameReport> {
+        match event {
+            Event::Odometry(p) => {
+                self.on_odometry(*p);
+                None
+            }
+            Event::Proprio(o) => {
+                self.on_proprio(o);
+                None
+            }
+            Event::StereoFrame { index, time } => Some(match frames.frame(*index) {
+                Ok(f) => self.on_stereo_frame(*time, &f),
+                Err(e) => self.on_dropped_frame(*time, &e),
+            }),
+        }
+    }
+
+    /// A new pose estimate. A non-finite or out-of-order sample is
+    /// rejected; an implausible step is accepted and reported as a jump.
+    pub fn on_odometry(&mut self, sample: PoseSample) {
+        let p = &sample.pose;
+        let finite = p.position_m.iter().all(|v| v.is_finite())
+            && p.roll_rad.is_finite()
+            && p.pitch_rad.is_finite()
+            && p.yaw_rad.is_finite();
+        if !finite {
+            self.report.poses_rejected += 1;
+            self.report
+                .note(sample.t, "non-finite odometry pose rejected");
+            return;
+        }
+        if let Some(last) = self.poses.last() {
+            if sample.t < last.t {
+                self.report.poses_rejected += 1;
+                self.report.note(
+                    sample.t,
+                    "odometry sample earlier than the previous one rejected",
+                );
+                return;
+            }
+            let dt_s = terra_log::seconds_between(last.t, sample.t);
+            let dx = sample.pose.position_m[0] - last.pose.position_m[0];
+            let dy = sample.pose.position_m[1] - last.pose.position_m[1];
+            let step_m = dx.hypot(dy);
+            if step_m > self.config.jump_tolerance_m + self.config.max_speed_m_per_s * dt_s {
+                let jump = OdometryJump {
+                    time_s: sample.t.as_secs_f64(),
+                    step_m,
+                    dt_s,
+                };
+                self.report.note(
+                    sample.t,
+                    format!("odometry jump of {step_m:.3} m in {dt_s:.3} s (implausible step)"),
+                );
+                self.report.odometry_jumps.push(jump);
+                self.jump_times.push(sample.t);
+            }
+        }
+        self.poses.push(sample);
+        self.report.poses += 1;
+        // Forget old poses (amortized: only when the history doubles).
+        let horizon = sample.t.as_secs_f64() - self.config.pose_history_s;
+        if self.poses.len() > 1024 && self.poses[self.poses.len() / 2].t.as_secs_f64() < horizon {
+            let keep_from = self.poses.partition_point(|s| s.t.as_secs_f64() < horizon);
+            self.poses.drain(..keep_from);
+        }
+    }
+
+    /// The pose estimate at `time`: the latest sample at or before it, if
+    /// not older than [`LearnerConfig::max_pose_age_s`].
+    fn pose_at(&self, time: Timestamp) -> Option<&PoseSample> {
+        let k = self.poses.partition_point(|s| s.t <= time);
+        let s = self.poses.get(k.checked_sub(1)?)?;
+        (terra_log::seconds_between(s.t, time) <= self.config.max_pose_age_s).then_some(s)
+    }
+
+    /// The patches under the right-front wheel during `[start, end]` by
+    /// the pose estimate; `None` without a pose.
+    fn wheel_patches(&self, start: Timestamp, end: Timestamp) -> Option<Vec<PatchIndex>> {
+        let lo = self.poses.partition_point(|s| s.t < start);
+        let hi = self.poses.partition_point(|s| s.t <= end);
+        let mut patches: Vec<PatchIndex> = self.poses[lo..hi.max(lo)]
+            .iter()
+            .map(|s| {
+                let p = s.pose.point_in_world(self.wheel_in_rover_m);
+                PatchIndex::from_position_m(p[0], p[1])
+            })
+            .collect();
+        if patches.is_empty() {
+            // A short interval between two samples: the pose at its end.
+            let s = self.pose_at(end)?;
+            let p = s.pose.point_in_world(self.wheel_in_rover_m);
+            patches.push(PatchIndex::from_position_m(p[0], p[1]));
+        }
+        patches.sort_unstable();
+        patches.dedup();
+        Some(patches)
+    }
+
+    /// A proprioceptive outcome: a label, or a segment/cycle without one.
+    pub fn on_proprio(&mut self, outcome: &ProprioOutcome) {
+        match outcome {
+            ProprioOutcome::Skipped(s) => {
+                *self
+                    .report
+                    .proprio_skipped
+                    .entry(s.reason.key().to_owned())
+                    .or_default() += 1;
+                self.report
+                    .note(s.end, format!("no proprioceptive label: {:?}", s.reason));
+            }
+            ProprioOutcome::Label(l) => self.on_label(l),
+        }
+    }
+
+    /// A proprioceptive label (see the module docs).
+    pub fn on_label(&mut self, label: &ProprioLabel) {
+        self.report.labels += 1;
+        let Some(class_index) = self.config.classes.iter().position(|c| *c == label.class) else {
+            *self
+                .report
+                .proprio_skipped
+                .entry("class_not_configured".to_owned())
+                .or_default() += 1;
+            self.report.note(
+                label.end,
+                format!("label {} is not a configured class", label.class.name()),
+            );
+            return;
+        };
+        let visual_label = self.class_labels[class_index];
+        if self
+            .jump_times
+            .iter()
+            .any(|&t| t >= label.start && t <= label.end)
+        {
+            self.report.labels_across_jump += 1;
+            self.report.note(
+                label.end,
+                "label skipped: its interval spans an odometry jump",
+            );
+            return;
+        }
+        let Some(patches) = self.wheel_patches(label.start, label.end) else {
+            self.report.labels_without_pose += 1;
+            self.report.note(
+                label.end,
+                "label skipped: no pose estimate over its interval",
+            );
+            return;
+        };
+        // The wheel has left the pending patches this label does not touch.
+        let left: Vec<PatchIndex> = self
+            .pending
+            .iter()
+            .filter(|(p, pend)| !patches.contains(p) && pend.last_touch < label.start)
+            .map(|(p, _)| *p)
+            .collect();
+        for p in left {
+            self.commit_patch(p, label.end);
+        }
+        self.patch_labels
+            .observe_segment(patches.iter().copied(), visual_label);
+        for p in patches {
+            let e = self.pending.entry(p).or_insert(Pending {
+                last_touch: label.end,
+                dpw_bounds: None,
+            });
+            e.last_touch = label.end;
+            if label.dpw_bounds.is_some() {
+                e.dpw_bounds = label.dpw_bounds;
+            }
+        }
+    }
+
+    /// Commit pending patches no label touched for `settle_s` before `now`.
+    fn commit_settled(&mut self, now: Timestamp) {
+        let settled: Vec<PatchIndex> = self
+            .pending
+            .iter()
+            .filter(|(_, pend)| {
+                terra_log::seconds_between(pend.last_touch, now) >= self.config.settle_s
+            })
+            .map(|(p, _)| *p)
+            .collect();
+        for p in settled {
+            self.commit_patch(p, now);
+        }
+    }
+
+    /// Every pending patch is committed now (end of a traverse).
+    pub fn flush_labels(&mut self, now: Timestamp) {
+        let all: Vec<PatchIndex> = self.pending.keys().copied().collect();
+        for p in all {
+            self.commit_patch(p, now);
+        }
+    }
+
+    /// The wheel has left `patch`: record its agreed label in the map and
+    /// send its recalled appearance to the training buffer.
+    fn commit_patch(&mut self, patch: PatchIndex, now: Timestamp) {
+        let Some(pend) = self.pending.remove(&patch) else {
+            return;
+        };
+        let Some(label) = self.patch_labels.label(patch) else {
+            self.report.patches_disagreed += 1;
+            self.report.note(
+                now,
+                format!("patch {patch:?}: proprioceptive segments disagree, no training data"),
+            );
+            return;
+        };
+        let Some(class_index) = self.class_labels.iter().position(|&l| l == label) else {
+            return;
+        };
+        self.report.patches_labelled += 1;
+        let proprio = ProprioCell {
+            // Invariant: fewer than 255 classes (ClassLegend checks).
+            class_code: class_index as u8,
+            dpw_bounds: pend
+                .dpw_bounds
+                .map(|(lower, upper)| DpwBounds { lower, upper }),
+            time: pend.last_touch,
+        };
+        if let Err(e) = self.map.set_proprio(patch, proprio) {
+            self.report.map_rejected += 1;
+            self.report
+                .note(now, format!("map refused the wheel's label: {e}"));
+        }
+        let Some(appearance) = self.memory.recall(patch) else {
+            self.report.labels_for_unseen_patches += 1;
+            self.report.note(
+                now,
+                format!(
+                    "patch {patch:?} labelled but never seen by the cameras: nothing to train on"
+                ),
+            );
+            return;
+        };
+        if appearance.geometry.is_none() {
+            self.report.labels_without_geometry += 1;
+        }
+        match self.buffer.add_appearance(label, appearance) {
+            Ok(r) => self.report.training_sets_added += r.added,
+            Err(e) => {
+                self.report.memory_rejected += 1;
+                self.report
+                    .note(now, format!("training buffer refused patch {patch:?}: {e}"));
+            }
+        }
+    }
+
+    /// A frame whose pixels could not be fetched.
+    pub fn on_dropped_frame(&mut self, time: Timestamp, error: &FrameFetchError) -> FrameReport {
+        self.report.frames_offered += 1;
+        match error.kind {
+            FrameFetchErrorKind::Missing => self.report.frames_dropped += 1,
+            FrameFetchErrorKind::Invalid => self.report.frames_invalid += 1,
+        }
+        self.report.note(time, format!("frame skipped: {error}"));
+        FrameReport::skipped(
+            time,
+            FrameOutcome::Dropped {
+                kind: error.kind,
+                message: error.to_string(),
+            },
+        )
+    }
+
+    /// One stereo frame (see the module docs for the steps). Faults give a
+    /// report with the reason, never an error.
+    pub fn on_stereo_frame(&mut self, time: Timestamp, frame: &StereoFrame) -> FrameReport {
+        self.report.frames_offered += 1;
+        self.commit_settled(time);
+        // 1. Pose estimate at frame time.
+        let Some(pose) = self.pose_at(time).copied() else {
+            self.report.frames_without_pose += 1;
+            self.report
+                .note(time, "frame skipped: no pose estimate at frame time");
+            return FrameReport::skipped(time, FrameOutcome::NoPose);
+        };
+        let world_from_rover = pose.pose.world_from_rover();
+        // 2. Vision: appearances per patch.
+        let vf = match crate::frames::vision_frame(frame, &self.camera) {
+            Ok(v) => v,
+            Err(e) => return self.invalid_frame(time, e.to_string()),
+        };
+        let fa = match terra_vision::frame_appearances(
+            &vf.rgb,
+            &vf.range,
+            &vf.camera.rover_from_camera,
+            &world_from_rover,
+            time,
+            &self.config.frame,
+        ) {
+            Ok(f) => f,
+            Err(e) => return self.invalid_frame(time, e.to_string()),
+        };
+        if fa.is_empty() {
+            self.report.frames_without_range += 1;
+            self.report
+                .note(time, "frame skipped: no pixel has valid range");
+            return FrameReport::skipped(time, FrameOutcome::NoValidRange);
+        }
+        // 3. World pixels for the novelty detector (first frames with range).
+        if self.config.use_novelty && self.world_frames_seen < self.config.world_frames {
+            self.world_frames_seen += 1;
+            self.sample_world(&fa.patches);
+            // More world data: the detector is retrained with it.
+            if self.trained_revision.is_some() {
+                self.trained_revision = None;
+            }
+        }
+        // 4. Retrain lazily.
+        let retrained = self.retrain_if_needed(time);
+        // 5. Classify.
+        let probabilities = self.classify(time, &fa.patches);
+        // 6. Map update.
+        let world_from_camera = world_from_rover * vf.camera.rover_from_camera;
+        let points = vf.range.points_in_camera_m();
+        let unknown_code = self.legend.unknown_code();
+        let mut unknown_patches = 0;
+        let observations: Vec<FrameObservation> = fa
+            .table
+            .patches
+            .iter()
+            .zip(&fa.patches)
+            .zip(probabilities)
+            .map(|((entry, appearance), p)| {
+                let heights: Vec<f64> = fa
+                    .table
+                    .pixels_of(entry)
+                    .iter()
+                    .filter_map(|&k| points.get(k as usize))
+                    .map(|q| {
+                        let w = world_from_camera
+                            * nalgebra::Point3::new(
+                                f64::from(q[0]),
+                                f64::from(q[1]),
+                                f64::from(q[2]),
+                            );
+                        -w.z
+                    })
+                    .collect();
+                if let Ok(f) = self.legend.fuse(&p)
+                    && f.code == unknown_code
+                {
+                    unknown_patches += 1;
+                }
+                FrameObservation {
+                    patch: appearance.patch,
+                    topography: PatchTopography::from_heights(appearance.patch, &heights).ok(),
+                    geometry: appearance.geometry,
+                    probabilities: Some(p),
+                }
+            })
+            .collect();
+        let update = self.map.update_from_frame(time, &observations);
+        self.report.map_rejected += update.rejected.len();
+        for e in update.rejected.iter().take(3) {
+            self.report
+                .note(time, format!("map rejected an observation: {e}"));
+        }
+        // 7. Remote-training memory.
+        let patches = fa.patches.len();
+        let stored = self.memory.store_frame(fa.patches);
+        self.report.memory_rejected += stored.rejected.len();
+        self.report.frames_mapped += 1;
+        FrameReport {
+            time_s: time.as_secs_f64(),
+            outcome: FrameOutcome::Mapped,
+            patches,
+            valid_pixels: fa.valid_pixel_count,
+            unknown_patches,
+            retrained,
+            known_classes: match &self.known {
+                KnownStage::Untrained => 0,
+                KnownStage::Single(_) => 1,
+                KnownStage::Svm(c) => c.labels().len(),
+            },
+            has_novelty_detector: self.novelty.is_some(),
+            map_cells: self.map.len(),
+            map_rejected: update.rejected.len(),
+        }
+    }
+
+    fn invalid_frame(&mut self, time: Timestamp, message: String) -> FrameReport {
+        self.report.frames_invalid += 1;
+        self.report.note(time, format!("frame skipped: {message}"));
+        FrameReport::skipped(time, FrameOutcome::Invalid { message })
+    }
+
+    /// Uniform reservoir sample (Algorithm R, seeded) of the 17-element
+    /// rows of this frame's patches into the world data.
+    fn sample_world(&mut self, patches: &[PatchAppearance]) {
+        let cap = self.config.world_pixels;
+        for a in patches {
+            let Some(rows) = a.feature_rows() else {
+                continue;
+            };
+            for row in rows {
+                self.world_seen += 1;
+                if self.world.len() < cap {
+                    self.world.push(row);
+                } else {
+                    let j = self.world_rng.random_range(0..self.world_seen);
+                    if j < cap {
+                        self.world[j] = row;
+                    }
+                }
+            }
+        }
+        self.report.world_pixels = self.world.len();
+    }
+
+    /// Retrain the known-class classifier (and the novelty detector) if
+    /// the training buffer changed since the last training. Returns
+    /// whether anything was retrained.
+    fn retrain_if_needed(&mut self, time: Timestamp) -> bool {
+        let revision = self.buffer.revision();
+        if self.trained_revision == Some(revision) {
+            return false;
+        }
+        self.trained_revision = Some(revision);
+        let set = self.buffer.training_set();
+        if set.is_empty() {
+            return false;
+        }
+        self.report.retrains += 1;
+        let rows = Array2::from_shape_fn((set.rows.len(), FULL_DIM), |(i, j)| set.rows[i][j]);
+        let mut classes = set.labels.clone();
+        classes.sort_unstable();
+        classes.dedup();
+        // Known-class stage.
+        self.known = match classes.as_slice() {
+            [] => KnownStage::Untrained,
+            [only] => KnownStage::Single(*only),
+            _ => match self.fit_known(rows.view(), &set.labels) {
+                Ok(c) => KnownStage::Svm(Box::new(c)),
+                Err(e) => {
+                    self.report.retrain_failures += 1;
+                    self.report
+                        .note(time, format!("known-class classifier not retrained: {e}"));
+                    std::mem::replace(&mut self.known, KnownStage::Untrained)
+                }
+            },
+        };
+        // Novelty stage: known = buffer rows, world = first frames' pixels.
+        if self.config.use_novelty {
+            let world =
+                Array2::from_shape_fn((self.world.len(), FULL_DIM), |(i, j)| self.world[i][j]);
+            match self.config.novelty.fit(rows.view(), world.view()) {
+                Ok(d) => self.novelty = Some(d),
+                Err(e) => {
+                    self.report.retrain_failures += 1;
+                    self.report
+                        .note(time, format!("novelty detector not retrained: {e}"));
+                }
+            }
+        }
+        true
+    }
+
+    /// Fit the known-class classifier on all configured modes; with too
+    /// few distinct patch geometries, without geometry.
+    fn fit_known(
+        &mut self,
+        rows: ndarray::ArrayView2<'_, f64>,
+        labels: &[i32],
+    ) -> std::result::Result<VisualClassifier, terra_learn::visual::VisualError> {
+        match self.config.visual.fit(rows, labels) {
+            Ok(c) => Ok(c),
+            Err(e) if self.config.visual.modes.geometry => {
+                let mut p = self.config.visual.clone();
+                p.modes = p.modes.without(terra_learn::visual::Mode::Geometry);
+                if p.modes == ModeSet::NONE {
+                    return Err(e);
+                }
+                let c = p.fit(rows, labels)?;
+                self.report.retrains_without_geometry += 1;
+                Ok(c)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// `[P(class 0..k), P(Unknown)]` in legend order for each patch.
+    fn classify(&mut self, time: Timestamp, patches: &[PatchAppearance]) -> Vec<Vec<f64>> {
+        let k = self.class_labels.len();
+        let unknown = |_: &PatchAppearance| {
+            let mut p = vec![0.0; k + 1];
+            p[k] = 1.0;
+            p
+        };
+        // P(class | known) per patch, in legend order.
+        let known: Vec<Option<Vec<f64>>> = match &self.known {
+            KnownStage::Untrained => return patches.iter().map(unknown).collect(),
+            KnownStage::Single(label) => {
+                let mut p = vec![0.0; k];
+                if let Some(i) = self.class_labels.iter().position(|l| l == label) {
+                    p[i] = 1.0;
+                }
+                vec![Some(p); patches.len()]
+            }
+            KnownStage::Svm(c) => match c.classify_patches(patches) {
+                Ok(cls) => cls
+                    .iter()
+                    .map(|pc| {
+                        Some(
+                            self.class_labels
+                                .iter()
+                                .map(|&l| pc.posterior_of(l).unwrap_or(0.0))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+                Err(e) => {
+                    self.report
+                        .note(time, format!("classification failed: {e}"));
+                    return patches.iter().map(unknown).collect();
+                }
+            },
+        };
+        // P(novel) per patch (None: unscorable, hence Unknown).
+        let novel: Vec<Option<f64>> = if self.config.use_novelty {
+            match &self.novelty {
+                None => vec![None; patches.len()],
+                Some(d) => match d.patch_novelties(patches) {
+                    Ok(v) => v.iter().map(|s| s.map(|s| s.p_novel)).collect(),
+                    Err(e) => {
+                        self.report
+                            .note(time, format!("novelty detection failed: {e}"));
+                        vec![None; patches.len()]
+                    }
+                },
+            }
+        } else {
+            vec![Some(0.0); patches.len()]
+        };
+        known
+            .into_iter()
+            .zip(novel)
+            .zip(patches)
+            .map(|((pk, pn), a)| match (pk, pn) {
+                (Some(pk), Some(p_novel)) => two_stage(&pk, p_novel),
+                _ => unknown(a),
+            })
+            .collect()
+    }
+
+    /// Replay a whole event list, fetching frames from `frames`; calls
+    /// `progress(done, total)` after each event. Pending labels are
+    /// committed at the end.
+    pub fn replay(
+        &mut self,
+        events: &[Event],
+        frames: &mut dyn FrameSource,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Vec<FrameReport> {
+        let mut reports = Vec::new();
+        for (i, e) in events.iter().enumerate() {
+            if let Some(r) = self.on_event(e, frames) {
+                reports.push(r);
+            }
+            progress(i + 1, events.len());
+        }
+        if let Some(last) = events.last() {
+            self.flush_labels(last.time());
+        }
+        reports
+    }
+}
+
+/// Eqs. 5-1 and 5-2: `P(class) = P(class | known) (1 - P(novel))`,
+/// `P(Unknown) = P(novel)`; the result sums to 1 when `p_known` does.
+fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
+    let p_novel = p_novel.clamp(0.0, 1.0);
+    let total: f64 = p_known.iter().sum();
+    let mut out: Vec<f64> = p_known
+        .iter()
+        .map(|&p| if total > 0.0 { p / total } else { 0.0 } * (1.0 - p_novel))
+        .collect();
+    out.push(if total > 0.0 { p_novel } else { 1.0 });
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_stage_follows_eqs_5_1_and_5_2() {
+        let p = two_stage(&[0.5, 0.3, 0.2], 0.25);
+        assert!((p[0] - 0.375).abs() < 1e-12);
+        assert!((p[3] - 0.25).abs() < 1e-12);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Nothing known: all Unknown.
+        assert_eq!(two_stage(&[0.0, 0.0], 0.0), vec![0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn letters_are_distinct_and_never_u() {
+        let names: Vec<String> = ["sand", "beach_grass", "rock", "rippled_sand", "u"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let l = class_letters(&names);
+        assert_eq!(&l[..3], &['S', 'B', 'R']);
+        let mut d = l.clone();
+        d.sort_unstable();
+        d.dedup();
+        assert_eq!(d.len(), l.len());
+        assert!(!l.contains(&'U'));
+    }
+
+    #[test]
+    fn manifest_without_camera_is_an_error() {
+        let (log, _) = terra_log::sample::rover_log(1.0);
+        let mut m = log.manifest.clone();
+        m.cameras.clear();
+        assert!(matches!(
+            Learner::new(LearnerConfig::traction(), &m),
+            Err(LearnerError::Camera(_))
+        ));
+    }
+}

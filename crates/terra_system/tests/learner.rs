@@ -1,0 +1,96 @@
+//! The online learner on a tiny simulated Mars traverse (the 5.2
+//! instantiation): it maps every frame, labels patches by the BAS lower
+//! bound, recalls their stored appearance, retrains lazily, and is
+//! deterministic.
+
+mod common;
+
+use terra_core::TractionClass;
+use terra_system::events::LogFrames;
+use terra_system::learner::{FrameOutcome, FrameReport, Learner, LearnerConfig};
+
+type TestResult = Result<(), Box<dyn std::error::Error>>;
+
+fn run(config: LearnerConfig) -> Result<(Learner, Vec<FrameReport>), Box<dyn std::error::Error>> {
+    let f = common::fixture();
+    let mut learner = Learner::new(config, &f.log.manifest)?;
+    let events = learner.events_from_log(&f.log)?;
+    let mut frames = LogFrames::new(&f.path, &f.log.manifest);
+    let reports = learner.replay(&events, &mut frames, &mut |_, _| {});
+    Ok((learner, reports))
+}
+
+#[test]
+fn learns_and_maps_a_tiny_mars_traverse() -> TestResult {
+    let f = common::fixture();
+    let (learner, reports) = run(LearnerConfig::traction())?;
+    let r = learner.report();
+    let n_frames = f.log.stereo_frames.as_ref().map_or(0, Vec::len);
+    assert!(n_frames >= 20, "fixture too short: {n_frames} frames");
+    // A clean log: every frame mapped, nothing skipped.
+    assert_eq!(r.frames_mapped, n_frames, "{r:?}");
+    assert_eq!(
+        r.frames_dropped + r.frames_invalid + r.frames_without_range,
+        0
+    );
+    assert!(r.odometry_jumps.is_empty(), "{:?}", r.odometry_jumps);
+    // Slip cycles gave labels, and labelled patches reached the buffer.
+    assert!(r.labels >= 2, "{r:?}");
+    assert!(r.patches_labelled >= 2, "{r:?}");
+    assert!(r.training_sets_added > 0, "{r:?}");
+    assert!(r.retrains >= 1, "{r:?}");
+    assert_eq!(r.world_pixels, 2000);
+    // Before the first retrain every patch is Unknown (5.2.4, Fig. 5-12).
+    let first_trained = reports
+        .iter()
+        .position(|f| f.retrained)
+        .ok_or("never retrained")?;
+    assert!(first_trained > 0);
+    for fr in &reports[..first_trained] {
+        assert_eq!(fr.outcome, FrameOutcome::Mapped);
+        assert_eq!(fr.unknown_patches, fr.patches, "frame at {} s", fr.time_s);
+        assert_eq!(fr.known_classes, 0);
+    }
+    assert!(
+        reports[first_trained..]
+            .iter()
+            .all(|f| f.known_classes >= 1)
+    );
+    // Cells the wheel touched carry the Table 5-3 class of their lower bound.
+    let mut touched = 0;
+    for (_, cell) in learner.map().cells() {
+        if let Some(p) = cell.proprio {
+            touched += 1;
+            let b = p.dpw_bounds.ok_or("traction label without bounds")?;
+            assert!(b.lower <= b.upper);
+            assert_eq!(
+                usize::from(p.class_code),
+                TractionClass::from_dpw_lower_bound(b.lower).index()
+            );
+        }
+        // Unknown terrain never gets an optimistic DP/W.
+        if let Some(pred) = &cell.prediction {
+            if pred.fused.code == learner.map().legend().unknown_code() {
+                assert_eq!(pred.fused.conservative_dpw(), None);
+            }
+            let total: f64 = pred.probabilities.iter().sum();
+            assert!((total - 1.0).abs() < 1e-9, "{:?}", pred.probabilities);
+        }
+    }
+    assert_eq!(touched, r.patches_labelled);
+    Ok(())
+}
+
+#[test]
+fn same_log_gives_the_same_map() -> TestResult {
+    let (a, _) = run(LearnerConfig::traction())?;
+    let (b, _) = run(LearnerConfig::traction())?;
+    let (la, lb) = (a.map().layers()?, b.map().layers()?);
+    assert_eq!(la.shape, lb.shape);
+    assert_eq!(la.class_code, lb.class_code);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&la.p_unknown), bits(&lb.p_unknown));
+    assert_eq!(bits(&la.height_m), bits(&lb.height_m));
+    assert_eq!(a.report(), b.report());
+    Ok(())
+}
