@@ -39,7 +39,8 @@ pub struct OneClassParams {
     pub vote_pixels: usize,
     /// Seed of the subsamples.
     pub seed: u64,
-    /// Standardise the 17 columns on the known training rows.
+    /// Standardise the 17 columns on the known training rows to unit total
+    /// variance ([`FeatureScaling::fit_unit_total_variance`]).
     pub standardize: bool,
 }
 
@@ -78,7 +79,7 @@ impl OneClassParams {
         at_least("max_known", self.max_known, MIN_NOVELTY_ROWS)?;
         at_least("vote_pixels", self.vote_pixels, 1)?;
         let mut x = training_rows("known rows", known, self.max_known, self.seed, 1)?;
-        let scaling = FeatureScaling::fit_or_identity(x.view(), self.standardize);
+        let scaling = FeatureScaling::fit_total_or_identity(x.view(), self.standardize);
         scaling.apply_in_place(&mut x);
         let n = x.nrows();
         let what = "training the one-class SVM baseline";

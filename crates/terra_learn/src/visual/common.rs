@@ -226,10 +226,38 @@ impl FeatureScaling {
         Self { mean, scale }
     }
 
+    /// Zero mean and variance `1 / d` per column (`d` = number of columns):
+    /// unit *total* variance, so two random training rows are at a mean
+    /// squared distance of 2 whatever `d` is. This is the regime the RBF
+    /// detectors' `gamma = 1` presumes (features in about a unit range, as
+    /// the thesis's raw color features are; the same as unit variance with
+    /// LIBSVM's default `gamma = 1 / d`). Per-column unit variance would make
+    /// `gamma = 1` a `d` times narrower kernel: on our 17-element test data
+    /// 97 % of the training rows became support vectors and the detector,
+    /// at its own threshold, flagged only 13 % of novel pixels.
+    pub fn fit_unit_total_variance(x: ArrayView2<'_, f64>) -> Self {
+        let mut s = Self::fit(x);
+        let root_d = (s.dim() as f64).sqrt();
+        for v in &mut s.scale {
+            *v *= root_d;
+        }
+        s
+    }
+
     /// Scaling fitted on `x` when `standardize`, else the identity.
     pub(crate) fn fit_or_identity(x: ArrayView2<'_, f64>, standardize: bool) -> Self {
         if standardize {
             Self::fit(x)
+        } else {
+            Self::identity(x.ncols())
+        }
+    }
+
+    /// [`fit_unit_total_variance`](Self::fit_unit_total_variance) on `x`
+    /// when `standardize`, else the identity.
+    pub(crate) fn fit_total_or_identity(x: ArrayView2<'_, f64>, standardize: bool) -> Self {
+        if standardize {
+            Self::fit_unit_total_variance(x)
         } else {
             Self::identity(x.ncols())
         }

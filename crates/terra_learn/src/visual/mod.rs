@@ -26,8 +26,12 @@
 //! * **Standardisation.** The thesis's `gamma = 1` and `C = 10` presume
 //!   comparably scaled features; every learner standardises its columns on
 //!   its training rows ([`FeatureScaling`], stored in the model; switch off
-//!   with `standardize: false`). For the linear classifier the scaling is
-//!   folded into the weights.
+//!   with `standardize: false`): the linear classifier and the mixtures to
+//!   unit variance per column (for the classifier the scaling is folded into
+//!   the weights), the two RBF detectors to unit *total* variance (1/17 per
+//!   column, [`FeatureScaling::fit_unit_total_variance`]: with per-column
+//!   unit variance `gamma = 1` is a 17 times narrower kernel that memorises
+//!   the training rows).
 //! * **Geometry rows.** 17-element rows repeat the patch's geometry on every
 //!   pixel; the classifier (and the mixture baseline) trains geometry on
 //!   distinct geometry vectors, i.e. per patch

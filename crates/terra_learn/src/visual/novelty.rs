@@ -84,7 +84,10 @@ pub struct NoveltyParams {
     pub vote_pixels: usize,
     /// Seed of the training subsamples and of the vote subsamples.
     pub seed: u64,
-    /// Standardise the 17 columns on the known + world training rows.
+    /// Standardise the 17 columns on the known + world training rows to
+    /// zero mean and unit total variance (variance 1/17 each,
+    /// [`FeatureScaling::fit_unit_total_variance`]), the scale `gamma = 1`
+    /// presumes.
     pub standardize: bool,
 }
 
@@ -142,7 +145,7 @@ impl NoveltyParams {
         let known = training_rows("known rows", known, self.max_known, self.seed, 1)?;
         let world = training_rows("world rows", world, self.max_world, self.seed, 2)?;
         let mut x = concatenate![ndarray::Axis(0), known, world];
-        let scaling = FeatureScaling::fit_or_identity(x.view(), self.standardize);
+        let scaling = FeatureScaling::fit_total_or_identity(x.view(), self.standardize);
         scaling.apply_in_place(&mut x);
         let y: Vec<i32> = (0..x.nrows())
             .map(|i| if i < known.nrows() { KNOWN } else { WORLD })
