@@ -57,6 +57,8 @@ pub mod data;
 mod error;
 pub mod index;
 pub mod learning_system;
+pub mod map_eval;
+pub mod map_view;
 pub mod mech;
 pub mod output;
 pub mod pca;
