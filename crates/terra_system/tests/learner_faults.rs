@@ -1,0 +1,174 @@
+//! Bad input and faults (issue 8): dropped and corrupt frames, a frame with
+//! no valid range, a gap in the proprioceptive data, an odometry jump, a
+//! non-finite pose, labels for patches the cameras never saw, frames
+//! before any pose. The learner keeps going, never panics, and its report
+//! says what it skipped.
+
+mod common;
+
+use terra_core::{Timestamp, TractionClass};
+use terra_log::{BehaviorState, PoseSample};
+use terra_system::events::{Event, FrameFetchErrorKind, LogFrames, sort_events};
+use terra_system::learner::{FrameOutcome, Learner, LearnerConfig};
+use terra_system::proprio::{ProprioClass, ProprioLabel, ProprioOutcome};
+
+type TestResult = Result<(), Box<dyn std::error::Error>>;
+
+fn secs(t: Timestamp) -> f64 {
+    t.as_secs_f64()
+}
+
+#[test]
+fn learner_reports_every_fault_and_keeps_going() -> TestResult {
+    let f = common::fixture();
+    let work = tempfile::tempdir()?;
+    let dir = work.path().join("damaged");
+    common::copy_log(&f.path, &dir);
+    let mut log = f.log.clone();
+    let n_frames = log.stereo_frames.as_ref().map_or(0, Vec::len);
+    assert!(n_frames > 12);
+
+    // Dropped frames: the files of frame 3 are gone, frame 7 lost its range.
+    for p in [
+        terra_log::camera::stereo_left_path(&dir, 3),
+        terra_log::camera::stereo_range_path(&dir, 3),
+        terra_log::camera::stereo_range_path(&dir, 7),
+    ] {
+        std::fs::remove_file(p)?;
+    }
+    // A corrupt frame: frame 9's image is not a PNG.
+    std::fs::write(terra_log::camera::stereo_left_path(&dir, 9), b"not a png")?;
+    // A frame with no valid range: stereo matched nothing in frame 5.
+    let mut blind = terra_log::read_stereo_frame(&dir, &log.manifest, 5)?;
+    blind.points_in_camera_m.fill(f32::NAN);
+    terra_log::write_stereo_frame(&dir, &log.manifest, 5, &blind)?;
+
+    // A proprioceptive gap: no torque during the second 67 % slip state.
+    let slip67: Vec<_> = log
+        .behavior
+        .as_ref()
+        .ok_or("no behavior stream")?
+        .iter()
+        .filter(|b| b.state == BehaviorState::Slip67)
+        .copied()
+        .collect();
+    assert!(slip67.len() >= 3, "{} slip cycles", slip67.len());
+    let gap = slip67[1];
+    log.torque
+        .as_mut()
+        .ok_or("no torque")?
+        .retain(|s| s.t < gap.start || s.t >= gap.end);
+
+    // An odometry jump of 1 m forward halfway through, and one NaN pose.
+    let odo = log.odometry.as_mut().ok_or("no odometry")?;
+    let jump_at = odo.len() * 3 / 4;
+    for s in &mut odo[jump_at..] {
+        s.pose.position_m[0] += 1.0;
+    }
+    let jump_time = odo[jump_at].t;
+    let mut bad_pose = odo[10];
+    bad_pose.pose.yaw_rad = f64::NAN;
+
+    let mut learner = Learner::new(LearnerConfig::traction(), &log.manifest)?;
+    let mut events = learner.events_from_log(&log)?;
+    events.push(Event::Odometry(bad_pose));
+    // A label for the patch the rover starts on, which the mast cameras
+    // (looking a metre and more ahead) never saw.
+    events.push(Event::Proprio(ProprioOutcome::Label(ProprioLabel {
+        start: Timestamp::from_secs_f64(1.0),
+        end: Timestamp::from_secs_f64(2.0),
+        class: ProprioClass::Traction(TractionClass::B),
+        probability: None,
+        dpw_bounds: Some((0.3, 0.45)),
+    })));
+    sort_events(&mut events);
+    let mut frames = LogFrames::new(&dir, &log.manifest);
+    let reports = learner.replay(&events, &mut frames, &mut |_, _| {});
+    let r = learner.report();
+
+    assert_eq!(reports.len(), n_frames);
+    assert_eq!(r.frames_offered, n_frames);
+    assert_eq!(r.frames_dropped, 2, "{:?}", r.notes);
+    assert_eq!(r.frames_invalid, 1, "{:?}", r.notes);
+    assert_eq!(r.frames_without_range, 1);
+    assert_eq!(r.frames_mapped, n_frames - 4);
+    assert!(matches!(
+        reports[3].outcome,
+        FrameOutcome::Dropped {
+            kind: FrameFetchErrorKind::Missing,
+            ..
+        }
+    ));
+    assert!(matches!(
+        reports[9].outcome,
+        FrameOutcome::Dropped {
+            kind: FrameFetchErrorKind::Invalid,
+            ..
+        }
+    ));
+    assert_eq!(reports[5].outcome, FrameOutcome::NoValidRange);
+    // The torque gap is a skipped cycle, not a label.
+    assert_eq!(r.proprio_skipped.get("no_measurement"), Some(&1), "{r:?}");
+    // The jump is reported once, with its size and time.
+    assert_eq!(r.odometry_jumps.len(), 1, "{:?}", r.odometry_jumps);
+    let j = r.odometry_jumps[0];
+    assert!((j.step_m - 1.0).abs() < 0.05, "{j:?}");
+    assert!((j.time_s - secs(jump_time)).abs() < 1e-6);
+    assert_eq!(r.poses_rejected, 1);
+    // The injected label (and the first real one, at the start) fell on
+    // patches the cameras never saw.
+    assert!(r.labels_for_unseen_patches >= 1, "{r:?}");
+    // Notes explain the skips in words.
+    let notes = r.notes.join("\n");
+    for needle in [
+        "odometry jump",
+        "never seen",
+        "no pixel has valid range",
+        "frame skipped",
+    ] {
+        assert!(notes.contains(needle), "no note with {needle:?}:\n{notes}");
+    }
+    // The map still holds what the good frames saw.
+    assert!(learner.map().len() > 100);
+    Ok(())
+}
+
+#[test]
+fn frames_before_any_pose_and_out_of_order_poses() -> TestResult {
+    let f = common::fixture();
+    let mut learner = Learner::new(LearnerConfig::traction(), &f.log.manifest)?;
+    let mut frames = LogFrames::new(&f.path, &f.log.manifest);
+    let frame = terra_system::events::FrameSource::frame(&mut frames, 0)?;
+    let r = learner.on_stereo_frame(Timestamp::from_secs_f64(0.0), &frame);
+    assert_eq!(r.outcome, FrameOutcome::NoPose);
+    assert_eq!(learner.report().frames_without_pose, 1);
+    // A pose long before the frame is too old to place it.
+    let odo = f.log.odometry.as_ref().ok_or("no odometry")?;
+    learner.on_odometry(odo[0]);
+    let late = Timestamp::from_secs_f64(secs(odo[0].t) + 30.0);
+    assert_eq!(
+        learner.on_stereo_frame(late, &frame).outcome,
+        FrameOutcome::NoPose
+    );
+    // A pose earlier than the last is rejected; the learner carries on.
+    learner.on_odometry(odo[5]);
+    learner.on_odometry(PoseSample {
+        t: odo[2].t,
+        ..odo[2]
+    });
+    assert_eq!(learner.report().poses_rejected, 1);
+    let r = learner.on_stereo_frame(odo[5].t, &frame);
+    assert_eq!(r.outcome, FrameOutcome::Mapped);
+    assert!(r.patches > 0 && r.unknown_patches == r.patches);
+    // A frame whose arrays do not fit the camera model is skipped with the reason.
+    let small = terra_log::StereoFrame {
+        left_rgb: ndarray::Array3::zeros((4, 4, 3)),
+        points_in_camera_m: ndarray::Array3::zeros((4, 4, 3)),
+    };
+    match learner.on_stereo_frame(odo[5].t, &small).outcome {
+        FrameOutcome::Invalid { message } => assert!(message.contains("shape"), "{message}"),
+        other => panic!("expected an invalid frame, got {other:?}"),
+    }
+    assert_eq!(learner.report().frames_invalid, 1);
+    Ok(())
+}
