@@ -60,6 +60,7 @@ pub mod learning_system;
 pub mod map_eval;
 pub mod map_view;
 pub mod mech;
+pub mod novelty;
 pub mod output;
 pub mod pca;
 pub mod plot;
@@ -68,5 +69,7 @@ pub mod sensors;
 pub mod torque;
 pub mod truth;
 pub mod vibration;
+pub mod visual_classifier;
+pub mod visual_data;
 
 pub use error::{EvalError, Result};

@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use terra_eval::mech::{beach as mech_beach, testbed as mech_testbed};
 use terra_eval::output::OutputDir;
+use terra_eval::{novelty, visual_classifier};
 use terra_eval::{torque, vibration};
 
 /// Flags shared by every experiment.
@@ -42,6 +43,10 @@ pub enum ExperimentCommand {
     MechTestbed(Common),
     /// Fig. 4-16 (BAS DP/W bounds along simulated beach traverses, with the true DP/W).
     MechBeach(Common),
+    /// Table 3-1 and Fig. 3-5 (visual terrain classifier on six simulated beach data sets).
+    VisualClassifier(Common),
+    /// Table 3-2, Figs. 3-6 and 3-7 (two-class SVM vs one-class SVM vs mixture of Gaussians novelty detection).
+    Novelty(Common),
     /// Every experiment above.
     All(Common),
 }
@@ -143,6 +148,50 @@ fn run_mech_beach(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_visual_classifier(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        visual_classifier::VisualClassifierConfig::tiny()
+    } else {
+        visual_classifier::VisualClassifierConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.data.distance_m = d;
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report = visual_classifier::run(&cfg, &mut out)
+        .context("experiment visual-classifier (Table 3-1, Fig. 3-5)")?;
+    println!("{}", visual_classifier::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
+fn run_novelty(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        novelty::NoveltyConfig::tiny()
+    } else {
+        novelty::NoveltyConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.data.distance_m = d;
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report =
+        novelty::run(&cfg, &mut out).context("experiment novelty (Table 3-2, Figs. 3-6, 3-7)")?;
+    println!("{}", novelty::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
 fn report_written(out: &OutputDir, started: Instant) {
     println!(
         "wrote {} ({} files, {:.1} s)",
@@ -183,6 +232,20 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
                 .unwrap_or_else(|| OutputDir::default_path(mech_beach::NAME));
             run_mech_beach(&c, dir)
         }
+        ExperimentCommand::VisualClassifier(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(visual_classifier::NAME));
+            run_visual_classifier(&c, dir)
+        }
+        ExperimentCommand::Novelty(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(novelty::NAME));
+            run_novelty(&c, dir)
+        }
         ExperimentCommand::All(c) => {
             let root = c
                 .out
@@ -191,7 +254,9 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
             run_vibration(&c, root.join(vibration::NAME))?;
             run_torque(&c, root.join(torque::NAME))?;
             run_mech_testbed(&c, root.join(mech_testbed::NAME))?;
-            run_mech_beach(&c, root.join(mech_beach::NAME))
+            run_mech_beach(&c, root.join(mech_beach::NAME))?;
+            run_visual_classifier(&c, root.join(visual_classifier::NAME))?;
+            run_novelty(&c, root.join(novelty::NAME))
         }
     }
 }

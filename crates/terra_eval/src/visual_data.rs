@@ -1,0 +1,875 @@
+//! The six simulated beach data sets of Chapter 3 (thesis 3.1.3, 3.2.3).
+//!
+//! Each data set is a straight-line traverse of at least 10 m over two or
+//! three of sand, beach grass and rock, under its own lighting, from
+//! overcast diffuse light to low direct sun ([`thesis_data_sets`]); each is
+//! a variant of `Scenario::builtin("beach")` built in code
+//! ([`scenario_for`]), and every parameter that differs is written into the
+//! experiments' JSON ([`DataSetSpec`]).
+//!
+//! Rendering a 640x480 stereo frame costs about 0.3 s, so the traverse is
+//! simulated with the cameras on but only the frames the experiments use are
+//! rendered ([`simulate_data_set`], in parallel): the hand-labelled frames
+//! (every [`DataSetConfig::label_every`]th, 3.1.3.3) and the first
+//! [`DataSetConfig::world_frames`] frames with range, one every
+//! [`DataSetConfig::world_frame_spacing`] (3.2.3.3: range was computed for
+//! every fifth image pair).
+//!
+//! Two paths, kept apart:
+//! * [`sensor`] — what the rover measured: left RGB + range → color,
+//!   texture and geometry features per 20 cm patch
+//!   ([`terra_core::appearance::PatchAppearance`]), the patch found with the
+//!   pose **estimate** from the log's odometry, never the true pose.
+//! * [`truth`] — what only the simulator knows: the true class image of a
+//!   labelled frame → per-patch majority class; patches whose majority
+//!   covers less than [`DataSetConfig::pure_patch_fraction`] of their pixels
+//!   are *mixed*, excluded from scoring and counted.
+
+use ndarray::{Array2, Array3};
+use rayon::prelude::*;
+use serde::Serialize;
+use terra_core::TerrainClass;
+use terra_core::Timestamp;
+use terra_core::appearance::PatchAppearance;
+use terra_sim::scenario::{BehaviorKind, FeatureShape, FeatureSpec};
+use terra_sim::{LightingSpec, Scenario};
+
+use crate::error::{EvalError, Result};
+use crate::progress::bar;
+
+/// The visual classes of the beach, in the order of every per-class list.
+pub const CLASSES: [TerrainClass; 3] = [
+    TerrainClass::Sand,
+    TerrainClass::BeachGrass,
+    TerrainClass::Rock,
+];
+
+/// Index of `class` in [`CLASSES`].
+pub fn class_index(class: TerrainClass) -> Option<usize> {
+    CLASSES.iter().position(|&c| c == class)
+}
+
+/// One data set: which terrains, which lighting, which seed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DataSetSpec {
+    /// Short name, e.g. `overcast-grass`.
+    pub name: String,
+    /// Simulation seed (terrain layout, camera scatter, sensor noise).
+    pub seed: u64,
+    /// Lighting in words (overcast, partly sunny, low sun).
+    pub lighting_label: String,
+    /// Fraction of the right-front track on beach grass mats (0 = no grass
+    /// anywhere).
+    pub grass_path_fraction: f64,
+    /// Fraction of the right-front track on rock outcrops (0 = no rock).
+    pub rock_path_fraction: f64,
+    /// Off-track grass mats per m² (appearance only).
+    pub grass_off_track_per_m2: f64,
+    /// Off-track rock outcrops per m².
+    pub rock_off_track_per_m2: f64,
+    /// The `[cameras.lighting]` table of the scenario.
+    pub lighting: LightingSpec,
+}
+
+impl DataSetSpec {
+    /// The classes laid out in this data set.
+    pub fn terrains(&self) -> Vec<TerrainClass> {
+        let mut v = vec![TerrainClass::Sand];
+        if self.grass_path_fraction > 0.0 || self.grass_off_track_per_m2 > 0.0 {
+            v.push(TerrainClass::BeachGrass);
+        }
+        if self.rock_path_fraction > 0.0 || self.rock_off_track_per_m2 > 0.0 {
+            v.push(TerrainClass::Rock);
+        }
+        v
+    }
+}
+
+fn lighting(elevation_deg: f64, azimuth_deg: f64, direct_fraction: f64) -> LightingSpec {
+    LightingSpec {
+        sun_elevation_deg: elevation_deg,
+        sun_azimuth_deg: azimuth_deg,
+        direct_fraction,
+        ..LightingSpec::default()
+    }
+}
+
+/// The six data sets (3.1.3.2: "a combination of two or three terrains",
+/// lighting "from diffuse lighting from an overcast sky to harsh point
+/// lighting from low, direct sunlight"), seeds `first_seed..first_seed + 6`.
+///
+/// Four have all three terrains; one is sand + grass, one sand + rock, so
+/// each novelty experiment (rock or grass removed) has five data sets that
+/// contain its novel class.
+pub fn thesis_data_sets(first_seed: u64) -> Vec<DataSetSpec> {
+    let spec =
+        |k: u64, name: &str, label: &str, grass: f64, rock: f64, l: LightingSpec| DataSetSpec {
+            name: name.to_string(),
+            seed: first_seed + k,
+            lighting_label: label.to_string(),
+            grass_path_fraction: grass,
+            rock_path_fraction: rock,
+            grass_off_track_per_m2: if grass > 0.0 { 0.3 } else { 0.0 },
+            rock_off_track_per_m2: if rock > 0.0 { 0.2 } else { 0.0 },
+            lighting: l,
+        };
+    vec![
+        spec(
+            0,
+            "overcast-grass",
+            "overcast (diffuse)",
+            0.22,
+            0.0,
+            lighting(45.0, 150.0, 0.08),
+        ),
+        spec(
+            1,
+            "overcast-mixed",
+            "overcast (diffuse)",
+            0.16,
+            0.10,
+            lighting(50.0, 120.0, 0.15),
+        ),
+        spec(
+            2,
+            "sunny-rock",
+            "partly sunny, sun 35° behind-right",
+            0.0,
+            0.14,
+            lighting(35.0, 150.0, 0.6),
+        ),
+        spec(
+            3,
+            "sunny-mixed",
+            "partly sunny, sun 45° ahead-right",
+            0.15,
+            0.10,
+            lighting(45.0, 60.0, 0.55),
+        ),
+        spec(
+            4,
+            "low-sun-behind",
+            "low direct sun, 12° behind",
+            0.18,
+            0.10,
+            lighting(12.0, 180.0, 0.85),
+        ),
+        spec(
+            5,
+            "low-sun-side",
+            "low direct sun, 15° from the right",
+            0.20,
+            0.12,
+            lighting(15.0, 90.0, 0.85),
+        ),
+    ]
+}
+
+/// How the data sets are made and sampled.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DataSetConfig {
+    /// Traverse length, m (thesis: at least 10).
+    pub distance_m: f64,
+    /// Stereo image width, px (thesis: 640).
+    pub image_width_px: u32,
+    /// Stereo image height, px (thesis: 480).
+    pub image_height_px: u32,
+    /// Every this many stereo frames has a true class image (thesis: 20).
+    pub label_every: usize,
+    /// World frames: the first this many frames with range (thesis: 10).
+    pub world_frames: usize,
+    /// Frames with range are every this many frames (thesis: 5, 3.2.3.3).
+    pub world_frame_spacing: usize,
+    /// A patch is pure when its majority class covers at least this
+    /// fraction of its pixels; others are mixed and not scored.
+    pub pure_patch_fraction: f64,
+}
+
+impl Default for DataSetConfig {
+    fn default() -> Self {
+        DataSetConfig {
+            distance_m: 10.0,
+            image_width_px: 640,
+            image_height_px: 480,
+            label_every: 20,
+            world_frames: 10,
+            world_frame_spacing: 5,
+            pure_patch_fraction: 0.75,
+        }
+    }
+}
+
+impl DataSetConfig {
+    /// Seconds-long data sets for tests: 1.2 m, 320x240 frames, a label
+    /// every 5 frames, 4 world frames.
+    pub fn tiny() -> Self {
+        DataSetConfig {
+            distance_m: 1.2,
+            image_width_px: 320,
+            image_height_px: 240,
+            label_every: 5,
+            world_frames: 4,
+            world_frame_spacing: 2,
+            ..Self::default()
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        let bad = |what: &str| Err(EvalError::Config(what.to_string()));
+        if !(self.distance_m.is_finite() && self.distance_m > 0.0) {
+            return bad("distance_m must be a positive number of metres");
+        }
+        if self.label_every == 0 || self.world_frame_spacing == 0 || self.world_frames == 0 {
+            return bad("label_every, world_frames and world_frame_spacing must be positive");
+        }
+        if !(0.5..=1.0).contains(&self.pure_patch_fraction) {
+            return bad("pure_patch_fraction must be in [0.5, 1]");
+        }
+        Ok(())
+    }
+}
+
+/// The beach scenario for one data set: cameras on (belly off: Chapter 3
+/// uses the stereo pair only), Normal driving along a straight line,
+/// the data set's terrains and lighting.
+///
+/// # Errors
+/// [`EvalError::Config`] if the scenario rejects the values.
+pub fn scenario_for(spec: &DataSetSpec, config: &DataSetConfig) -> Result<Scenario> {
+    config.check()?;
+    let mut s = Scenario::builtin("beach").map_err(|e| EvalError::Config(e.to_string()))?;
+    s.name = format!("beach_visual_{}", spec.name);
+    s.drive.behavior = BehaviorKind::Normal;
+    s.drive.distance_m = config.distance_m;
+    // The cameras see up to max_range_m ahead of the last pose.
+    s.terrain.length_m = s
+        .terrain
+        .length_m
+        .max(config.distance_m + s.cameras.max_range_m + 3.0);
+    let layer = |class: TerrainClass| {
+        s.terrain
+            .features
+            .iter()
+            .find(|f| f.class == class)
+            .cloned()
+    };
+    let grass = layer(TerrainClass::BeachGrass).unwrap_or(FeatureSpec {
+        class: TerrainClass::BeachGrass,
+        shape: FeatureShape::Mats,
+        path_fraction: 0.13,
+        length_m: [0.35, 0.9],
+        width_m: [0.5, 1.4],
+        first_at_m: 0.0,
+        off_track_per_m2: 0.3,
+    });
+    let rock = layer(TerrainClass::Rock).unwrap_or(FeatureSpec {
+        class: TerrainClass::Rock,
+        shape: FeatureShape::Outcrops,
+        path_fraction: 0.06,
+        length_m: [0.2, 0.45],
+        width_m: [0.3, 0.9],
+        first_at_m: 0.0,
+        off_track_per_m2: 0.2,
+    });
+    s.terrain.features.clear();
+    for (mut f, path, off) in [
+        (grass, spec.grass_path_fraction, spec.grass_off_track_per_m2),
+        (rock, spec.rock_path_fraction, spec.rock_off_track_per_m2),
+    ] {
+        if path > 0.0 || off > 0.0 {
+            f.path_fraction = path;
+            f.off_track_per_m2 = off;
+            s.terrain.features.push(f);
+        }
+    }
+    s.cameras.enabled = true;
+    s.cameras.belly_rate_hz = 0.0;
+    s.cameras.stereo_width_px = config.image_width_px;
+    s.cameras.stereo_height_px = config.image_height_px;
+    s.cameras.true_class_every = config.label_every;
+    s.cameras.lighting = spec.lighting.clone();
+    s.validate(&s.name.clone())
+        .map_err(|e| EvalError::Config(e.to_string()))?;
+    Ok(s)
+}
+
+/// The sensor path: stereo frame → per-patch appearance, with the pose
+/// estimate from odometry, through the learner's own code
+/// (`terra_system::frames::stereo_frame_appearances`). Reads nothing of the truth.
+pub mod sensor {
+    use terra_core::Timestamp;
+    use terra_core::appearance::PatchAppearance;
+    use terra_core::frames::Pose;
+    use terra_log::{CameraInfo, PoseSample, StereoFrame};
+    use terra_vision::FrameOptions;
+
+    /// What the rover made of one stereo frame.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct SensorFrame {
+        /// Stereo frame index in the log.
+        pub index: usize,
+        /// Frame time.
+        pub time: Timestamp,
+        /// Image width, px.
+        pub width: usize,
+        /// Image height, px.
+        pub height: usize,
+        /// One entry per 20 cm patch with range, sorted by patch index.
+        pub patches: Vec<PatchAppearance>,
+        /// Row-major pixel indices of each patch (same order as `patches`).
+        pub pixel_indices: Vec<Vec<u32>>,
+        /// Pixels with range.
+        pub valid_range_pixels: usize,
+        /// Patches with 1-2 points (no geometry; Table E-2).
+        pub patches_without_geometry: usize,
+        /// Where the pose came from (`odometry` or a fallback).
+        pub pose_source: &'static str,
+    }
+
+    /// The odometry pose at or just before `t`.
+    pub fn pose_estimate_at(odometry: Option<&[PoseSample]>, t: Timestamp) -> (Pose, &'static str) {
+        match odometry {
+            Some(o) if !o.is_empty() => {
+                let i = o.partition_point(|s| s.t <= t).saturating_sub(1);
+                (o[i].pose, "odometry")
+            }
+            _ => (Pose::default(), "start pose (the log has no odometry)"),
+        }
+    }
+
+    /// Color, texture and geometry features of every patch of one frame,
+    /// every pixel kept.
+    ///
+    /// # Errors
+    /// A message naming the frame when its arrays disagree with the camera entry.
+    pub fn frame_patches(
+        index: usize,
+        time: Timestamp,
+        frame: &StereoFrame,
+        camera: &CameraInfo,
+        odometry: Option<&[PoseSample]>,
+    ) -> Result<SensorFrame, String> {
+        let (pose, pose_source) = pose_estimate_at(odometry, time);
+        let seen = terra_system::frames::stereo_frame_appearances(
+            frame,
+            camera,
+            &pose.world_from_rover(),
+            time,
+            &FrameOptions::default(),
+        )
+        .map_err(|e| format!("stereo frame {index}: {e}"))?;
+        let pixel_indices = seen
+            .table
+            .patches
+            .iter()
+            .map(|entry| seen.table.pixels_of(entry).to_vec())
+            .collect();
+        Ok(SensorFrame {
+            index,
+            time,
+            width: seen.table.width,
+            height: seen.table.height,
+            valid_range_pixels: seen.valid_pixel_count,
+            patches_without_geometry: seen.patches_without_geometry,
+            patches: seen.patches,
+            pixel_indices,
+            pose_source,
+        })
+    }
+}
+
+/// The truth path: true class images → per-patch true classes. Only the
+/// evaluation reads these.
+pub mod truth {
+    use ndarray::Array2;
+    use serde::Serialize;
+    use terra_core::TerrainClass;
+
+    use super::{CLASSES, class_index};
+
+    /// The true class of one patch of one labelled frame.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+    pub struct PatchTruth {
+        /// Majority class of the patch's pixels (`None`: the majority is
+        /// sky, the rover's own wheel or an unknown code).
+        pub majority: Option<TerrainClass>,
+        /// Share of the patch's pixels in the majority class.
+        pub majority_fraction: f64,
+        /// Whether the majority reaches the purity threshold.
+        pub is_pure: bool,
+    }
+
+    impl PatchTruth {
+        /// The class if the patch is pure and of a beach class.
+        pub fn scored_class(&self) -> Option<TerrainClass> {
+            self.majority.filter(|_| self.is_pure)
+        }
+    }
+
+    /// Majority true class of each patch given its pixel indices.
+    pub fn patch_truths(
+        true_class: &Array2<u8>,
+        pixel_indices: &[Vec<u32>],
+        pure_fraction: f64,
+    ) -> Vec<PatchTruth> {
+        let codes = true_class.as_slice();
+        let (_, w) = true_class.dim();
+        pixel_indices
+            .iter()
+            .map(|pixels| {
+                let mut counts = [0usize; 4];
+                for &k in pixels {
+                    let k = k as usize;
+                    let code = match codes {
+                        Some(c) => c.get(k).copied(),
+                        None => true_class.get((k / w.max(1), k % w.max(1))).copied(),
+                    };
+                    let slot = code
+                        .and_then(TerrainClass::from_code)
+                        .and_then(class_index)
+                        .unwrap_or(CLASSES.len());
+                    counts[slot] += 1;
+                }
+                let total: usize = counts.iter().sum();
+                let (best, n) = counts
+                    .iter()
+                    .enumerate()
+                    .max_by_key(|&(i, &n)| (n, usize::MAX - i))
+                    .map_or((CLASSES.len(), 0), |(i, &n)| (i, n));
+                let fraction = if total > 0 {
+                    n as f64 / total as f64
+                } else {
+                    0.0
+                };
+                let majority = CLASSES.get(best).copied();
+                PatchTruth {
+                    majority,
+                    majority_fraction: fraction,
+                    is_pure: majority.is_some() && fraction >= pure_fraction,
+                }
+            })
+            .collect()
+    }
+}
+
+/// A rendered frame: sensor features, the left image (for pictures) and,
+/// for labelled frames, the truth.
+#[derive(Debug, Clone)]
+pub struct FrameRecord {
+    /// The sensor path's result.
+    pub sensor: sensor::SensorFrame,
+    /// Left image `(h, w, 3)`, for the figures.
+    pub left_rgb: Array3<u8>,
+    /// Labelled frames only: per-patch truth (order of `sensor.patches`).
+    pub truth: Option<Vec<truth::PatchTruth>>,
+    /// Labelled frames only: the true class image, for the figures.
+    pub true_class: Option<Array2<u8>>,
+}
+
+impl FrameRecord {
+    /// Whether the frame is hand-labelled (has truth).
+    pub fn is_labelled(&self) -> bool {
+        self.truth.is_some()
+    }
+}
+
+/// Counts describing one data set (written to JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DataSetSummary {
+    /// Stereo frames in the traverse.
+    pub stereo_frames: usize,
+    /// Frames rendered (labelled ∪ world).
+    pub rendered_frames: usize,
+    /// Labelled frame indices.
+    pub labelled_frames: Vec<usize>,
+    /// World frame indices.
+    pub world_frames: Vec<usize>,
+    /// Distance the body truly drove, m (truth).
+    pub distance_m: f64,
+    /// Final odometry position error, m (truth).
+    pub odometry_error_m: f64,
+    /// Pure patches per class over all labelled frames.
+    pub pure_patches_per_class: Vec<usize>,
+    /// Mixed patches (majority below the purity threshold) over labelled frames.
+    pub mixed_patches: usize,
+    /// Patches whose majority is no beach class (sky, the rover's wheel).
+    pub non_terrain_patches: usize,
+    /// Mean share of image pixels with range over rendered frames.
+    pub valid_range_fraction: f64,
+}
+
+/// One data set ready for the experiments.
+#[derive(Debug, Clone)]
+pub struct DataSet {
+    /// What it is.
+    pub spec: DataSetSpec,
+    /// Rendered frames in frame order.
+    pub frames: Vec<FrameRecord>,
+    /// Counts.
+    pub summary: DataSetSummary,
+    /// Partial failures (frames dropped, no range, ...).
+    pub warnings: Vec<String>,
+}
+
+impl DataSet {
+    /// Labelled frames in order.
+    pub fn labelled(&self) -> impl Iterator<Item = &FrameRecord> {
+        self.frames.iter().filter(|f| f.is_labelled())
+    }
+
+    /// World frames (the first frames with range, labelled or not).
+    pub fn world(&self) -> impl Iterator<Item = &FrameRecord> {
+        self.frames
+            .iter()
+            .filter(|f| self.summary.world_frames.contains(&f.sensor.index))
+    }
+}
+
+/// Simulate data set `spec` and render the frames the experiments use.
+///
+/// # Errors
+/// Scenario or simulation errors; [`EvalError::NoData`] when the traverse
+/// has no stereo frame.
+pub fn simulate_data_set(
+    spec: &DataSetSpec,
+    config: &DataSetConfig,
+    experiment: &'static str,
+    show_progress: bool,
+) -> Result<DataSet> {
+    let scenario = scenario_for(spec, config)?;
+    let sim_error = |message: String| EvalError::Simulation {
+        scenario: scenario.name.clone(),
+        seed: spec.seed,
+        message,
+    };
+    let sim = terra_sim::simulate(&scenario, spec.seed).map_err(|e| sim_error(e.to_string()))?;
+    let cameras = sim
+        .cameras
+        .clone()
+        .ok_or_else(|| sim_error("the scenario rendered no cameras".into()))?;
+    let times: Vec<Timestamp> = sim.log.stereo_frames.clone().unwrap_or_default();
+    let n = times.len().min(cameras.stereo.len());
+    if n == 0 {
+        return Err(EvalError::NoData {
+            experiment,
+            reason: format!(
+                "data set {} has no stereo frames; drive a longer traverse",
+                spec.name
+            ),
+        });
+    }
+    let labelled: Vec<usize> = (0..n).step_by(config.label_every).collect();
+    let world: Vec<usize> = (0..n)
+        .step_by(config.world_frame_spacing)
+        .take(config.world_frames)
+        .collect();
+    let mut needed: Vec<usize> = labelled.iter().chain(&world).copied().collect();
+    needed.sort_unstable();
+    needed.dedup();
+    let camera = sim
+        .log
+        .manifest
+        .cameras
+        .iter()
+        .find(|c| c.name == terra_log::STEREO_CAMERA)
+        .ok_or(EvalError::Missing {
+            log: scenario.name.clone(),
+            what: "the stereo camera in the manifest",
+        })?;
+    let odometry = sim.log.odometry.as_deref();
+    let progress = bar(
+        needed.len() as u64,
+        &format!("rendering {}", spec.name),
+        show_progress,
+    );
+    let results: Vec<std::result::Result<FrameRecord, String>> = needed
+        .par_iter()
+        .map(|&k| {
+            let render = cameras.render_stereo(k);
+            let sensor = sensor::frame_patches(k, times[k], &render.frame, camera, odometry)?;
+            let is_labelled = k % config.label_every == 0;
+            let truth = is_labelled.then(|| {
+                truth::patch_truths(
+                    &render.true_class,
+                    &sensor.pixel_indices,
+                    config.pure_patch_fraction,
+                )
+            });
+            progress.inc(1);
+            Ok(FrameRecord {
+                sensor,
+                left_rgb: render.frame.left_rgb,
+                truth,
+                true_class: is_labelled.then_some(render.true_class),
+            })
+        })
+        .collect();
+    progress.finish_and_clear();
+    let mut frames = Vec::with_capacity(results.len());
+    let mut warnings = Vec::new();
+    for r in results {
+        match r {
+            Ok(f) => {
+                if f.sensor.patches.is_empty() {
+                    warnings.push(format!(
+                        "{}: stereo frame {} has no valid range (no patches)",
+                        spec.name, f.sensor.index
+                    ));
+                }
+                if f.sensor.pose_source != "odometry" {
+                    warnings.push(format!(
+                        "{}: frame {}: pose from {}",
+                        spec.name, f.sensor.index, f.sensor.pose_source
+                    ));
+                }
+                frames.push(f);
+            }
+            Err(e) => warnings.push(format!("{}: frame dropped: {e}", spec.name)),
+        }
+    }
+    let mut pure = vec![0usize; CLASSES.len()];
+    let (mut mixed, mut non_terrain) = (0, 0);
+    for t in frames.iter().filter_map(|f| f.truth.as_ref()).flatten() {
+        match (t.majority.and_then(class_index), t.is_pure) {
+            (Some(c), true) => pure[c] += 1,
+            (Some(_), false) => mixed += 1,
+            (None, _) => non_terrain += 1,
+        }
+    }
+    let pixels = f64::from(config.image_width_px) * f64::from(config.image_height_px);
+    let valid_range_fraction = if frames.is_empty() {
+        0.0
+    } else {
+        frames
+            .iter()
+            .map(|f| f.sensor.valid_range_pixels as f64 / pixels.max(1.0))
+            .sum::<f64>()
+            / frames.len() as f64
+    };
+    let summary = DataSetSummary {
+        stereo_frames: n,
+        rendered_frames: frames.len(),
+        labelled_frames: labelled,
+        world_frames: world,
+        distance_m: sim.summary.distance_m,
+        odometry_error_m: sim.summary.odometry_error_m,
+        pure_patches_per_class: pure,
+        mixed_patches: mixed,
+        non_terrain_patches: non_terrain,
+        valid_range_fraction,
+    };
+    Ok(DataSet {
+        spec: spec.clone(),
+        frames,
+        summary,
+        warnings,
+    })
+}
+
+/// Pixels (row-major indices) of a patch and the RGB colour to tint them.
+pub type PatchPaint<'a> = (&'a [u32], [u8; 3]);
+
+/// RGB of class `i` in the figures ([`crate::plot::color`]).
+pub fn class_rgb(i: usize) -> [u8; 3] {
+    let p = crate::plot::color(i);
+    [p.0, p.1, p.2]
+}
+
+/// Magenta: unknown / unclassified / cannot be scored.
+pub const UNKNOWN_RGB: [u8; 3] = [230, 40, 200];
+
+/// Tint `rgb` per patch: each patch's pixels blended 50 % with its colour.
+/// Pixels of no painted patch are dimmed.
+pub fn tint_patches(rgb: &Array3<u8>, patches: &[PatchPaint<'_>]) -> Array3<u8> {
+    let (h, w, _) = rgb.dim();
+    let mut out = rgb.mapv(|v| (f32::from(v) * 0.45) as u8);
+    for (pixels, c) in patches {
+        for &k in *pixels {
+            let (r, col) = (k as usize / w.max(1), k as usize % w.max(1));
+            if r < h {
+                for q in 0..3 {
+                    let v = (u16::from(rgb[[r, col, q]]) + u16::from(c[q])) / 2;
+                    out[[r, col, q]] = v as u8;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Tint `rgb` by the true class per pixel (sky and the rover unchanged but dimmed).
+pub fn tint_true_classes(rgb: &Array3<u8>, true_class: &Array2<u8>) -> Array3<u8> {
+    let (h, w, _) = rgb.dim();
+    let mut out = rgb.mapv(|v| (f32::from(v) * 0.45) as u8);
+    for r in 0..h {
+        for c in 0..w {
+            let code = true_class.get((r, c)).copied().unwrap_or(u8::MAX);
+            if let Some(i) = TerrainClass::from_code(code).and_then(class_index) {
+                let p = crate::plot::color(i);
+                for (q, v) in [p.0, p.1, p.2].into_iter().enumerate() {
+                    out[[r, c, q]] = ((u16::from(rgb[[r, c, q]]) + u16::from(v)) / 2) as u8;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Pixels `(row-major index)` of the appearance patches, with unused pixel
+/// features dropped: the smallest borrow the figures need.
+pub fn patch_pixels(frame: &FrameRecord) -> impl Iterator<Item = (&PatchAppearance, &[u32])> {
+    frame
+        .sensor
+        .patches
+        .iter()
+        .zip(frame.sensor.pixel_indices.iter().map(Vec::as_slice))
+}
+
+/// One image panel of a picture: caption and `(h, w, 3)` pixels.
+pub type ImagePanel = (String, Array3<u8>);
+
+/// Images side by side with captions and a colour legend, as one PNG
+/// (text in the DejaVu Sans file under `assets/`).
+///
+/// # Errors
+/// [`EvalError::Plot`].
+pub fn image_panels(
+    path: &std::path::Path,
+    title: &str,
+    panels: &[ImagePanel],
+    legend: &[(String, [u8; 3])],
+) -> Result<()> {
+    use plotters::prelude::*;
+    use plotters::style::FontStyle;
+    const FONT: &str = "sans-serif";
+    static REGISTER: std::sync::Once = std::sync::Once::new();
+    REGISTER.call_once(|| {
+        // Same file and name as `plot`; a failure shows up as a plot error below.
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
+    });
+    let err = |e: &dyn std::fmt::Display| EvalError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let gap = 12u32;
+    let top = 64u32;
+    let bottom = 40u32;
+    let widths: Vec<u32> = panels.iter().map(|p| p.1.dim().1 as u32).collect();
+    let height = panels.iter().map(|p| p.1.dim().0 as u32).max().unwrap_or(1);
+    let total_w = widths.iter().sum::<u32>() + gap * (panels.len() as u32 + 1);
+    let root =
+        BitMapBackend::new(path, (total_w.max(400), height + top + bottom)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.draw(&Text::new(title.to_string(), (gap as i32, 6), (FONT, 20)))
+        .map_err(|e| err(&e))?;
+    let mut x0 = gap;
+    for (caption, img) in panels {
+        let (h, w, _) = img.dim();
+        root.draw(&Text::new(
+            caption.clone(),
+            (x0 as i32, (top - 26) as i32),
+            (FONT, 16),
+        ))
+        .map_err(|e| err(&e))?;
+        for r in 0..h {
+            for c in 0..w {
+                let p = RGBColor(img[[r, c, 0]], img[[r, c, 1]], img[[r, c, 2]]);
+                root.draw_pixel((x0 as i32 + c as i32, (top as usize + r) as i32), &p)
+                    .map_err(|e| err(&e))?;
+            }
+        }
+        x0 += w as u32 + gap;
+    }
+    let mut lx = gap as i32;
+    let ly = (top + height + 12) as i32;
+    for (name, c) in legend {
+        let col = RGBColor(c[0], c[1], c[2]);
+        root.draw(&Rectangle::new(
+            [(lx, ly), (lx + 18, ly + 18)],
+            col.filled(),
+        ))
+        .map_err(|e| err(&e))?;
+        root.draw(&Text::new(name.clone(), (lx + 24, ly + 1), (FONT, 15)))
+            .map_err(|e| err(&e))?;
+        lx += 34 + 9 * name.chars().count() as i32;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// The class legend of the pictures: beach classes, then the magenta
+/// "unknown" tint (novel / unclassified / no geometry).
+pub fn class_legend(unknown: &str) -> Vec<(String, [u8; 3])> {
+    let mut v: Vec<(String, [u8; 3])> = CLASSES
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let p = crate::plot::color(i);
+            (c.name().to_string(), [p.0, p.1, p.2])
+        })
+        .collect();
+    v.push((unknown.to_string(), UNKNOWN_RGB));
+    v
+}
+
+/// Mean and standard deviation over data sets, each with its 95 %
+/// confidence interval (Student t for the mean, chi-square for the standard
+/// deviation), as in Tables 3-1 and 3-2. Intervals are `None` with fewer
+/// than two values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeanStd {
+    /// Number of values.
+    pub n: usize,
+    /// Mean (`None` without values).
+    pub mean: Option<f64>,
+    /// 95 % CI of the mean `[lower, upper]`.
+    pub mean_ci: Option<[f64; 2]>,
+    /// Sample standard deviation (n − 1).
+    pub std: Option<f64>,
+    /// 95 % CI of the standard deviation.
+    pub std_ci: Option<[f64; 2]>,
+}
+
+impl MeanStd {
+    /// Statistics of `values` (non-finite values are skipped).
+    pub fn of(values: &[f64]) -> Self {
+        use terra_learn::metrics::{mean_confidence_interval, std_dev_confidence_interval};
+        let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        let mean = (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let m = mean_confidence_interval(&v, 0.95).ok();
+        let s = std_dev_confidence_interval(&v, 0.95).ok();
+        MeanStd {
+            n: v.len(),
+            mean,
+            mean_ci: m.map(|c| [c.lower, c.upper]),
+            std: s.map(|c| c.estimate),
+            std_ci: s.map(|c| [c.lower, c.upper]),
+        }
+    }
+
+    /// `mean [lo – hi]` as percentages (`scale` 100) or plain numbers (`scale` 1).
+    pub fn mean_text(&self, scale: f64) -> String {
+        ci_text(self.mean, self.mean_ci, scale)
+    }
+
+    /// `std [lo – hi]`.
+    pub fn std_text(&self, scale: f64) -> String {
+        ci_text(self.std, self.std_ci, scale)
+    }
+}
+
+/// `value [lo – hi]` with a `%` when `scale` is 100.
+pub fn ci_text(value: Option<f64>, ci: Option<[f64; 2]>, scale: f64) -> String {
+    let unit = if scale == 100.0 { " %" } else { "" };
+    let digits = if scale == 100.0 { 1 } else { 2 };
+    let f = |x: f64| format!("{:.*}", digits, x * scale);
+    match (value, ci) {
+        (Some(v), Some([lo, hi])) => format!("{}{unit} [{} – {}]", f(v), f(lo), f(hi)),
+        (Some(v), None) => format!("{}{unit}", f(v)),
+        _ => "—".to_string(),
+    }
+}
