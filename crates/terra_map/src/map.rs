@@ -30,7 +30,7 @@
 
 use std::collections::BTreeMap;
 
-use terra_core::appearance::GEOMETRY_DIM;
+use terra_core::appearance::{GEOMETRY_DIM, PatchAppearance};
 use terra_core::grid::PatchIndex;
 use terra_core::{Timestamp, TractionClass};
 
@@ -427,6 +427,24 @@ pub struct FrameObservation {
     pub geometry: Option<[f64; GEOMETRY_DIM]>,
     /// Class probabilities in legend order (*Unknown* last), if classified.
     pub probabilities: Option<Vec<f64>>,
+}
+
+impl FrameObservation {
+    /// The observation of a patch a frame saw: its patch index and geometry
+    /// from the appearance, plus the frame's topography of it and its class
+    /// probabilities (if classified).
+    pub fn from_appearance(
+        appearance: &PatchAppearance,
+        topography: Option<PatchTopography>,
+        probabilities: Option<Vec<f64>>,
+    ) -> Self {
+        FrameObservation {
+            patch: appearance.patch,
+            topography,
+            geometry: appearance.geometry,
+            probabilities,
+        }
+    }
 }
 
 /// What [`TerrainMap::update_from_frame`] did.
