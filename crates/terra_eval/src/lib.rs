@@ -65,6 +65,7 @@ pub mod output;
 pub mod pca;
 pub mod plot;
 mod progress;
+pub mod self_supervised;
 pub mod sensors;
 pub mod torque;
 pub mod truth;

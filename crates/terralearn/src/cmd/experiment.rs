@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use terra_eval::mech::{beach as mech_beach, testbed as mech_testbed};
 use terra_eval::output::OutputDir;
-use terra_eval::{novelty, visual_classifier};
+use terra_eval::{novelty, self_supervised, visual_classifier};
 use terra_eval::{torque, vibration};
 
 /// Flags shared by every experiment.
@@ -47,6 +47,8 @@ pub enum ExperimentCommand {
     VisualClassifier(Common),
     /// Table 3-2, Figs. 3-6 and 3-7 (two-class SVM vs one-class SVM vs mixture of Gaussians novelty detection).
     Novelty(Common),
+    /// Tables 5-1, 5-2 and Figs. 5-8 to 5-10 (self-supervised local and remote training vs manual supervision).
+    SelfSupervised(Common),
     /// Every experiment above.
     All(Common),
 }
@@ -192,6 +194,28 @@ fn run_novelty(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_self_supervised(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        self_supervised::SelfSupervisedConfig::tiny()
+    } else {
+        self_supervised::SelfSupervisedConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.data.distance_m = d;
+    }
+    if let Some(s) = c.seed {
+        cfg.first_seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report = self_supervised::run(&cfg, &mut out)
+        .context("experiment self-supervised (Tables 5-1, 5-2, Figs. 5-8 to 5-10)")?;
+    println!("{}", self_supervised::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
 fn report_written(out: &OutputDir, started: Instant) {
     println!(
         "wrote {} ({} files, {:.1} s)",
@@ -246,6 +270,13 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
                 .unwrap_or_else(|| OutputDir::default_path(novelty::NAME));
             run_novelty(&c, dir)
         }
+        ExperimentCommand::SelfSupervised(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(self_supervised::NAME));
+            run_self_supervised(&c, dir)
+        }
         ExperimentCommand::All(c) => {
             let root = c
                 .out
@@ -256,7 +287,8 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
             run_mech_testbed(&c, root.join(mech_testbed::NAME))?;
             run_mech_beach(&c, root.join(mech_beach::NAME))?;
             run_visual_classifier(&c, root.join(visual_classifier::NAME))?;
-            run_novelty(&c, root.join(novelty::NAME))
+            run_novelty(&c, root.join(novelty::NAME))?;
+            run_self_supervised(&c, root.join(self_supervised::NAME))
         }
     }
 }
