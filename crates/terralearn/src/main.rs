@@ -20,6 +20,10 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job: the terrain learning system of thesis 5.2 on the
+    /// built-in `mars` scenario (or --scenario, --log), writing the terrain
+    /// property map over time and how right it was.
+    Run(cmd::run::Args),
     /// Write a simulated sensor log (and its truth) from a scenario.
     Simulate(cmd::simulate::Args),
     /// Inspect sensor logs.
@@ -44,6 +48,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => cmd::run::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Log(command) => cmd::log::run(command),
         Command::Features(command) => cmd::features::run(command),

@@ -4,6 +4,7 @@ pub mod experiment;
 pub mod features;
 pub mod log;
 pub mod mech;
+pub mod run;
 pub mod simulate;
 pub mod svm;
 pub mod view;

@@ -1,0 +1,406 @@
+//! `terralearn run`'s output: map images over time, the final map as
+//! images and data, `summary.md` + `summary.json`, and `run.json` last.
+//!
+//! Folder layout (every file through a temp name and a rename):
+//!
+//! ```text
+//! frames/frame_0086_plan.png   plan view after stereo frame 86 (Fig. 5-13b style)
+//! frames/frame_0086_3d.png     3-D view after that frame (Fig. 5-13a style)
+//! final/plan.png, final/3d.png the final map
+//! final/map/                   the final map as data (.npy layers + map.json)
+//! map_scores.png               (truth) accuracy, calibration, Unknown share over distance
+//! map_scores_pose_corrected.png  the same with odometry drift removed
+//! summary.md, summary.json     what happened and how right the map was
+//! run.json                     written last: the run is complete
+//! ```
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::folder::RunFolder;
+use super::session::{DriveOutcome, InputInfo, RunInput, RunOptions, SnapshotView, drive, prepare};
+use crate::error::Result;
+use crate::map_eval::{MapScore, MapScoreSeries, plot_series};
+use crate::map_view::{
+    MapSnapshotInfo, ObliqueViewOptions, PlanViewOptions, oblique_view_png, plan_view_png,
+    write_map_data,
+};
+use crate::output::{pct, pct_opt};
+
+/// What `terralearn run` did, as written to `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// What it ran on.
+    pub input: InputInfo,
+    /// The learner.
+    pub learner: String,
+    /// Everything measured.
+    pub outcome: DriveOutcome,
+    /// Files in the output folder (besides `run.json`).
+    pub files_written: usize,
+}
+
+/// The learner's description (5.2).
+pub const LEARNER_DESCRIPTION: &str = "thesis 5.2 learner (b): classes A-E from the BAS lower bound of DP/W at the 67 % Incremental Slip stage (Table 5-3), remote training, two-stage visual classifier with novelty (eqs. 5-1, 5-2), conservative DP/W at 80 % (5.2.2.5)";
+
+/// Caption of a map image.
+pub fn caption(view: &SnapshotView<'_>) -> String {
+    let what = if view.is_final {
+        "final map".to_string()
+    } else {
+        format!("after stereo frame {}", view.frame)
+    };
+    let thesis = view
+        .moment
+        .map(|m| {
+            format!(
+                " (cf. Fig. {}: t = {} s, {} m)",
+                m.figure, m.time_s, m.distance_m
+            )
+        })
+        .unwrap_or_default();
+    format!(
+        "t = {:.1} s, distance travelled {:.2} m, {what}{thesis}",
+        view.time_s, view.distance_m
+    )
+}
+
+/// Plan-view and 3-D PNG bytes of a snapshot.
+///
+/// # Errors
+/// From `map_view`.
+pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
+    let layers = view
+        .map
+        .layers()
+        .map_err(|e| crate::EvalError::Config(format!("map layers: {e}")))?;
+    let title = caption(view);
+    let plan = plan_view_png(
+        &layers,
+        &PlanViewOptions {
+            title: title.clone(),
+            rover_path_m: view.rover_path_m.to_vec(),
+            ..PlanViewOptions::default()
+        },
+    )?;
+    let oblique = oblique_view_png(
+        &layers,
+        &ObliqueViewOptions {
+            title,
+            rover_path_m: view.rover_path_m.to_vec(),
+            ..ObliqueViewOptions::default()
+        },
+    )?;
+    Ok((plan, oblique))
+}
+
+/// Run the 5.2 learner on `input` and write everything into `out`.
+///
+/// # Errors
+/// [`crate::EvalError`] naming the input or the file that failed; the
+/// folder then has no `run.json`.
+pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Result<RunSummary> {
+    let mut folder = RunFolder::open(out)?;
+    let prepared = prepare(input, options)?;
+    let info = prepared.info.clone();
+    let mut on_snapshot = |view: &SnapshotView<'_>| -> Result<Vec<String>> {
+        let (plan, oblique) = snapshot_pngs(view)?;
+        let (plan_name, oblique_name) = if view.is_final {
+            ("final/plan.png".to_string(), "final/3d.png".to_string())
+        } else {
+            (
+                format!("frames/frame_{:04}_plan.png", view.frame),
+                format!("frames/frame_{:04}_3d.png", view.frame),
+            )
+        };
+        folder.write_bytes(&plan_name, &plan)?;
+        folder.write_bytes(&oblique_name, &oblique)?;
+        let mut files = vec![plan_name, oblique_name];
+        if view.is_final {
+            let snap = MapSnapshotInfo {
+                time_s: view.time_s,
+                distance_m: view.distance_m,
+                source: format!(
+                    "terralearn run, {} {} seed {}",
+                    info.kind, info.scenario, info.seed
+                ),
+            };
+            folder.write_dir_with("final/map", |tmp| {
+                write_map_data(tmp, view.map, &snap).map(|_| ())
+            })?;
+            files.push("final/map/".into());
+        }
+        Ok(files)
+    };
+    let outcome = drive(prepared, options, &mut on_snapshot)?;
+    if !outcome.series.points.is_empty() {
+        folder.write_with("map_scores.png", |p| {
+            plot_series(
+                p,
+                &outcome.series,
+                "Map vs. truth over the traverse (cells as mapped)",
+            )
+        })?;
+    }
+    if !outcome.series_pose_corrected.points.is_empty() {
+        folder.write_with("map_scores_pose_corrected.png", |p| {
+            plot_series(
+                p,
+                &outcome.series_pose_corrected,
+                "Map vs. truth over the traverse (odometry drift removed)",
+            )
+        })?;
+    }
+    let mut summary = RunSummary {
+        input: info,
+        learner: LEARNER_DESCRIPTION.into(),
+        outcome,
+        files_written: 0,
+    };
+    // summary.md, summary.json, run.json are the last three.
+    summary.files_written = folder.written().len() + 2;
+    folder.write_bytes("summary.md", summary_markdown(&summary).as_bytes())?;
+    folder.write_json("summary.json", &summary)?;
+    folder.finish(&summary.input)?;
+    Ok(summary)
+}
+
+/// A few lines for the terminal.
+pub fn summary_brief(s: &RunSummary) -> String {
+    let o = &s.outcome;
+    let mapped = o.frames_by_outcome.get("mapped").copied().unwrap_or(0);
+    let mut text = format!(
+        "{} {} seed {}: {:.1} s, {:.2} m by odometry; {} of {} stereo frames mapped; {} proprioceptive labels, {} patches labelled",
+        s.input.kind,
+        s.input.scenario,
+        s.input.seed,
+        o.duration_s,
+        o.distance_m,
+        mapped,
+        o.frames_total,
+        o.learner.labels,
+        o.learner.patches_labelled,
+    );
+    if let Some(f) = &o.final_score {
+        text.push_str(&format!(
+            "\nfinal map vs. truth: class accuracy {} (known cells), truth below the conservative DP/W in {} of cells (allowed {}), novel terrain labelled Unknown {}",
+            pct_opt(f.class.shown_accuracy),
+            pct_opt(f.calibration.share_below),
+            pct(f.calibration.allowed_share_below),
+            pct_opt(f.novelty.share_novel_unknown),
+        ));
+    } else if let Some(n) = &o.evaluation_note {
+        text.push_str(&format!("\n{n}"));
+    }
+    text
+}
+
+fn score_row(label: &str, s: &MapScore) -> String {
+    format!(
+        "| {label} | {} | {} | {} | {} | {} | {} | {} |",
+        s.cells_predicted,
+        s.class.known_cells,
+        pct_opt(s.class.shown_accuracy),
+        pct_opt(s.class.most_probable_accuracy),
+        pct_opt(s.calibration.share_below),
+        pct_opt(s.novelty.share_novel_unknown),
+        pct_opt(s.novelty.share_known_unknown),
+    )
+}
+
+const SCORE_HEADER: &str = "| | cells predicted | known (not U) | class accuracy (shown) | class accuracy (most probable) | true DP/W below conservative | novel terrain labelled U | known terrain labelled U |\n|---|---|---|---|---|---|---|---|\n";
+
+/// The score series as a markdown table (at most `max_rows` rows, evenly
+/// thinned, always with the last point).
+pub fn series_table(series: &MapScoreSeries, max_rows: usize) -> String {
+    let n = series.points.len();
+    let step = n.div_ceil(max_rows.max(1)).max(1);
+    let mut t = String::from(
+        "| distance (m) | t (s) | cells predicted | class accuracy | true DP/W below conservative | novel classes | novel labelled U | known labelled U |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (i, p) in series.points.iter().enumerate() {
+        if i % step != 0 && i + 1 != n {
+            continue;
+        }
+        let s = &p.score;
+        t.push_str(&format!(
+            "| {:.2} | {:.1} | {} | {} | {} | {} | {} | {} |\n",
+            p.distance_m,
+            p.time_s,
+            s.cells_predicted,
+            pct_opt(s.class.shown_accuracy),
+            pct_opt(s.calibration.share_below),
+            if s.novelty.novel_classes.is_empty() {
+                "—".to_string()
+            } else {
+                s.novelty.novel_classes.join(", ")
+            },
+            pct_opt(s.novelty.share_novel_unknown),
+            pct_opt(s.novelty.share_known_unknown),
+        ));
+    }
+    t
+}
+
+/// Frames and labels sections shared by the run summary and the experiment.
+pub fn learner_markdown(o: &DriveOutcome) -> String {
+    let r = &o.learner;
+    let mut t = String::new();
+    t.push_str("### Stereo frames\n\n| outcome | frames |\n|---|---|\n");
+    for (k, v) in &o.frames_by_outcome {
+        t.push_str(&format!("| {k} | {v} |\n"));
+    }
+    t.push_str(&format!("| **total** | {} |\n\n", o.frames_total));
+    t.push_str("### Proprioceptive labels (BAS lower bound at 67 % slip → Table 5-3 class)\n\n| class | labels | map cells touched |\n|---|---|---|\n");
+    let mut classes: Vec<String> = o.labels_by_class.keys().cloned().collect();
+    for k in o.touched_by_class.keys() {
+        if !classes.contains(k) {
+            classes.push(k.clone());
+        }
+    }
+    classes.sort();
+    for c in &classes {
+        t.push_str(&format!(
+            "| {c} | {} | {} |\n",
+            o.labels_by_class.get(c).copied().unwrap_or(0),
+            o.touched_by_class.get(c).copied().unwrap_or(0)
+        ));
+    }
+    t.push('\n');
+    t.push_str("Slip cycles without a label, by reason: ");
+    if r.proprio_skipped.is_empty() {
+        t.push_str("none.\n\n");
+    } else {
+        let v: Vec<String> = r
+            .proprio_skipped
+            .iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        t.push_str(&format!("{}.\n\n", v.join(", ")));
+    }
+    t.push_str(&format!(
+        "What the learner reported: {} poses ({} rejected, {} odometry jumps); {} labels → {} patches labelled, {} disagreed, {} labels for patches the cameras never saw, {} without geometry, {} without a pose, {} across a jump; {} feature sets added to the training buffer; {} retrains ({} failed, {} without geometry); {} world pixels for the novelty detector; {} map observations rejected.\n\n",
+        r.poses,
+        r.poses_rejected,
+        r.odometry_jumps.len(),
+        r.labels,
+        r.patches_labelled,
+        r.patches_disagreed,
+        r.labels_for_unseen_patches,
+        r.labels_without_geometry,
+        r.labels_without_pose,
+        r.labels_across_jump,
+        r.training_sets_added,
+        r.retrains,
+        r.retrain_failures,
+        r.retrains_without_geometry,
+        r.world_pixels,
+        r.map_rejected,
+    ));
+    if !r.notes.is_empty() {
+        t.push_str(&format!(
+            "First learner notes ({} kept in summary.json):\n\n",
+            r.notes.len()
+        ));
+        for n in r.notes.iter().take(8) {
+            t.push_str(&format!("- {n}\n"));
+        }
+        t.push('\n');
+    }
+    t
+}
+
+/// `summary.md`.
+pub fn summary_markdown(s: &RunSummary) -> String {
+    let o = &s.outcome;
+    let mut t = format!(
+        "# terralearn run: {} `{}`, seed {}\n\n",
+        s.input.kind, s.input.scenario, s.input.seed
+    );
+    if let Some(d) = &s.input.log_dir {
+        t.push_str(&format!("Log folder: `{d}`.\n\n"));
+    }
+    t.push_str(&format!(
+        "Learner: {}.\n\nStereo frames: {}. Truth: {}.\n\n",
+        s.learner,
+        s.input.frames,
+        s.input
+            .truth
+            .as_deref()
+            .unwrap_or("none (the map is not scored)")
+    ));
+    t.push_str(&format!(
+        "Traverse: {:.1} s, {:.2} m travelled by odometry{}.\n\n",
+        o.duration_s,
+        o.distance_m,
+        o.true_distance_m
+            .map(|d| format!(" ({d:.2} m true)"))
+            .unwrap_or_default()
+    ));
+    t.push_str("## What the learner did\n\n");
+    t.push_str(&learner_markdown(o));
+    t.push_str("## Map snapshots\n\n| frame | t (s) | distance (m) | thesis | cells | predicted | Unknown | touched | plan view | 3-D view |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in &o.snapshots {
+        let thesis = r
+            .thesis
+            .map(|m| format!("Fig. {} (t = {} s, {} m)", m.figure, m.time_s, m.distance_m))
+            .unwrap_or_default();
+        let link = |i: usize| {
+            r.files
+                .get(i)
+                .map(|f| format!("[{}]({f})", if i == 0 { "plan" } else { "3-D" }))
+                .unwrap_or_default()
+        };
+        t.push_str(&format!(
+            "| {} | {:.1} | {:.2} | {thesis} | {} | {} | {} | {} | {} | {} |\n",
+            r.frame,
+            r.time_s,
+            r.distance_m,
+            r.map_cells,
+            r.predicted_cells,
+            r.unknown_cells,
+            r.touched_cells,
+            link(0),
+            link(1)
+        ));
+    }
+    t.push_str("\nFinal map: ![final plan view](final/plan.png)\n\n![final 3-D view](final/3d.png)\n\nAs data: `final/map/` (`map.json` describes the `.npy` layers).\n\n");
+    t.push_str("## How right the map was (against the simulator's truth)\n\n");
+    match (&o.final_score, &o.evaluation_note) {
+        (Some(f), note) => {
+            t.push_str(
+                "Class accuracy: the class the map shows (its conservative class) against the Table 5-3 class of the true DP/W at 67 % slip, over predicted cells not labelled Unknown. Calibration: share of cells with a conservative DP/W whose true DP/W is below it; by construction (80 % confidence) at most 20 % if the classifier's probabilities are calibrated — this is the measured value. Novelty: of cells whose true material the wheel had not driven over by then, the share labelled Unknown.\n\n",
+            );
+            t.push_str("Final map:\n\n");
+            t.push_str(SCORE_HEADER);
+            t.push_str(&score_row("as mapped (odometry frame)", f));
+            t.push('\n');
+            if let Some(pc) = &o.final_score_pose_corrected {
+                t.push_str(&score_row("pose-corrected (drift removed)", pc));
+                t.push('\n');
+            }
+            t.push_str(&format!(
+                "\nTruth below the conservative DP/W: {} of {} cells with a value ({}; allowed {}). Cells the wheel touched: {} with truth, measured class correct {}.\n\n",
+                f.calibration.true_below_estimate,
+                f.calibration.cells_with_value,
+                pct_opt(f.calibration.share_below),
+                pct(f.calibration.allowed_share_below),
+                f.touched.cells,
+                pct_opt(f.touched.accuracy),
+            ));
+            t.push_str("Over distance travelled (cells as mapped; every scored frame in summary.json):\n\n");
+            t.push_str(&series_table(&o.series, 25));
+            t.push_str("\n![map scores over distance](map_scores.png)\n\n");
+            if !o.series_pose_corrected.points.is_empty() {
+                t.push_str("![map scores, drift removed](map_scores_pose_corrected.png)\n\n");
+            }
+            if let Some(n) = note {
+                t.push_str(&format!("Note: {n}\n\n"));
+            }
+        }
+        (None, Some(n)) => t.push_str(&format!("Not scored: {n}.\n\n")),
+        (None, None) => t.push_str("Not scored.\n\n"),
+    }
+    t
+}

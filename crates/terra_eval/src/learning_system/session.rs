@@ -1,0 +1,633 @@
+//! One run of the 5.2 learner over a traverse: sensor events in, map
+//! snapshots and (with truth) map scores out.
+//!
+//! [`prepare`] splits the input into the **sensor side** (the `SensorLog`
+//! and a frame source: rendered ahead for a simulation, read from disk for
+//! a log) and the **truth side** ([`TruthSide`]: `GroundTruth`, its
+//! per-patch index and the true class images), which only this module's
+//! evaluation code reads. [`drive`] feeds the learner every event in time
+//! order, calls back at snapshot frames with the map, and scores the map
+//! against the truth every few frames.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use ndarray::Array2;
+use serde::Serialize;
+use terra_core::{TerrainClass, Timestamp};
+use terra_log::{GroundTruth, PoseSample, SensorLog, StereoFrame};
+use terra_map::TerrainMap;
+use terra_sim::Scenario;
+use terra_system::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource, LogFrames};
+use terra_system::learner::{FrameOutcome, Learner, LearnerConfig, LearnerReport};
+use terra_system::proprio::ProprioOutcome;
+
+use super::source::{RenderAhead, TruthImages};
+use super::{OdometryDistance, THESIS_MOMENTS, ThesisMoment, snapshot_frames};
+use crate::error::{EvalError, Result};
+use crate::map_eval::{
+    Alignment, MapEvalConfig, MapScore, MapScoreSeries, TruthIndex, evaluate_map, novel_classes_at,
+};
+
+/// What to run the learner on.
+#[derive(Debug, Clone)]
+pub enum RunInput {
+    /// Simulate a scenario in memory (stereo frames rendered on demand;
+    /// the belly camera is not rendered: 5.2 uses the logged sinkage).
+    Simulation {
+        /// The scenario (its `[cameras]` are switched on).
+        scenario: Box<Scenario>,
+        /// Simulation seed (also the learner's seed).
+        seed: u64,
+    },
+    /// A recorded sensor log folder (evaluated when it has `truth/`).
+    Log {
+        /// The log folder.
+        dir: PathBuf,
+    },
+}
+
+/// Options of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// Map images every this many stereo frames (0: only the moments and
+    /// the last frame).
+    pub every: usize,
+    /// Moments (s since the log start) that also get map images: by
+    /// default those of Figs. 5-12 to 5-14.
+    pub moments_s: Vec<f64>,
+    /// Score the map against truth every this many frames (and at every
+    /// snapshot); at least 1.
+    pub eval_every: usize,
+    /// Draw a progress bar on stderr.
+    pub show_progress: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            every: 10,
+            moments_s: THESIS_MOMENTS.iter().map(|m| m.time_s).collect(),
+            eval_every: 5,
+            show_progress: false,
+        }
+    }
+}
+
+/// What the run was fed, for the summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InputInfo {
+    /// `simulation` or `log`.
+    pub kind: String,
+    /// Scenario name (simulation, or the log manifest's scenario).
+    pub scenario: String,
+    /// Seed (simulation, or the log manifest's seed).
+    pub seed: u64,
+    /// The log folder, for `log`.
+    pub log_dir: Option<String>,
+    /// Where the stereo frames came from.
+    pub frames: String,
+    /// Where the truth came from, if any.
+    pub truth: Option<String>,
+}
+
+/// The truth of the traverse. **Truth:** read by evaluation code only.
+pub struct TruthSide {
+    /// The simulator's truth.
+    pub ground: GroundTruth,
+    /// Per-patch true class and DP/W at 67 % slip (the 5.2 classes).
+    pub index: Option<TruthIndex>,
+    /// Why the map cannot be scored, when `index` is `None`.
+    pub index_problem: Option<String>,
+    /// True class images of frames.
+    pub images: TruthImageSource,
+}
+
+/// Where true class images come from.
+pub enum TruthImageSource {
+    /// Kept by the render-ahead source (simulation).
+    Rendered(TruthImages),
+    /// `truth/` of a log folder (every 20th frame).
+    Log(PathBuf),
+}
+
+impl TruthImageSource {
+    /// The true class image of frame `k`, if there is one.
+    fn get(&self, k: usize) -> Option<Array2<u8>> {
+        match self {
+            TruthImageSource::Rendered(t) => t.take(k),
+            TruthImageSource::Log(dir) => terra_log::read_true_class_image(dir, k).ok().flatten(),
+        }
+    }
+}
+
+/// The input, split into its sensor side and its truth side.
+pub struct Prepared {
+    /// What the run was fed.
+    pub info: InputInfo,
+    /// The sensor log (frame times, odometry, proprioception).
+    pub log: SensorLog,
+    /// Sensor frames for the learner.
+    pub frames: Box<dyn FrameSource>,
+    /// Stereo frames that get map images.
+    pub snapshots: BTreeSet<usize>,
+    /// The truth, when there is one.
+    pub truth: Option<TruthSide>,
+}
+
+struct SimFrames(RenderAhead);
+
+impl FrameSource for SimFrames {
+    fn frame(&mut self, index: usize) -> std::result::Result<StereoFrame, FrameFetchError> {
+        self.0.frame(index).map_err(|e| FrameFetchError {
+            index,
+            kind: FrameFetchErrorKind::Missing,
+            message: e.to_string(),
+        })
+    }
+}
+
+fn truth_index(ground: &GroundTruth) -> (Option<TruthIndex>, Option<String>) {
+    match TruthIndex::from_ground_truth(ground, terra_log::truth::TRUTH_SLIPS[2]) {
+        Ok(i) => (Some(i), None),
+        Err(e) => (None, Some(e.to_string())),
+    }
+}
+
+/// Split `input` into the sensor side and the truth side; a simulation is
+/// simulated here (cameras on, belly frames never rendered).
+///
+/// # Errors
+/// [`EvalError::Simulation`], [`EvalError::Log`] (naming the file),
+/// [`EvalError::Missing`] when the log has no stereo frames.
+pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
+    let start = Timestamp::ZERO;
+    match input {
+        RunInput::Simulation { scenario, seed } => {
+            let mut scenario = scenario.as_ref().clone();
+            scenario.cameras.enabled = true;
+            let sim_error = |message: String| EvalError::Simulation {
+                scenario: scenario.name.clone(),
+                seed: *seed,
+                message,
+            };
+            let sim =
+                terra_sim::simulate(&scenario, *seed).map_err(|e| sim_error(e.to_string()))?;
+            let cameras = sim
+                .cameras
+                .clone()
+                .ok_or_else(|| sim_error("the scenario rendered no camera frames".into()))?;
+            let times = sim.log.stereo_frames.clone().unwrap_or_default();
+            let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
+            let keep: BTreeSet<usize> = snapshots.clone();
+            let (ahead, truth_images) = RenderAhead::start(
+                Arc::clone(&cameras),
+                (0..cameras.stereo.len()).collect(),
+                Arc::new(move |k| keep.contains(&k)),
+            );
+            let (index, index_problem) = truth_index(&sim.truth);
+            Ok(Prepared {
+                info: InputInfo {
+                    kind: "simulation".into(),
+                    scenario: scenario.name.clone(),
+                    seed: *seed,
+                    log_dir: None,
+                    frames: format!(
+                        "rendered in memory ({} x {} px), {} ahead of the learner",
+                        scenario.cameras.stereo_width_px,
+                        scenario.cameras.stereo_height_px,
+                        RenderAhead::DEPTH
+                    ),
+                    truth: Some("the simulation's truth (in memory)".into()),
+                },
+                log: sim.log,
+                frames: Box::new(SimFrames(ahead)),
+                snapshots,
+                truth: Some(TruthSide {
+                    ground: sim.truth,
+                    index,
+                    index_problem,
+                    images: TruthImageSource::Rendered(truth_images),
+                }),
+            })
+        }
+        RunInput::Log { dir } => {
+            let log_error = |source| EvalError::Log {
+                path: dir.clone(),
+                source,
+            };
+            let log = terra_log::read_sensor_log(dir).map_err(log_error)?;
+            let times = log
+                .stereo_frames
+                .clone()
+                .ok_or_else(|| EvalError::Missing {
+                    log: dir.display().to_string(),
+                    what: "stereo frames (stereo/frames.npy; simulate with --cameras)",
+                })?;
+            let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
+            // The truth path: a separate reader, kept on this side.
+            let truth = terra_log::read_ground_truth(dir).map_err(log_error)?;
+            let truth = truth.map(|ground| {
+                let (index, index_problem) = truth_index(&ground);
+                TruthSide {
+                    ground,
+                    index,
+                    index_problem,
+                    images: TruthImageSource::Log(dir.clone()),
+                }
+            });
+            Ok(Prepared {
+                info: InputInfo {
+                    kind: "log".into(),
+                    scenario: log.manifest.scenario.clone(),
+                    seed: log.manifest.seed,
+                    log_dir: Some(dir.display().to_string()),
+                    frames: format!("read from {}", dir.join("stereo").display()),
+                    truth: truth
+                        .as_ref()
+                        .map(|_| format!("{}", dir.join("truth").display())),
+                },
+                frames: Box::new(LogFrames::new(dir, &log.manifest)),
+                log,
+                snapshots,
+                truth,
+            })
+        }
+    }
+}
+
+/// What a snapshot callback is shown.
+pub struct SnapshotView<'a> {
+    /// Stereo frame index.
+    pub frame: usize,
+    /// Frame time since the log start, s.
+    pub time_s: f64,
+    /// Distance travelled by odometry, m.
+    pub distance_m: f64,
+    /// The thesis figure this frame stands for, if any.
+    pub moment: Option<ThesisMoment>,
+    /// The map after this frame.
+    pub map: &'a TerrainMap,
+    /// The rover's estimated path so far, `[forward, right]` m.
+    pub rover_path_m: &'a [[f64; 2]],
+    /// `true` for the final map (after the last frame and label).
+    pub is_final: bool,
+}
+
+/// One map snapshot in the summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SnapshotRecord {
+    /// Stereo frame index.
+    pub frame: usize,
+    /// Frame time, s.
+    pub time_s: f64,
+    /// Distance travelled by odometry, m.
+    pub distance_m: f64,
+    /// True distance travelled (truth), m.
+    pub true_distance_m: Option<f64>,
+    /// The thesis figure this frame stands for.
+    pub thesis: Option<ThesisMoment>,
+    /// Map cells at that time.
+    pub map_cells: usize,
+    /// Cells with a class prediction.
+    pub predicted_cells: usize,
+    /// Predicted cells shown as Unknown.
+    pub unknown_cells: usize,
+    /// Cells the wheel touched (labelled).
+    pub touched_cells: usize,
+    /// Share of each true material among the frame's ground pixels (truth;
+    /// empty when no true class image).
+    pub true_classes_in_view: Vec<(String, f64)>,
+    /// Files written for this snapshot.
+    pub files: Vec<String>,
+    /// The map score at that frame (truth).
+    pub score: Option<MapScore>,
+}
+
+/// Everything a run measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct DriveOutcome {
+    /// Stereo frames in the log.
+    pub frames_total: usize,
+    /// Frames by outcome (`mapped`, `dropped`, `no_pose`, ...).
+    pub frames_by_outcome: BTreeMap<String, usize>,
+    /// Log duration (last odometry or frame time), s.
+    pub duration_s: f64,
+    /// Distance travelled by odometry, m.
+    pub distance_m: f64,
+    /// True distance travelled, m (truth).
+    pub true_distance_m: Option<f64>,
+    /// Proprioceptive labels by class name.
+    pub labels_by_class: BTreeMap<String, usize>,
+    /// Cells the wheel touched, by class letter (final map).
+    pub touched_by_class: BTreeMap<String, usize>,
+    /// The learner's own report (what it did and skipped).
+    pub learner: LearnerReport,
+    /// Map snapshots.
+    pub snapshots: Vec<SnapshotRecord>,
+    /// Map scores over the traverse (truth), one point per scored frame.
+    pub series: MapScoreSeries,
+    /// The same, with cells carried to the true frame through the poses
+    /// (registration drift removed).
+    pub series_pose_corrected: MapScoreSeries,
+    /// Score of the final map (truth).
+    pub final_score: Option<MapScore>,
+    /// Score of the final map, pose-corrected (truth).
+    pub final_score_pose_corrected: Option<MapScore>,
+    /// Why the map was not scored, when it was not.
+    pub evaluation_note: Option<String>,
+}
+
+fn outcome_key(o: &FrameOutcome) -> &'static str {
+    match o {
+        FrameOutcome::Mapped => "mapped",
+        FrameOutcome::Dropped {
+            kind: FrameFetchErrorKind::Missing,
+            ..
+        } => "dropped (missing)",
+        FrameOutcome::Dropped {
+            kind: FrameFetchErrorKind::Invalid,
+            ..
+        } => "dropped (unreadable)",
+        FrameOutcome::NoPose => "no pose estimate",
+        FrameOutcome::NoValidRange => "no valid range",
+        FrameOutcome::Invalid { .. } => "invalid arrays",
+    }
+}
+
+/// Share of each true material among a true class image's ground pixels.
+fn class_shares(image: &Array2<u8>) -> Vec<(String, f64)> {
+    let mut counts: BTreeMap<u8, usize> = BTreeMap::new();
+    for &c in image {
+        if c != terra_log::truth::NO_CLASS_CODE {
+            *counts.entry(c).or_default() += 1;
+        }
+    }
+    let total: usize = counts.values().sum();
+    counts
+        .into_iter()
+        .map(|(c, n)| {
+            let name =
+                TerrainClass::from_code(c).map_or_else(|| format!("code {c}"), |t| t.name().into());
+            (name, n as f64 / total.max(1) as f64)
+        })
+        .collect()
+}
+
+fn map_counts(map: &TerrainMap) -> (usize, usize, usize) {
+    let unknown = map.legend().unknown_code();
+    let mut predicted = 0;
+    let mut unknown_cells = 0;
+    let mut touched = 0;
+    for (_, c) in map.cells() {
+        if let Some(p) = &c.prediction {
+            predicted += 1;
+            if p.fused.code == unknown {
+                unknown_cells += 1;
+            }
+        }
+        if c.is_touched() {
+            touched += 1;
+        }
+    }
+    (predicted, unknown_cells, touched)
+}
+
+/// The evaluation side of the loop. **Truth.**
+struct Scorer<'a> {
+    truth: &'a TruthSide,
+    index: &'a TruthIndex,
+    odometry: &'a [PoseSample],
+    true_poses: Option<&'a [PoseSample]>,
+}
+
+impl Scorer<'_> {
+    fn score(&self, map: &TerrainMap, t: Timestamp) -> Result<(MapScore, Option<MapScore>)> {
+        let config = MapEvalConfig {
+            novel_classes: novel_classes_at(&self.truth.ground, t)?,
+            ..MapEvalConfig::default()
+        };
+        let as_mapped = evaluate_map(map, self.index, Alignment::AsMapped, &config)?;
+        let corrected = match self.true_poses {
+            Some(truth) if !self.odometry.is_empty() && !truth.is_empty() => Some(evaluate_map(
+                map,
+                self.index,
+                Alignment::PoseCorrected {
+                    estimated: self.odometry,
+                    truth,
+                },
+                &config,
+            )?),
+            _ => None,
+        };
+        Ok((as_mapped, corrected))
+    }
+}
+
+/// Feed the learner every event of `prepared` in time order; call
+/// `on_snapshot` at snapshot frames and once more for the final map;
+/// score the map against truth every `options.eval_every` frames.
+///
+/// # Errors
+/// [`EvalError::Learn`] when the learner cannot be built for the log;
+/// what `on_snapshot` returns; [`EvalError::Config`] from the evaluation.
+pub fn drive(
+    mut prepared: Prepared,
+    options: &RunOptions,
+    on_snapshot: &mut dyn FnMut(&SnapshotView<'_>) -> Result<Vec<String>>,
+) -> Result<DriveOutcome> {
+    let log = &prepared.log;
+    let config = LearnerConfig::traction().with_seed(prepared.info.seed);
+    let mut learner = Learner::new(config, &log.manifest)
+        .map_err(|e| EvalError::learn("building the 5.2 learner for this log", e))?;
+    let events = learner
+        .events_from_log(log)
+        .map_err(|e| EvalError::learn("reading the proprioceptive events of the log", e))?;
+    let odometry: &[PoseSample] = log.odometry.as_deref().unwrap_or(&[]);
+    let distance = OdometryDistance::new(odometry);
+    let frames_total = log.stereo_frames.as_ref().map_or(0, Vec::len);
+    let moments = super::moment_frames(
+        log.stereo_frames.as_deref().unwrap_or(&[]),
+        Timestamp::ZERO,
+        &options.moments_s,
+    );
+
+    // Truth side.
+    let true_poses = prepared
+        .truth
+        .as_ref()
+        .and_then(|t| t.ground.poses.as_deref());
+    let true_distance = true_poses.map(OdometryDistance::new);
+    let mut evaluation_note = match &prepared.truth {
+        None => Some("the input has no truth: the map is not scored".to_string()),
+        Some(t) => t.index_problem.clone(),
+    };
+    let scorer = prepared.truth.as_ref().and_then(|truth| {
+        truth.index.as_ref().map(|index| Scorer {
+            truth,
+            index,
+            odometry,
+            true_poses,
+        })
+    });
+
+    let bar = crate::progress::bar(
+        frames_total as u64,
+        "learning (stereo frames)",
+        options.show_progress,
+    );
+    let eval_every = options.eval_every.max(1);
+    let mut frames_by_outcome: BTreeMap<String, usize> = BTreeMap::new();
+    let mut labels_by_class: BTreeMap<String, usize> = BTreeMap::new();
+    let mut path: Vec<[f64; 2]> = Vec::new();
+    let mut snapshots = Vec::new();
+    let mut series = MapScoreSeries::default();
+    let mut series_pc = MapScoreSeries::default();
+    let mut last_time = Timestamp::ZERO;
+    for event in &events {
+        last_time = last_time.max(event.time());
+        match event {
+            Event::Odometry(p) => {
+                let [x, y, _] = p.pose.position_m;
+                if x.is_finite() && y.is_finite() {
+                    path.push([x, y]);
+                }
+            }
+            Event::Proprio(ProprioOutcome::Label(l)) => {
+                *labels_by_class.entry(l.class.name()).or_default() += 1;
+            }
+            _ => {}
+        }
+        let Some(report) = learner.on_event(event, prepared.frames.as_mut()) else {
+            continue;
+        };
+        bar.inc(1);
+        *frames_by_outcome
+            .entry(outcome_key(&report.outcome).to_string())
+            .or_default() += 1;
+        let Event::StereoFrame { index: k, time } = *event else {
+            continue;
+        };
+        let is_snapshot = prepared.snapshots.contains(&k);
+        let d = distance.at(time);
+        let mut score = None;
+        if let Some(s) = &scorer
+            && (k % eval_every == 0 || is_snapshot)
+        {
+            match s.score(learner.map(), time) {
+                Ok((a, pc)) => {
+                    series.push(time.as_secs_f64(), d, a.clone());
+                    if let Some(pc) = pc {
+                        series_pc.push(time.as_secs_f64(), d, pc);
+                    }
+                    score = Some(a);
+                }
+                Err(e) => {
+                    evaluation_note.get_or_insert_with(|| format!("scoring failed: {e}"));
+                }
+            }
+        }
+        if is_snapshot {
+            let moment = moments
+                .iter()
+                .find(|(_, j)| *j == k)
+                .and_then(|(m, _)| THESIS_MOMENTS.iter().copied().find(|t| t.time_s == *m));
+            let view = SnapshotView {
+                frame: k,
+                time_s: time.as_secs_f64(),
+                distance_m: d,
+                moment,
+                map: learner.map(),
+                rover_path_m: &path,
+                is_final: false,
+            };
+            let files = on_snapshot(&view)?;
+            let (predicted_cells, unknown_cells, touched_cells) = map_counts(learner.map());
+            let in_view = prepared
+                .truth
+                .as_ref()
+                .and_then(|t| t.images.get(k))
+                .map(|img| class_shares(&img))
+                .unwrap_or_default();
+            snapshots.push(SnapshotRecord {
+                frame: k,
+                time_s: time.as_secs_f64(),
+                distance_m: d,
+                true_distance_m: true_distance.as_ref().map(|t| t.at(time)),
+                thesis: moment,
+                map_cells: learner.map().len(),
+                predicted_cells,
+                unknown_cells,
+                touched_cells,
+                true_classes_in_view: in_view,
+                files,
+                score,
+            });
+        }
+    }
+    bar.finish_and_clear();
+    // End of the traverse: patches still under the wheel are committed.
+    learner.flush_labels(last_time);
+    let final_view = SnapshotView {
+        frame: frames_total.saturating_sub(1),
+        time_s: last_time.as_secs_f64(),
+        distance_m: distance.total_m(),
+        moment: None,
+        map: learner.map(),
+        rover_path_m: &path,
+        is_final: true,
+    };
+    on_snapshot(&final_view)?;
+    let (final_score, final_score_pose_corrected) = match &scorer {
+        Some(s) => match s.score(learner.map(), last_time) {
+            Ok((a, pc)) => (Some(a), pc),
+            Err(e) => {
+                evaluation_note.get_or_insert_with(|| format!("scoring failed: {e}"));
+                (None, None)
+            }
+        },
+        None => (None, None),
+    };
+    let legend = learner.map().legend().letters();
+    let mut touched_by_class: BTreeMap<String, usize> = BTreeMap::new();
+    for (_, c) in learner.map().cells() {
+        if let Some(p) = &c.proprio {
+            let letter = legend
+                .get(usize::from(p.class_code))
+                .map_or_else(|| format!("code {}", p.class_code), |l| l.to_string());
+            *touched_by_class.entry(letter).or_default() += 1;
+        }
+    }
+    Ok(DriveOutcome {
+        frames_total,
+        frames_by_outcome,
+        duration_s: last_time.as_secs_f64(),
+        distance_m: distance.total_m(),
+        true_distance_m: true_distance.as_ref().map(OdometryDistance::total_m),
+        labels_by_class,
+        touched_by_class,
+        learner: learner.report().clone(),
+        snapshots,
+        series,
+        series_pose_corrected: series_pc,
+        final_score,
+        final_score_pose_corrected,
+        evaluation_note,
+    })
+}
+
+/// `[forward, right]` path helper for callers drawing their own figures.
+pub fn path_of(poses: &[PoseSample]) -> Vec<[f64; 2]> {
+    poses
+        .iter()
+        .map(|p| [p.pose.position_m[0], p.pose.position_m[1]])
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect()
+}
+
+/// Name of a log folder for output paths.
+pub fn log_name(dir: &Path) -> String {
+    dir.file_name()
+        .map_or_else(|| "log".to_string(), |n| n.to_string_lossy().into_owned())
+}

@@ -1,0 +1,129 @@
+//! `terralearn run` — the main job: the terrain learning system for novel
+//! environments (thesis 5.2, learner (b): classes A–E from the BAS lower
+//! bound of DP/W at the 67 % Incremental Slip stage, two-stage visual
+//! classifier with novelty, conservative DP/W at 80 %).
+//!
+//! By default it simulates the built-in `mars` scenario with seed 1 in
+//! memory (stereo frames rendered on demand, ahead of the learner) and
+//! writes into `results/run/<scenario>-<seed>/`: plan-view and 3-D map
+//! images every `--every` frames and at the moments of Figs. 5-12 to 5-14,
+//! the final map (images, `.npy` layers + JSON), `summary.md` +
+//! `summary.json` and, because a simulation has truth, how right the map
+//! was over distance travelled. `--log DIR` replays a recorded log instead
+//! (evaluated when the log has a `truth/` folder).
+//!
+//! The command is thin: the work is `terra_eval::learning_system`, the
+//! only place where the truth of a simulation is read, apart from the
+//! learner, which sees sensors only.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use terra_eval::learning_system::{self, RunInput, RunOptions};
+
+/// Flags of `terralearn run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Built-in scenario name (mars, beach) or a scenario TOML file,
+    /// simulated in memory.
+    #[arg(long, default_value = "mars", conflicts_with = "log")]
+    pub scenario: String,
+    /// Simulation seed: the same scenario and seed give the same results.
+    #[arg(long, default_value_t = 1, conflicts_with = "log")]
+    pub seed: u64,
+    /// Replay a recorded sensor log folder instead of simulating (written
+    /// by `terralearn simulate --cameras`); evaluated when it has `truth/`.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Override the scenario's traverse distance, m (terrain that first
+    /// appears beyond it, like mars's drift, moves to the same fraction of
+    /// the shorter traverse).
+    #[arg(long, conflicts_with = "log")]
+    pub distance_m: Option<f64>,
+    /// Output folder (default: results/run/<scenario>-<seed>, or
+    /// results/run/<log folder name> with --log). An earlier run's folder
+    /// is overwritten; any other non-empty folder is refused.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write map images every N stereo frames (besides the frames nearest
+    /// to the moments of Figs. 5-12 to 5-14 and the last frame); 0 = only
+    /// those.
+    #[arg(long, default_value_t = 10)]
+    pub every: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let (input, default_name) = match &args.log {
+        Some(dir) => {
+            if !dir.is_dir() {
+                bail!(
+                    "--log {}: no such folder (give a log folder written by `terralearn simulate --cameras`)",
+                    dir.display()
+                );
+            }
+            let name = dir
+                .file_name()
+                .map_or_else(|| "log".to_string(), |n| n.to_string_lossy().into_owned());
+            (RunInput::Log { dir: dir.clone() }, name)
+        }
+        None => {
+            let mut scenario = terra_sim::Scenario::load(&args.scenario)
+                .with_context(|| format!("--scenario {}", args.scenario))?;
+            if let Some(d) = args.distance_m {
+                if !(d.is_finite() && d > 0.0) {
+                    bail!("--distance-m {d}: must be a positive number of metres");
+                }
+                // Late terrain (e.g. mars's drift after 6 of 12 m) keeps its
+                // place as a fraction of the traverse when the drive is shortened.
+                let full_m = scenario.drive.distance_m;
+                for f in &mut scenario.terrain.features {
+                    if f.first_at_m > d && full_m > 0.0 {
+                        f.first_at_m *= d / full_m;
+                    }
+                }
+                scenario.drive.distance_m = d;
+                // The world must hold the drive plus the rover and a margin.
+                scenario.terrain.length_m = scenario.terrain.length_m.max(d + 3.0);
+            }
+            // The learner needs the stereo pair (5.2); the belly camera is
+            // not rendered (5.2 uses the logged sinkage, not belly images).
+            scenario.cameras.enabled = true;
+            scenario
+                .validate(&args.scenario)
+                .with_context(|| format!("--scenario {}", args.scenario))?;
+            let name = format!("{}-{}", scenario.name, args.seed);
+            (
+                RunInput::Simulation {
+                    scenario: Box::new(scenario),
+                    seed: args.seed,
+                },
+                name,
+            )
+        }
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join("run").join(default_name));
+    let options = RunOptions {
+        every: args.every,
+        show_progress: !args.quiet,
+        ..RunOptions::default()
+    };
+    let summary = learning_system::run_to_folder(&input, &options, &out)
+        .with_context(|| format!("terralearn run into {}", out.display()))?;
+    println!("{}", learning_system::summary_brief(&summary));
+    println!(
+        "wrote {} ({} files; summary.md, map images under frames/ and final/; {:.1} s wall)",
+        out.display(),
+        summary.files_written,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
