@@ -131,3 +131,91 @@ fn bad_logs_fail_with_the_file_named() -> TestResult {
     );
     Ok(())
 }
+
+/// A tiny simulated beach log with small camera frames (96x72 stereo, 48x36 belly).
+fn camera_log(dir: &Path) -> TestResult {
+    let mut s = terra_sim::Scenario::builtin("beach")?;
+    s.drive.distance_m = 0.1;
+    s.cameras.enabled = true;
+    s.cameras.stereo_width_px = 96;
+    s.cameras.stereo_height_px = 72;
+    s.cameras.belly_width_px = 48;
+    s.cameras.belly_height_px = 36;
+    s.cameras.belly_rate_hz = 0.5;
+    terra_sim::simulate(&s, 4)?.write(dir)?;
+    Ok(())
+}
+
+#[test]
+fn info_lists_camera_streams() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    camera_log(tmp.path())?;
+    let log = terra_log::read_sensor_log(tmp.path())?;
+    let stereo_times = log.stereo_frames.clone().ok_or("stereo frames")?;
+    let belly_times = log.belly_frames.clone().ok_or("belly frames")?;
+    assert!(stereo_times.len() >= 2, "{}", stereo_times.len());
+    // Frame 1 loses all its range (as in a frame looking at the sky).
+    let mut frame = terra_log::read_stereo_frame(tmp.path(), &log.manifest, 1)?;
+    frame.points_in_camera_m.fill(f32::NAN);
+    terra_log::write_stereo_frame(tmp.path(), &log.manifest, 1, &frame)?;
+
+    let out = log_info(tmp.path(), true)?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let cams = v["cameras"].as_array().ok_or("cameras")?;
+    assert_eq!(cams.len(), 2);
+    let stereo = cams
+        .iter()
+        .find(|c| c["camera"] == "stereo_left")
+        .ok_or("stereo")?;
+    assert_eq!(stereo["frames"], stereo_times.len());
+    assert_eq!(stereo["width_px"], 96);
+    assert_eq!(stereo["height_px"], 72);
+    assert_eq!(stereo["frames_without_range"], 1);
+    assert_eq!(stereo["frames_unreadable"], 0);
+    // Every 20th stereo frame has a class image: frame 0 only.
+    assert_eq!(stereo["truth_class_images"], 1);
+    let rate = stereo["measured_rate_hz"].as_f64().ok_or("rate")?;
+    assert!((rate - 0.66).abs() < 0.05, "{rate}");
+    let fraction = stereo["mean_valid_range_fraction"]
+        .as_f64()
+        .ok_or("fraction")?;
+    assert!(fraction > 0.0 && fraction < 1.0, "{fraction}");
+    let belly = cams
+        .iter()
+        .find(|c| c["camera"] == "belly")
+        .ok_or("belly")?;
+    assert_eq!(belly["frames"], belly_times.len());
+    assert!(belly["frames_without_range"].is_null());
+    assert!(belly["truth_class_images"].is_null());
+
+    // Without the truth folder the class images are not mentioned; a broken
+    // belly PNG is reported, not fatal.
+    std::fs::remove_dir_all(tmp.path().join("truth"))?;
+    std::fs::write(tmp.path().join("belly").join("000000.png"), b"not a png")?;
+    let out = log_info(tmp.path(), false)?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout)?;
+    assert!(
+        text.contains("stereo_left") && text.contains("96x72"),
+        "{text}"
+    );
+    assert!(
+        text.contains("1 of") && text.contains("without valid range"),
+        "{text}"
+    );
+    assert!(!text.contains("class image"), "{text}");
+    assert!(
+        text.contains("UNREADABLE: 1 frames") && text.contains("000000.png"),
+        "{text}"
+    );
+    Ok(())
+}

@@ -3,8 +3,11 @@
 //! `terralearn log info DIR [--json]` summarizes a sensor log: each stream
 //! with its sample count, nominal and measured rate and duration; the total
 //! duration; distance driven (odometry, and truth when present); behavior
-//! state counts; and, when truth exists, the true terrain class proportions
-//! along the driven path.
+//! state counts; when truth exists, the true terrain class proportions
+//! along the driven path; and each camera stream: frame count, nominal and
+//! measured rate, image size, intrinsics, mounting, stereo frames with no
+//! valid range (every range file is read), and how many stereo frames have
+//! a truth class image (files counted, never read).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -68,6 +71,39 @@ struct LogInfo {
     truth_class_fraction: Option<BTreeMap<String, f64>>,
     /// How `truth_class_fraction` was measured.
     truth_class_basis: Option<String>,
+    /// Camera streams (stereo left, belly), in manifest order.
+    cameras: Vec<CameraStreamInfo>,
+}
+
+/// One camera stream of a log.
+#[derive(Debug, Serialize)]
+struct CameraStreamInfo {
+    camera: String,
+    folder: String,
+    frames: usize,
+    nominal_rate_hz: f64,
+    measured_rate_hz: Option<f64>,
+    first_s: Option<f64>,
+    last_s: Option<f64>,
+    width_px: u32,
+    height_px: u32,
+    fx_px: f64,
+    fy_px: f64,
+    cx_px: f64,
+    cy_px: f64,
+    /// Camera position in the body frame `[forward, right, down]`, m.
+    body_from_camera_translation_m: [f64; 3],
+    /// Stereo only: frames whose range array has no finite point.
+    frames_without_range: Option<usize>,
+    /// Stereo only: mean over readable frames of the fraction of pixels with range.
+    mean_valid_range_fraction: Option<f64>,
+    /// Frames whose files could not be read (missing, wrong size, corrupt).
+    frames_unreadable: usize,
+    /// The first such error, if any.
+    first_unreadable: Option<String>,
+    /// Stereo only, when the log has a truth folder: class images present
+    /// (`truth/stereo/NNNNNN_class.npy`, counted, not read).
+    truth_class_images: Option<usize>,
 }
 
 #[derive(Debug, Serialize)]
@@ -161,7 +197,110 @@ fn log_info(dir: &Path) -> anyhow::Result<LogInfo> {
         has_truth: truth.is_some(),
         truth_class_fraction,
         truth_class_basis,
+        cameras: camera_streams(dir, &log),
     })
+}
+
+/// Summarize every camera of the manifest. The stereo range files are read
+/// (to count frames without valid range); truth class images are only counted.
+fn camera_streams(dir: &Path, log: &SensorLog) -> Vec<CameraStreamInfo> {
+    use terra_log::{BELLY_CAMERA, STEREO_CAMERA};
+    let m = &log.manifest;
+    m.cameras
+        .iter()
+        .map(|c| {
+            let is_stereo = c.name == STEREO_CAMERA;
+            let times = if is_stereo {
+                log.stereo_frames.as_deref()
+            } else if c.name == BELLY_CAMERA {
+                log.belly_frames.as_deref()
+            } else {
+                None
+            }
+            .unwrap_or(&[]);
+            let (first, last) = (times.first().copied(), times.last().copied());
+            let measured_rate_hz = match (first, last) {
+                (Some(a), Some(b)) if times.len() > 1 && b > a => {
+                    Some((times.len() - 1) as f64 / seconds_between(a, b))
+                }
+                _ => None,
+            };
+            let mut frames_unreadable = 0;
+            let mut first_unreadable = None;
+            let mut note = |e: terra_log::LogError| {
+                frames_unreadable += 1;
+                first_unreadable.get_or_insert_with(|| e.to_string());
+            };
+            let (mut frames_without_range, mut mean_valid_range_fraction) = (None, None);
+            if is_stereo {
+                let (mut without, mut fraction_sum, mut read) = (0usize, 0.0f64, 0usize);
+                for k in 0..times.len() {
+                    match terra_log::read_stereo_frame(dir, m, k) {
+                        Ok(f) => {
+                            let pixels = f.points_in_camera_m.len() / 3;
+                            let valid = f
+                                .points_in_camera_m
+                                .outer_iter()
+                                .flat_map(|row| {
+                                    row.outer_iter()
+                                        .map(|p| p.iter().all(|v| v.is_finite()))
+                                        .collect::<Vec<_>>()
+                                })
+                                .filter(|&v| v)
+                                .count();
+                            if valid == 0 {
+                                without += 1;
+                            }
+                            fraction_sum += valid as f64 / pixels.max(1) as f64;
+                            read += 1;
+                        }
+                        Err(e) => note(e),
+                    }
+                }
+                frames_without_range = Some(without);
+                mean_valid_range_fraction = (read > 0).then(|| fraction_sum / read as f64);
+            } else {
+                for k in 0..times.len() {
+                    if let Err(e) = terra_log::read_belly_frame(dir, m, k) {
+                        note(e);
+                    }
+                }
+            }
+            let truth_stereo = dir
+                .join(terra_log::TRUTH_DIR)
+                .join(terra_log::camera::STEREO_DIR);
+            let truth_class_images =
+                (is_stereo && dir.join(terra_log::TRUTH_DIR).is_dir()).then(|| {
+                    std::fs::read_dir(&truth_stereo).map_or(0, |entries| {
+                        entries
+                            .flatten()
+                            .filter(|e| e.file_name().to_string_lossy().ends_with("_class.npy"))
+                            .count()
+                    })
+                });
+            CameraStreamInfo {
+                camera: c.name.clone(),
+                folder: c.folder.clone(),
+                frames: times.len(),
+                nominal_rate_hz: c.rate_hz,
+                measured_rate_hz,
+                first_s: first.map(secs_f64),
+                last_s: last.map(secs_f64),
+                width_px: c.width_px,
+                height_px: c.height_px,
+                fx_px: c.fx_px,
+                fy_px: c.fy_px,
+                cx_px: c.cx_px,
+                cy_px: c.cy_px,
+                body_from_camera_translation_m: c.body_from_camera.translation_m,
+                frames_without_range,
+                mean_valid_range_fraction,
+                frames_unreadable,
+                first_unreadable,
+                truth_class_images,
+            }
+        })
+        .collect()
 }
 
 /// True class proportions along the driven path.
@@ -277,6 +416,61 @@ fn render_text(info: &LogInfo) -> String {
     }
     if info.testbed_runs > 0 {
         let _ = writeln!(out, "testbed    {} runs", info.testbed_runs);
+    }
+    if info.cameras.is_empty() {
+        let _ = writeln!(out, "cameras    none");
+    } else {
+        let _ = writeln!(
+            out,
+            "{:<12} {:>7} {:>11} {:>12} {:>9}  {:>7} {:>7} {:>7} {:>7}  body_from_camera m",
+            "camera",
+            "frames",
+            "nominal Hz",
+            "measured Hz",
+            "size px",
+            "fx px",
+            "fy px",
+            "cx px",
+            "cy px",
+        );
+        for c in &info.cameras {
+            let t = c.body_from_camera_translation_m;
+            let _ = writeln!(
+                out,
+                "{:<12} {:>7} {:>11.2} {:>12} {:>9}  {:>7.1} {:>7.1} {:>7.1} {:>7.1}  [{:.3}, {:.3}, {:.3}]",
+                c.camera,
+                c.frames,
+                c.nominal_rate_hz,
+                fmt_opt(c.measured_rate_hz, 3),
+                format!("{}x{}", c.width_px, c.height_px),
+                c.fx_px,
+                c.fy_px,
+                c.cx_px,
+                c.cy_px,
+                t[0],
+                t[1],
+                t[2]
+            );
+            if let Some(without) = c.frames_without_range {
+                let _ = writeln!(
+                    out,
+                    "  range: {without} of {} frames without valid range; mean {} % of pixels with range",
+                    c.frames,
+                    fmt_opt(c.mean_valid_range_fraction.map(|f| 100.0 * f), 1)
+                );
+            }
+            if let Some(n) = c.truth_class_images {
+                let _ = writeln!(out, "  truth: {n} frames with a class image");
+            }
+            if c.frames_unreadable > 0 {
+                let _ = writeln!(
+                    out,
+                    "  UNREADABLE: {} frames; first: {}",
+                    c.frames_unreadable,
+                    c.first_unreadable.as_deref().unwrap_or("-")
+                );
+            }
+        }
     }
     match (&info.truth_class_fraction, &info.truth_class_basis) {
         (Some(fractions), Some(basis)) => {
