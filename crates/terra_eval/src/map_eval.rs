@@ -186,6 +186,11 @@ pub struct ClassScore {
     pub most_probable_correct: usize,
     /// `most_probable_correct / known_cells`.
     pub most_probable_accuracy: Option<f64>,
+    /// Of the known cells, shown class no better than the true class (the
+    /// shown class is meant as a lower bound: right or pessimistic).
+    pub not_optimistic: usize,
+    /// `not_optimistic / known_cells`.
+    pub not_optimistic_share: Option<f64>,
     /// Cells labelled *Unknown*.
     pub unknown_cells: usize,
     /// `confusion[true A..E][shown A..E, U]`.
@@ -243,6 +248,8 @@ pub struct TouchedScore {
     pub class_correct: usize,
     /// `class_correct / cells`.
     pub accuracy: Option<f64>,
+    /// Measured class no better than the true class.
+    pub class_not_optimistic: usize,
     /// Touched cells with DP/W bounds.
     pub with_bounds: usize,
     /// True DP/W below the measured lower bound (optimistic).
@@ -356,6 +363,8 @@ pub fn evaluate_map(
         shown_accuracy: None,
         most_probable_correct: 0,
         most_probable_accuracy: None,
+        not_optimistic: 0,
+        not_optimistic_share: None,
         unknown_cells: 0,
         confusion: vec![vec![0; 6]; 5],
     };
@@ -387,6 +396,7 @@ pub fn evaluate_map(
         cells: 0,
         class_correct: 0,
         accuracy: None,
+        class_not_optimistic: 0,
         with_bounds: 0,
         true_below_lower: 0,
         true_above_upper: 0,
@@ -401,6 +411,8 @@ pub fn evaluate_map(
             touched.cells += 1;
             touched.class_correct +=
                 usize::from(usize::from(pc.class_code) == tc.traction_class().index());
+            touched.class_not_optimistic +=
+                usize::from(usize::from(pc.class_code) >= tc.traction_class().index());
             if let Some(b) = pc.dpw_bounds {
                 touched.with_bounds += 1;
                 touched.true_below_lower += usize::from(tc.dpw < b.lower);
@@ -431,6 +443,8 @@ pub fn evaluate_map(
         } else {
             class.known_cells += 1;
             class.shown_correct += usize::from(usize::from(shown) == true_class);
+            // A = 0 is the best class: a larger index is more pessimistic.
+            class.not_optimistic += usize::from(usize::from(shown) >= true_class);
             let mut best = 0;
             for k in 1..5 {
                 if pred.probabilities[k] > pred.probabilities[best] {
@@ -460,6 +474,7 @@ pub fn evaluate_map(
     }
     class.shown_accuracy = ratio(class.shown_correct, class.known_cells);
     class.most_probable_accuracy = ratio(class.most_probable_correct, class.known_cells);
+    class.not_optimistic_share = ratio(class.not_optimistic, class.known_cells);
     cal.share_below = ratio(cal.true_below_estimate, cal.cells_with_value);
     cal.is_within_allowed = cal
         .share_below
@@ -545,7 +560,8 @@ impl MapScoreSeries {
 
     /// The series as `(distance_m, value)` lines: shown-class accuracy,
     /// share of truth below the conservative DP/W, share of novel terrain
-    /// labelled Unknown, share of known terrain labelled Unknown.
+    /// labelled Unknown, share of known terrain labelled Unknown, share of
+    /// known cells whose shown class is not above the true class.
     pub fn lines(&self) -> Vec<Series> {
         let line = |name: &str,
                     color: usize,
@@ -572,6 +588,9 @@ impl MapScoreSeries {
             }),
             line("known terrain labelled U", 5, true, &|s| {
                 s.novelty.share_known_unknown
+            }),
+            line("shown class not above true class", 4, true, &|s| {
+                s.class.not_optimistic_share
             }),
         ]
     }

@@ -123,6 +123,8 @@ fn hand_made_map_scores_as_worked_out() -> TestResult {
     assert_eq!(s.class.shown_accuracy, Some(14.0 / 18.0));
     assert_eq!(s.class.most_probable_correct, 14);
     assert_eq!(s.class.unknown_cells, 2);
+    // Not optimistic: the 10 B cells; A shown on true C (f 7) and E (f 9) is optimistic.
+    assert_eq!(s.class.not_optimistic, 14);
     // True B shown B: 10; true C (f 7) shown A: 2; true E: 2 shown U, 2 shown A.
     assert_eq!(s.class.confusion[1][1], 10);
     assert_eq!(s.class.confusion[2][0], 2);
@@ -142,6 +144,7 @@ fn hand_made_map_scores_as_worked_out() -> TestResult {
     assert_eq!(s.novelty.share_known_unknown, Some(0.0));
     // Touched: both classes right; the rock's measured lower bound 0.65 > truth 0.6.
     assert_eq!((s.touched.cells, s.touched.class_correct), (2, 2));
+    assert_eq!(s.touched.class_not_optimistic, 2);
     assert_eq!(
         (s.touched.true_below_lower, s.touched.true_above_upper),
         (1, 0)
@@ -320,7 +323,7 @@ fn series_over_distance_plots() -> TestResult {
         );
     }
     let lines = series.lines();
-    assert_eq!(lines.len(), 4);
+    assert_eq!(lines.len(), 5);
     assert_eq!(lines[0].points.len(), 3);
     let dir = tempfile::tempdir()?;
     let path = dir.path().join("map_scores.png");
