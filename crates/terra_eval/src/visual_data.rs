@@ -183,6 +183,12 @@ pub struct DataSetConfig {
     /// A patch is pure when its majority class covers at least this
     /// fraction of its pixels; others are mixed and not scored.
     pub pure_patch_fraction: f64,
+    /// `cameras.appearance.color_overlap` of every data set: with the
+    /// built-in 0, per-pixel colour alone classified 99.9 % of patches
+    /// (thesis, colour only: 96.6 %, Table 5-1), so the simulated beach
+    /// was too easy; 0.5 adds tan damp sand, gray weathered rock and sand
+    /// between grass blades.
+    pub color_overlap: f64,
 }
 
 impl Default for DataSetConfig {
@@ -195,6 +201,7 @@ impl Default for DataSetConfig {
             world_frames: 10,
             world_frame_spacing: 5,
             pure_patch_fraction: 0.75,
+            color_overlap: 1.0,
         }
     }
 }
@@ -288,6 +295,7 @@ pub fn scenario_for(spec: &DataSetSpec, config: &DataSetConfig) -> Result<Scenar
     s.cameras.stereo_height_px = config.image_height_px;
     s.cameras.true_class_every = config.label_every;
     s.cameras.lighting = spec.lighting.clone();
+    s.cameras.appearance.color_overlap = config.color_overlap;
     s.validate(&s.name.clone())
         .map_err(|e| EvalError::Config(e.to_string()))?;
     Ok(s)

@@ -51,3 +51,43 @@ fn tiny_data_set_has_labelled_and_world_frames() -> TestResult {
     assert!(data.summary.valid_range_fraction > 0.1);
     Ok(())
 }
+
+/// `cameras.appearance.color_overlap` (added for these experiments) tints
+/// sand without changing classes or geometry, and is range-checked.
+#[test]
+fn color_overlap_tints_sand_only_in_appearance() -> TestResult {
+    let mut s = terra_sim::Scenario::builtin("beach")?;
+    s.drive.distance_m = 0.1;
+    s.cameras.belly_rate_hz = 0.0;
+    s.cameras.stereo_width_px = 160;
+    s.cameras.stereo_height_px = 120;
+    let render = |overlap: f64| -> Result<terra_sim::StereoRender, Box<dyn std::error::Error>> {
+        let mut s = s.clone();
+        s.cameras.appearance.color_overlap = overlap;
+        let sim = terra_sim::simulate(&s, 5)?;
+        Ok(sim.cameras.ok_or("no cameras")?.render_stereo(0))
+    };
+    let (plain, tinted) = (render(0.0)?, render(1.0)?);
+    assert_eq!(plain.true_class, tinted.true_class);
+    assert_ne!(plain.frame.left_rgb, tinted.frame.left_rgb);
+    // Mean red-minus-blue over sand pixels: tan patches raise it.
+    let sand = terra_core::TerrainClass::Sand.code();
+    let warmth = |r: &terra_sim::StereoRender| {
+        let (h, w) = r.true_class.dim();
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in 0..h {
+            for j in 0..w {
+                if r.true_class[[i, j]] == sand {
+                    sum += f64::from(r.frame.left_rgb[[i, j, 0]])
+                        - f64::from(r.frame.left_rgb[[i, j, 2]]);
+                    n += 1;
+                }
+            }
+        }
+        sum / n.max(1) as f64
+    };
+    assert!(warmth(&tinted) > warmth(&plain) + 1.0);
+    s.cameras.appearance.color_overlap = 1.5;
+    assert!(s.validate("test").is_err());
+    Ok(())
+}

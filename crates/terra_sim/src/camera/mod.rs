@@ -34,7 +34,7 @@ use terra_core::frames::{Isometry, Pose};
 use terra_log::{CameraInfo, RigidTransform, StereoFrame};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
 
-pub use spec::{CameraSpec, LightingSpec};
+pub use spec::{AppearanceSpec, CameraSpec, LightingSpec};
 
 use crate::error::{Result, SimError};
 use crate::random::{normal, stream};
@@ -194,7 +194,8 @@ impl CameraRig {
 
     /// Render stereo frame `k` at the rover's true pose.
     pub fn render_stereo(&self, world: &World, k: usize, pose: &Pose) -> StereoRender {
-        let terrain = Terrain::new(world, self.seed);
+        let terrain =
+            Terrain::new(world, self.seed).with_color_overlap(self.spec.appearance.color_overlap);
         let view = render_view(
             &terrain,
             &self.stereo_left,
@@ -240,7 +241,8 @@ impl CameraRig {
         pose: &Pose,
         wheel_angle_rad: f64,
     ) -> Array3<u8> {
-        let terrain = Terrain::new(world, self.seed);
+        let terrain =
+            Terrain::new(world, self.seed).with_color_overlap(self.spec.appearance.color_overlap);
         let wheel = belly::Wheel::right_front(&self.geometry, wheel_angle_rad);
         let view = render_view(
             &terrain,
@@ -344,7 +346,14 @@ fn render_view(
                             .abs()
                             .max(0.15);
                         let footprint = hh.t_m / k.fx_px / cos_view;
-                        let alb = render::albedo(code, p[0], p[1], footprint, salt);
+                        let alb = render::albedo(
+                            code,
+                            p[0],
+                            p[1],
+                            footprint,
+                            salt,
+                            terrain.color_overlap(),
+                        );
                         let s = light.to_sun;
                         let lambert = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]).max(0.0);
                         let lit = if lambert > 0.0 {

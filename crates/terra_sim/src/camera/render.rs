@@ -50,6 +50,8 @@ pub(crate) struct Terrain<'a> {
     max_height_m: f64,
     /// Appearance noise salt (from the seed).
     salt: u64,
+    /// `cameras.appearance.color_overlap`, in [0, 1].
+    color_overlap: f64,
 }
 
 /// Reflect an integer cell index into `[0, n)` (period `2n`).
@@ -108,7 +110,20 @@ impl<'a> Terrain<'a> {
             coarse_max_m,
             max_height_m,
             salt: seed,
+            color_overlap: 0.0,
         }
+    }
+
+    /// The same terrain with class colours overlapping by `overlap` (see
+    /// [`albedo`]).
+    pub(crate) fn with_color_overlap(mut self, overlap: f64) -> Self {
+        self.color_overlap = overlap.clamp(0.0, 1.0);
+        self
+    }
+
+    /// `cameras.appearance.color_overlap`.
+    pub(crate) fn color_overlap(&self) -> f64 {
+        self.color_overlap
     }
 
     /// Appearance noise salt.
@@ -269,8 +284,55 @@ fn octave(x: f64, y: f64, scale_m: f64, footprint_m: f64, salt: u64) -> f64 {
 }
 
 /// Linear RGB albedo of the surface at world `(x, y)` of class `code`;
-/// `footprint_m` is the size of one pixel on the surface.
-pub(crate) fn albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [f64; 3] {
+/// `footprint_m` is the size of one pixel on the surface. `color_overlap`
+/// (`cameras.appearance.color_overlap`, 0 = each class its own palette)
+/// blends, in decimetre patches, up to that fraction of another class's
+/// tone into each class: tan damp/shell-strewn sand, gray weathered rock,
+/// sand between grass blades.
+pub(crate) fn albedo(
+    code: u8,
+    x: f64,
+    y: f64,
+    footprint_m: f64,
+    salt: u64,
+    color_overlap: f64,
+) -> [f64; 3] {
+    let own = class_albedo(code, x, y, footprint_m, salt);
+    if color_overlap <= 0.0 {
+        return own;
+    }
+    // Weight field in [0, 1]: smooth decimetre patches (0 over about half the area).
+    let patchy = |scale: f64, k: u64| {
+        let v =
+            0.65 * vnoise(x, y, scale, salt ^ k) + 0.35 * vnoise(x, y, scale * 0.3, salt ^ (k + 1));
+        (1.6 * v).clamp(0.0, 1.0)
+    };
+    let mix = |a: [f64; 3], b: [f64; 3], w: f64| [0, 1, 2].map(|q| a[q] * (1.0 - w) + b[q] * w);
+    let luma = |c: [f64; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+    match TerrainClass::from_code(code) {
+        Some(TerrainClass::Sand) => {
+            // Damp sand and shell hash: tan-brown, a little darker.
+            let tan = [0.56, 0.44, 0.30].map(|c| c * luma(own) / 0.46);
+            mix(own, tan, color_overlap * patchy(0.5, 61))
+        }
+        Some(TerrainClass::Rock) => {
+            // Weathered, lichen-gray faces (whole decimetre faces): the sand's neutral gray.
+            let l = luma(own);
+            let gray = [l * 1.02, l, l * 0.95];
+            mix(own, gray, color_overlap * patchy(0.3, 71))
+        }
+        Some(TerrainClass::BeachGrass) => {
+            // Sand showing between blades (pixel-scale, faded far away).
+            let sand = class_albedo(TerrainClass::Sand.code(), x, y, footprint_m, salt);
+            let w = 0.5 + 0.5 * octave(x, y, 0.015, footprint_m, salt ^ 81);
+            mix(own, sand, color_overlap * 0.7 * w * patchy(0.2, 82))
+        }
+        _ => own,
+    }
+}
+
+/// The class's own palette and texture (no overlap).
+fn class_albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [f64; 3] {
     let o = |scale: f64, k: u64| octave(x, y, scale, footprint_m, salt.wrapping_add(k));
     match TerrainClass::from_code(code) {
         Some(TerrainClass::Sand) => {

@@ -50,6 +50,8 @@ pub struct CameraSpec {
     pub true_class_every: usize,
     /// Sun, sky and camera response of this data set.
     pub lighting: LightingSpec,
+    /// How much the classes' colours overlap.
+    pub appearance: AppearanceSpec,
 }
 
 impl Default for CameraSpec {
@@ -74,7 +76,27 @@ impl Default for CameraSpec {
             pixel_noise_dn: 1.5,
             true_class_every: 20,
             lighting: LightingSpec::default(),
+            appearance: AppearanceSpec::default(),
         }
+    }
+}
+
+/// Class appearance difficulty (`[cameras.appearance]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AppearanceSpec {
+    /// Colour overlap between classes, in [0, 1]: 0 keeps each class's own
+    /// palette (gray sand, tan/orange rock, brown grass); larger values add,
+    /// in patches of decimetres, damp and shell-strewn tan sand, weathered
+    /// gray rock faces and sand showing between grass blades, up to this
+    /// fraction of the other palette, so per-pixel colour alone no longer
+    /// separates the classes. Texture and geometry are unchanged.
+    pub color_overlap: f64,
+}
+
+impl Default for AppearanceSpec {
+    fn default() -> Self {
+        AppearanceSpec { color_overlap: 0.0 }
     }
 }
 
@@ -173,6 +195,12 @@ impl CameraSpec {
         range("texture_threshold", self.texture_threshold, 0.0, 100.0)?;
         range("pixel_noise_dn", self.pixel_noise_dn, 0.0, 50.0)?;
         range("true_class_every", self.true_class_every as f64, 1.0, 1e6)?;
+        range(
+            "appearance.color_overlap",
+            self.appearance.color_overlap,
+            0.0,
+            1.0,
+        )?;
         let l = &self.lighting;
         range("lighting.sun_elevation_deg", l.sun_elevation_deg, 1.0, 90.0)?;
         range("lighting.sun_azimuth_deg", l.sun_azimuth_deg, -360.0, 360.0)?;
