@@ -576,7 +576,9 @@ pub struct DataSetResult {
     pub local: LocalSummary,
     /// Scores in the order local, manual, manual color, remote, manual prior.
     pub scores: Vec<ClassifierScore>,
-    /// Wall time of this data set (simulate, render, train, test), s.
+    /// Wall time of this data set (render, train, test), s; not written to
+    /// the JSON or markdown, so the same config gives the same bytes.
+    #[serde(skip)]
     pub seconds: f64,
 }
 
@@ -715,7 +717,8 @@ pub struct SelfSupervisedReport {
     pub representative: Option<String>,
     /// Figs. 5-8 (local), 5-9 (manual), 5-10 (remote).
     pub figures: Vec<FigureRoc>,
-    /// Wall time of the whole experiment, s.
+    /// Wall time of the whole experiment, s (not written, as `seconds`).
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Partial failures (classes left out, frames dropped, ...).
     pub warnings: Vec<String>,
@@ -1039,13 +1042,27 @@ fn remote_training_set(
     (patches, classes, summary)
 }
 
+/// Local training data and a picture of where it came from.
+struct LocalTraining {
+    /// 17-element rows, colour columns filled.
+    x: Array2<f64>,
+    /// Class index per row.
+    y: Vec<i32>,
+    summary: LocalSummary,
+    /// One belly frame with the training pixels tinted.
+    picture: Option<Array3<u8>>,
+}
+
+/// One belly frame's label, colour features and (for the picture) image.
+type BellyFrame = (usize, Vec<[f32; 4]>, Option<Array3<u8>>);
+
 /// Colour rows (17-element, colour columns filled) of the belly pixels next
 /// to the wheel at every belly frame inside a labelled segment.
 fn local_training_set(
     t: &Traverse,
     labels: &[SelfLabel],
     config: &SelfSupervisedConfig,
-) -> Result<(Array2<f64>, Vec<i32>, LocalSummary, Option<Array3<u8>>)> {
+) -> Result<LocalTraining> {
     let name = &t.spec.name;
     let mask = config.belly_region.mask(&t.sim.log.manifest, name)?;
     let cameras = t.sim.cameras.clone().ok_or_else(|| EvalError::Simulation {
@@ -1080,7 +1097,7 @@ fn local_training_set(
         config.show_progress,
     );
     let picture_job = jobs.get(jobs.len() / 2).map(|j| j.0);
-    let frames: Vec<(usize, Vec<[f32; 4]>, Option<Array3<u8>>)> = jobs
+    let frames: Vec<BellyFrame> = jobs
         .par_iter()
         .map(|&(k, class)| {
             let img = cameras.render_belly(k);
@@ -1130,7 +1147,12 @@ fn local_training_set(
         rows_per_class,
     };
     let picture = picture.map(|img| tint_mask(&img, &mask));
-    Ok((x, y, summary, picture))
+    Ok(LocalTraining {
+        x,
+        y,
+        summary,
+        picture,
+    })
 }
 
 /// The belly image with the training pixels outlined in magenta.
@@ -1429,7 +1451,12 @@ fn evaluate(
     );
     drop(remote_p);
     // Local training.
-    let (lx, ly, local, belly_picture) = local_training_set(t, &labels, config)?;
+    let LocalTraining {
+        x: lx,
+        y: ly,
+        summary: local,
+        picture: belly_picture,
+    } = local_training_set(t, &labels, config)?;
     let usable = usable_classes(
         &local.frames_per_class,
         config.min_class_instances,
@@ -1628,22 +1655,22 @@ pub fn run(config: &SelfSupervisedConfig, out: &mut OutputDir) -> Result<SelfSup
     drop(traverses);
     // The first data set's prior is the last data set.
     let k_prior = WHICH.len() - 1;
-    if let Some((first, rest)) = evaluated.split_first_mut() {
-        if let (Some(test), Some(model)) = (
+    if let Some((first, rest)) = evaluated.split_first_mut()
+        && let (Some(test), Some(model)) = (
             first.test.take(),
             rest.last().and_then(|e| e.manual.as_ref()),
-        ) {
-            let what = format!("{}: {}", first.result.spec.name, Which::ManualPrior.name());
-            let d = decisions(model, &test, &what, &mut warnings);
-            first.result.scores[k_prior] = score(
-                Which::ManualPrior,
-                Some(model),
-                Vec::new(),
-                d.as_deref(),
-                &test.truth,
-            );
-            first.decisions[k_prior] = d;
-        }
+        )
+    {
+        let what = format!("{}: {}", first.result.spec.name, Which::ManualPrior.name());
+        let d = decisions(model, &test, &what, &mut warnings);
+        first.result.scores[k_prior] = score(
+            Which::ManualPrior,
+            Some(model),
+            Vec::new(),
+            d.as_deref(),
+            &test.truth,
+        );
+        first.decisions[k_prior] = d;
     }
     let manual_counts: Vec<Vec<usize>> = evaluated
         .iter()
@@ -1719,7 +1746,7 @@ pub fn run(config: &SelfSupervisedConfig, out: &mut OutputDir) -> Result<SelfSup
         if let Some(img) = &e.belly_picture {
             image_panels(
                 &out.file("belly_training_pixels.png"),
-                &format!("Local training: belly pixels next to the right-front wheel ({name})"),
+                &format!("Belly pixels for local training ({name})"),
                 &[(
                     "belly frame, training pixels tinted".to_string(),
                     img.clone(),
@@ -1894,12 +1921,12 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
     let _ = writeln!(s, "\n## Training data per data set\n");
     let _ = writeln!(
         s,
-        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches | local: belly frames | local rows | manual training patches | s |\n|---|---|---|---|---|---|---|---|"
+        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches | local: belly frames | local rows | manual training patches |\n|---|---|---|---|---|---|---|"
     );
     for d in &r.data_sets {
         let _ = writeln!(
             s,
-            "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {:.0} |",
+            "| {} | {} | {} / {} / {} | {} | {} | {} | {} |",
             d.spec.name,
             join(&d.vibration.labelled_per_class),
             d.remote.patches_labelled,
@@ -1911,7 +1938,6 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
             d.scores
                 .get(1)
                 .map_or("—".into(), |x| join(&x.training_instances_per_class)),
-            d.seconds
         );
     }
     if let Some(rep) = &r.representative {
@@ -1920,7 +1946,6 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
             "\nFigs. 5-8, 5-9, 5-10 (`fig5-8_local_roc.png`, `fig5-9_manual_roc.png`, `fig5-10_remote_roc.png`): per-class ROC curves of data set {rep} (all classes in its test frames, median manual %TP). `belly_training_pixels.png`: one of its belly frames with the local training pixels tinted."
         );
     }
-    let _ = writeln!(s, "\nWall time: {:.0} s.", r.wall_time_s);
     if !r.warnings.is_empty() {
         let _ = writeln!(s, "\n## Warnings\n");
         for w in r.warnings.iter().take(30) {
