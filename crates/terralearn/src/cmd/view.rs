@@ -6,7 +6,8 @@
 //! 1. the left image with the 20 cm patch grid (`terra_core::grid`, world
 //!    frame) overlaid: yellow where the patch boundaries come from stereo
 //!    range, faint cyan where there is no range and the boundary is that of
-//!    the flat ground plane under the rover;
+//!    the flat ground plane under the rover (out to the frame's farthest
+//!    range point, 8 m when it has none);
 //! 2. the valid-range mask: pixels with range keep their colour, pixels
 //!    without range are dark blue-gray, with the same grid.
 //!
@@ -57,6 +58,8 @@ struct ViewSummary {
 
 const GRID_RANGE: [u8; 3] = [255, 220, 0];
 const GRID_PLANE: [u8; 3] = [80, 200, 220];
+/// Plane-grid reach along the ray in a frame without any range, m (App. A's 8 m).
+const PLANE_GRID_DEFAULT_MAX_M: f64 = 8.0;
 
 /// Run the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -109,6 +112,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut patches = std::collections::BTreeSet::new();
     let world_from_rover = pose.world_from_rover();
     let ground_z = pose.position_m[2] + wheel_radius_m;
+    // The plane grid stops where stereo range stops (the frame's farthest
+    // point): farther, 20 cm patches are under a pixel or two tall and their
+    // boundaries would paint the whole far field.
+    let plane_grid_max_m = frame
+        .points_in_camera_m
+        .outer_iter()
+        .flat_map(|row| {
+            row.outer_iter()
+                .map(|p| {
+                    let d2: f32 = p.iter().map(|v| v * v).sum();
+                    f64::from(d2.sqrt())
+                })
+                .filter(|d| d.is_finite())
+                .collect::<Vec<_>>()
+        })
+        .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
+        .unwrap_or(PLANE_GRID_DEFAULT_MAX_M);
     for r in 0..h {
         for c in 0..w {
             let p = frame.points_in_camera_m.slice(ndarray::s![r, c, ..]);
@@ -125,7 +145,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 // Ray meets the flat plane under the rover (z down): o.z + s d.z = ground_z.
                 (d[2] > 1e-6)
                     .then(|| (ground_z - o[2]) / d[2])
-                    .filter(|s| *s > 0.0 && *s < 30.0)
+                    .filter(|s| *s > 0.0 && *s <= plane_grid_max_m)
                     .map(|s| {
                         let idx = PatchIndex::from_position_m(o[0] + s * d[0], o[1] + s * d[1]);
                         (idx, false)
