@@ -177,11 +177,20 @@ impl AppearanceMemory {
 
     /// Offer one frame's view of one patch.
     ///
+    /// The range and geometry are always checked; pixel features are
+    /// checked when the view is stored, after the pixel cap (pixels that
+    /// are never stored are never used).
+    ///
     /// # Errors
     /// [`MapError::InvalidAppearance`] if the view has a non-finite number
     /// or a negative range; the memory is then unchanged.
     pub fn store(&mut self, mut view: PatchAppearance) -> Result<StoreOutcome> {
-        if !view.is_valid() || view.mean_range_m < 0.0 {
+        let is_header_valid = view.mean_range_m.is_finite()
+            && view.mean_range_m >= 0.0
+            && view
+                .geometry
+                .is_none_or(|g| g.iter().all(|v| v.is_finite()));
+        if !is_header_valid {
             return Err(MapError::InvalidAppearance(view.patch));
         }
         if view.pixels.is_empty() || view.mean_range_m > self.config.max_range_m {
@@ -193,6 +202,9 @@ impl AppearanceMemory {
             Some(_) => return Ok(StoreOutcome::KeptStored),
         };
         cap_pixels(&mut view.pixels, self.config.max_pixels_per_patch);
+        if !view.pixels.iter().all(|p| p.iter().all(|v| v.is_finite())) {
+            return Err(MapError::InvalidAppearance(view.patch));
+        }
         self.views.insert(view.patch, view);
         Ok(outcome)
     }
@@ -255,14 +267,20 @@ impl AppearanceMemory {
     }
 }
 
-/// Keep `cap` pixels spread evenly over the original order (deterministic).
+/// Keep `cap` pixels spread evenly over the original order (deterministic),
+/// in place, releasing the spare capacity.
 fn cap_pixels<T: Copy>(pixels: &mut Vec<T>, cap: usize) {
     let n = pixels.len();
     if n <= cap {
         return;
     }
-    let kept: Vec<T> = (0..cap).map(|i| pixels[i * n / cap]).collect();
-    *pixels = kept;
+    for i in 0..cap {
+        // Invariant: i * n / cap >= i, so the source is never overwritten
+        // before it is read.
+        pixels[i] = pixels[i * n / cap];
+    }
+    pixels.truncate(cap);
+    pixels.shrink_to_fit();
 }
 
 #[cfg(test)]
