@@ -536,6 +536,11 @@ pub struct RemoteSummary {
     pub patches_never_seen: usize,
     /// Agreed, recalled patches per label class.
     pub training_patches_per_class: Vec<usize>,
+    /// Evaluation: share of the training patches whose label is the
+    /// dominant true class of the patch their view was registered to
+    /// (vibration errors and registration errors together; the view's
+    /// patch index is taken as the true patch).
+    pub training_label_accuracy: Option<f64>,
 }
 
 /// What local training found.
@@ -1038,6 +1043,7 @@ fn remote_training_set(
         patches_disagreed: patch_labels.disagreed_patch_count(),
         patches_never_seen: never_seen,
         training_patches_per_class: per_class,
+        training_label_accuracy: None,
     };
     (patches, classes, summary)
 }
@@ -1055,6 +1061,29 @@ struct LocalTraining {
 
 /// One belly frame's label, colour features and (for the picture) image.
 type BellyFrame = (usize, Vec<[f32; 4]>, Option<Array3<u8>>);
+
+/// **Truth path (evaluation only)**: the share of remote training patches
+/// whose label is the dominant true class of their patch.
+fn remote_label_accuracy(
+    truth: &terra_log::GroundTruth,
+    patches: &[PatchAppearance],
+    classes: &[usize],
+) -> Option<f64> {
+    let by_patch: std::collections::HashMap<PatchIndex, TerrainClass> = truth
+        .patches
+        .as_deref()?
+        .iter()
+        .filter_map(|p| p.class.map(|c| (p.patch, c)))
+        .collect();
+    let (mut right, mut scored) = (0usize, 0usize);
+    for (p, &c) in patches.iter().zip(classes) {
+        if let Some(t) = by_patch.get(&p.patch).copied().and_then(class_index) {
+            scored += 1;
+            right += usize::from(t == c);
+        }
+    }
+    (scored > 0).then(|| right as f64 / scored as f64)
+}
 
 /// Colour rows (17-element, colour columns filled) of the belly pixels next
 /// to the wheel at every belly frame inside a labelled segment.
@@ -1439,7 +1468,8 @@ fn evaluate(
         warnings.push(format!("{name}: no pure test patch; data set not scored"));
     }
     // Remote training.
-    let (remote_p, remote_c, remote) = remote_training_set(t, &labels, &memory, frames_stored);
+    let (remote_p, remote_c, mut remote) = remote_training_set(t, &labels, &memory, frames_stored);
+    remote.training_label_accuracy = remote_label_accuracy(&t.sim.truth, &remote_p, &remote_c);
     drop(memory);
     let remote_model = fit_patches(
         &params(config, ModeSet::ALL),
@@ -1921,7 +1951,7 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
     let _ = writeln!(s, "\n## Training data per data set\n");
     let _ = writeln!(
         s,
-        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches | local: belly frames | local rows | manual training patches |\n|---|---|---|---|---|---|---|"
+        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches (label accuracy) | local: belly frames | local rows | manual training patches |\n|---|---|---|---|---|---|---|"
     );
     for d in &r.data_sets {
         let _ = writeln!(
@@ -1932,7 +1962,11 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
             d.remote.patches_labelled,
             d.remote.patches_disagreed,
             d.remote.patches_never_seen,
-            join(&d.remote.training_patches_per_class),
+            format!(
+                "{} ({})",
+                join(&d.remote.training_patches_per_class),
+                d.remote.training_label_accuracy.map_or("—".into(), pct)
+            ),
             join(&d.local.frames_per_class),
             join(&d.local.rows_per_class),
             d.scores
