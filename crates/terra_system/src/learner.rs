@@ -960,6 +960,15 @@ impl Learner {
         FrameReport::skipped(time, FrameOutcome::Invalid { message })
     }
 
+    /// Retrain the visual classifiers now from the current training buffer
+    /// and world pixels, even if nothing changed (the per-frame path
+    /// retrains only when the buffer changed). Returns whether there was
+    /// anything to train on. Failures are reported, never fatal.
+    pub fn retrain_now(&mut self, time: Timestamp) -> bool {
+        self.trained_revision = None;
+        self.retrain_if_needed(time)
+    }
+
     /// Uniform reservoir sample (Algorithm R, seeded) of the 17-element
     /// rows of this frame's patches into the world data.
     fn sample_world(&mut self, patches: &[PatchAppearance]) {
