@@ -1,15 +1,18 @@
 //! CPU cost per stage, for `perf stat` on a busy machine (criterion wall time
 //! is meaningless when other jobs share the cores):
-//! `perf stat -e task-clock target/release/examples/frame_cost texture 100`.
+//! `perf stat -e task-clock target/release/examples/frame_cost texture 100`
+//! (stages: `color`, `texture`, `patches`, `frame` = `frame_appearances`, `all`).
 //!
 //! Per-frame cost of the visual features on one 640x480 frame (issue 5 budgets:
 //! color + texture <= 15 ms, pixel-to-patch + geometry <= 10 ms; thesis MATLAB:
 //! 17.3 s texture, 5 s geometry, 5.1.4.3).
 
 use std::hint::black_box;
+use terra_core::Timestamp;
 use terra_core::frames::{Isometry, Pose};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
 use terra_vision::color::color_from_rgb;
+use terra_vision::frame::{FrameOptions, frame_appearances};
 use terra_vision::patches::{RangeImage, patches_from_range};
 use terra_vision::texture::texture_from_rgb;
 use terra_vision::{Image, RgbImage};
@@ -95,6 +98,14 @@ fn main() {
                 black_box(&range),
                 &rover_from_camera,
                 &world_from_rover,
+            ))),
+            "frame" => drop(black_box(frame_appearances(
+                black_box(&rgb),
+                black_box(&range),
+                &rover_from_camera,
+                &world_from_rover,
+                Timestamp(0),
+                &FrameOptions::default(),
             ))),
             _ => {
                 black_box(color_from_rgb(black_box(&rgb)));
