@@ -218,6 +218,24 @@ pub struct CalibrationScore {
     pub mean_true_dpw: Option<f64>,
     /// Cells without a finite value (Unknown or class E: no guarantee).
     pub cells_without_guarantee: usize,
+    /// The same per conservative value (0.5, 0.25, 0.1, 0 for classes
+    /// A..D), so a failure at one class is not hidden by the others.
+    pub by_value: Vec<CalibrationBin>,
+}
+
+/// Calibration of the cells whose conservative DP/W is one value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CalibrationBin {
+    /// The class whose lower end the value is.
+    pub class: String,
+    /// Conservative DP/W.
+    pub dpw: f64,
+    /// Cells with this value.
+    pub cells: usize,
+    /// Of those, true DP/W below it.
+    pub true_below: usize,
+    /// `true_below / cells`.
+    pub share_below: Option<f64>,
 }
 
 /// Novel terrain labelled *Unknown*.
@@ -378,6 +396,16 @@ pub fn evaluate_map(
         mean_conservative_dpw: None,
         mean_true_dpw: None,
         cells_without_guarantee: 0,
+        by_value: TractionClass::ALL[..4]
+            .iter()
+            .map(|c| CalibrationBin {
+                class: format!("{c:?}"),
+                dpw: c.dpw_lower_bound_range().0,
+                cells: 0,
+                true_below: 0,
+                share_below: None,
+            })
+            .collect(),
     };
     let mut nov = NoveltyScore {
         novel_classes: config
@@ -457,6 +485,10 @@ pub fn evaluate_map(
             Some(v) => {
                 cal.cells_with_value += 1;
                 cal.true_below_estimate += usize::from(tc.dpw < v);
+                if let Some(bin) = cal.by_value.iter_mut().find(|b| b.dpw == v) {
+                    bin.cells += 1;
+                    bin.true_below += usize::from(tc.dpw < v);
+                }
                 sum_est += v;
                 sum_true += tc.dpw;
             }
@@ -476,6 +508,9 @@ pub fn evaluate_map(
     class.most_probable_accuracy = ratio(class.most_probable_correct, class.known_cells);
     class.not_optimistic_share = ratio(class.not_optimistic, class.known_cells);
     cal.share_below = ratio(cal.true_below_estimate, cal.cells_with_value);
+    for bin in &mut cal.by_value {
+        bin.share_below = ratio(bin.true_below, bin.cells);
+    }
     cal.is_within_allowed = cal
         .share_below
         .map(|s| s <= cal.allowed_share_below + 1e-12);

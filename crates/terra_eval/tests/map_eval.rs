@@ -135,6 +135,18 @@ fn hand_made_map_scores_as_worked_out() -> TestResult {
     assert_eq!(s.calibration.share_below, Some(4.0 / 18.0));
     assert_eq!(s.calibration.is_within_allowed, Some(false));
     assert_eq!(s.calibration.cells_without_guarantee, 2);
+    // Per value: 0.5 on 8 cells (f 5..7, 9), 4 below; 0.25 on 10 cells, none below.
+    let bins: Vec<_> = s
+        .calibration
+        .by_value
+        .iter()
+        .map(|b| (b.dpw, b.cells, b.true_below))
+        .collect();
+    assert_eq!(
+        bins,
+        vec![(0.5, 8, 4), (0.25, 10, 0), (0.1, 0, 0), (0.0, 0, 0)]
+    );
+    assert_eq!(s.calibration.by_value[0].class, "A");
     // Novelty: drift at f 8, 9 = 4 cells, 2 labelled U; none of the 16 others.
     assert_eq!(
         (s.novelty.novel_cells, s.novelty.novel_labelled_unknown),

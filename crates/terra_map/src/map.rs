@@ -600,6 +600,8 @@ impl TerrainMap {
     /// Apply one stereo frame's observations. Invalid observations are
     /// skipped and listed in [`FrameUpdate::rejected`]; a prediction older
     /// than the cell's current one is not applied (counted as stale).
+    /// Give one observation per patch per frame: a repeated patch is merged
+    /// as if a second frame had seen it.
     pub fn update_from_frame(
         &mut self,
         time: Timestamp,
