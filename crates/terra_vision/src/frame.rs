@@ -28,7 +28,7 @@ use terra_core::appearance::{PIXEL_DIM, PatchAppearance};
 use terra_core::frames::Isometry;
 use terra_core::grid::PatchIndex;
 
-use crate::color::color_from_rgb;
+use crate::color::color_from_rgb_pixel;
 use crate::error::{Result, VisionError};
 use crate::image::RgbImage;
 use crate::patches::{PIXEL_FEATURE_COUNT, PatchEntry, PatchTable, RangeImage, patches_from_range};
@@ -192,8 +192,10 @@ pub fn frame_appearances(
         }
         None => (range, 0),
     };
-    let ((color, texture), table) = rayon::join(
-        || rayon::join(|| color_from_rgb(rgb), || texture_from_rgb(rgb)),
+    // Color is computed per kept pixel while gathering (it is per-pixel and
+    // cheap), which saves writing and re-reading a whole color image.
+    let (texture, table) = rayon::join(
+        || texture_from_rgb(rgb),
         || patches_from_range(range, rover_from_camera, world_from_rover),
     );
     let cap = options.max_pixels_per_patch;
@@ -206,7 +208,7 @@ pub fn frame_appearances(
             let pixels = kept
                 .iter()
                 .map(|&k| {
-                    let c = color.data()[k as usize];
+                    let c = color_from_rgb_pixel(rgb.data()[k as usize]);
                     let t = texture.data()[k as usize];
                     let mut out = [0.0f32; PIXEL_DIM];
                     out[..c.len()].copy_from_slice(&c);
@@ -379,6 +381,21 @@ mod tests {
         // Matches the table, patch for patch.
         for (a, e) in f.patches.iter().zip(&f.table.patches) {
             assert_eq!(a.patch, e.index);
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn features_equal_the_whole_image_functions() -> Result<()> {
+        let rgb = Image::from_fn(24, 16, |r, c| {
+            [(r * 7 % 11) as f32 / 10.0, (c * 5 % 13) as f32 / 12.0, 0.3]
+        })?;
+        let (_, range) = flat_frame(24, 16);
+        let f = run(&rgb, &range, &FrameOptions::default())?;
+        let color = crate::color::color_from_rgb(&rgb);
+        let texture = texture_from_rgb(&rgb);
+        for (a, e) in f.patches.iter().zip(&f.table.patches) {
+            assert_eq!(a.pixels, f.table.pixel_features(e, &color, &texture)?);
         }
         Ok(())
     }
