@@ -57,7 +57,7 @@
 mod coupling;
 mod dense;
 mod error;
-mod exp;
+pub(crate) mod exp;
 mod format;
 mod model;
 mod params;

@@ -16,7 +16,7 @@ use super::common::{
     distinct_geometry, gather, mode_columns, positive, rng_for, subsample,
 };
 use super::error::{Result, VisualError};
-use super::linear::{LinearProbabilityModel, Scratch};
+use super::linear::{LANES, LinearProbabilityModel, Scratch};
 
 /// Fewest training rows per class and mode.
 pub const MIN_ROWS_PER_CLASS: usize = 5;
@@ -444,8 +444,9 @@ impl VisualClassifier {
     }
 
     /// Classify many patches (one frame), in parallel: the App. D fast path
-    /// (per-pair weight vectors, standardisation folded in, exact coupling,
-    /// logs taken once per block of pixels). Same results as
+    /// (per-pair weight vectors with the standardisation folded in, 8 pixels
+    /// per SIMD lane batch, vectorized `exp`, exact coupling, logs taken once
+    /// per block of pixels). Same results as
     /// [`classify_patch`](Self::classify_patch) on each.
     ///
     /// # Errors
@@ -487,12 +488,12 @@ impl VisualClassifier {
             });
         };
         let dim = mode.dim();
-        os.par_chunks_mut(k)
-            .zip(xs.par_chunks(dim))
-            .with_min_len(256)
+        os.par_chunks_mut(k * LANES)
+            .zip(xs.par_chunks(dim * LANES))
+            .with_min_len(32)
             .for_each_init(
                 || model.fast.scratch(),
-                |s, (o, xr)| model.fast.probabilities(xr, s, o),
+                |s, (o, xr)| model.fast.probabilities_rows(xr, s, o),
             );
         Ok(out)
     }
@@ -502,7 +503,6 @@ impl VisualClassifier {
         ClassifyScratch {
             per_mode: std::array::from_fn(|i| self.models[i].as_ref().map(|m| m.fast.scratch())),
             p: vec![0.0; k],
-            product: vec![1.0; k],
         }
     }
 
@@ -513,7 +513,6 @@ impl VisualClassifier {
     ) -> PatchClassification {
         let k = self.labels.len();
         let floor = self.params.probability_floor;
-        let block = product_block(floor);
         let mut lls: [Option<Vec<f64>>; 3] = [None, None, None];
         for mode in self.params.modes.modes() {
             let (Some(model), Some(scratch)) = (
@@ -526,7 +525,7 @@ impl VisualClassifier {
             match mode {
                 Mode::Geometry => {
                     if let Some(g) = patch.geometry {
-                        model.fast.probabilities(&g, scratch, &mut s.p);
+                        model.fast.probabilities_rows(&g, scratch, &mut s.p);
                         lls[mode.index()] = Some(s.p.iter().map(|&p| p.max(floor).ln()).collect());
                     }
                 }
@@ -534,30 +533,19 @@ impl VisualClassifier {
                     if patch.pixels.is_empty() {
                         continue;
                     }
-                    let cols = mode.columns();
-                    debug_assert_eq!(model.fast.dim(), cols.len());
-                    // Eq. 3-29 in log space: mean of log p over pixels. The
-                    // product of `block` clamped probabilities cannot
-                    // underflow, so logs are taken once per block.
+                    debug_assert_eq!(model.fast.dim(), mode.dim());
+                    // Eq. 3-29 in log space: the mean of log p over pixels.
                     let mut sum_log = vec![0.0; k];
-                    s.product.fill(1.0);
-                    for (n, px) in patch.pixels.iter().enumerate() {
-                        model
-                            .fast
-                            .probabilities(&px[cols.clone()], scratch, &mut s.p);
-                        for (acc, &p) in s.product.iter_mut().zip(&s.p) {
-                            *acc *= p.max(floor);
-                        }
-                        if (n + 1) % block == 0 {
-                            for (sl, acc) in sum_log.iter_mut().zip(s.product.iter_mut()) {
-                                *sl += acc.ln();
-                                *acc = 1.0;
-                            }
-                        }
-                    }
+                    model.fast.sum_log_probabilities(
+                        &patch.pixels,
+                        mode.columns().start,
+                        floor,
+                        &mut sum_log,
+                        scratch,
+                    );
                     let inv_n = 1.0 / patch.pixels.len() as f64;
-                    for (sl, &acc) in sum_log.iter_mut().zip(s.product.iter()) {
-                        *sl = (*sl + acc.ln()) * inv_n;
+                    for v in &mut sum_log {
+                        *v *= inv_n;
                     }
                     lls[mode.index()] = Some(sum_log);
                 }
@@ -571,11 +559,4 @@ impl VisualClassifier {
 struct ClassifyScratch {
     per_mode: [Option<Scratch>; 3],
     p: Vec<f64>,
-    product: Vec<f64>,
-}
-
-/// Pixels whose clamped probabilities can be multiplied without underflow
-/// (`floor^block > 1e-300`).
-fn product_block(floor: f64) -> usize {
-    ((300.0 / -floor.log10()).floor() as usize).clamp(1, 64)
 }

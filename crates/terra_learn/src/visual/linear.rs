@@ -15,6 +15,7 @@
 
 use std::collections::HashMap;
 
+use crate::svm::exp::{exp_nonpositive_with, madd};
 use crate::svm::{Kernel, SvmModel};
 
 use super::common::FeatureScaling;
@@ -43,11 +44,28 @@ pub(crate) struct LinearProbabilityModel {
     prob_b: Vec<f64>,
 }
 
-/// Per-thread scratch space for [`LinearProbabilityModel::probabilities`].
+/// Points evaluated side by side (one per SIMD lane).
+pub(crate) const LANES: usize = 8;
+
+type Lanes = [f64; LANES];
+
+/// Per-thread scratch space of the lane kernel.
 #[derive(Debug, Clone)]
 pub(crate) struct Scratch {
-    r: Vec<f64>,
-    q: Vec<f64>,
+    /// Inputs, `dim` x lanes.
+    x: Vec<Lanes>,
+    /// Pairwise probabilities `r[i * k + j]`.
+    r: Vec<Lanes>,
+    /// Coupling matrix, then its Cholesky factor.
+    q: Vec<Lanes>,
+    /// Class probabilities.
+    p: Vec<Lanes>,
+    /// Running products of clamped probabilities.
+    prod: Vec<Lanes>,
+    /// `A f + B` per pair and lane (pair-major).
+    f: Vec<f64>,
+    /// `exp(-|A f + B|)` per pair and lane.
+    e: Vec<f64>,
 }
 
 impl LinearProbabilityModel {
@@ -157,114 +175,308 @@ impl LinearProbabilityModel {
 
     /// Fresh scratch space.
     pub(crate) fn scratch(&self) -> Scratch {
+        let k = self.k;
         Scratch {
-            r: vec![0.0; self.k * self.k],
-            q: vec![0.0; self.k * self.k],
+            x: vec![[0.0; LANES]; self.dim],
+            r: vec![[0.0; LANES]; k * k],
+            q: vec![[0.0; LANES]; k * k],
+            p: vec![[0.0; LANES]; k],
+            prod: vec![[1.0; LANES]; k],
+            f: vec![0.0; self.pairs.len() * LANES],
+            e: vec![0.0; self.pairs.len() * LANES],
         }
     }
 
-    /// Class probabilities of one point `x` (unscaled, `dim` values) into
-    /// `out` (`k` values, caller's label order).
-    #[inline]
-    pub(crate) fn probabilities<T: Copy + Into<f64>>(
+    /// Class probabilities of up to [`LANES`] points: `rows` holds them
+    /// row-major (`dim` values each, unscaled); `out` receives `k` values
+    /// per point (caller's label order).
+    pub(crate) fn probabilities_rows(&self, rows: &[f64], scratch: &mut Scratch, out: &mut [f64]) {
+        let m = rows.len() / self.dim;
+        debug_assert!(m <= LANES && out.len() == m * self.k);
+        for (l, row) in rows.chunks_exact(self.dim).enumerate() {
+            for (d, &v) in row.iter().enumerate() {
+                scratch.x[d][l] = v;
+            }
+        }
+        for x in scratch.x.iter_mut() {
+            x[m..].fill(0.0);
+        }
+        self.dispatch_lanes(scratch);
+        for (l, o) in out.chunks_exact_mut(self.k).enumerate() {
+            for (c, v) in o.iter_mut().enumerate() {
+                *v = scratch.p[c][l];
+            }
+        }
+    }
+
+    /// Per class, `sum over pixels of ln max(p_c, floor)` for the columns
+    /// `first_col..first_col + dim` of `pixels`, into `sum_log` (`k`
+    /// values). Products of `block` clamped probabilities per lane cannot
+    /// underflow, so logs are taken once per `block` pixels per lane.
+    pub(crate) fn sum_log_probabilities<const W: usize>(
         &self,
-        x: &[T],
-        scratch: &mut Scratch,
-        out: &mut [f64],
+        pixels: &[[f32; W]],
+        first_col: usize,
+        floor: f64,
+        sum_log: &mut [f64],
+        s: &mut Scratch,
     ) {
         let k = self.k;
-        let dim = self.dim;
-        let r = &mut scratch.r;
-        for (p, &(i, j)) in self.pairs.iter().enumerate() {
-            let wp = &self.w[p * dim..(p + 1) * dim];
-            let mut dec = self.b[p];
-            for (&wv, &xv) in wp.iter().zip(x) {
-                dec += wv * xv.into();
+        let block = product_block(floor);
+        sum_log.fill(0.0);
+        for prod in s.prod.iter_mut() {
+            *prod = [1.0; LANES];
+        }
+        let mut batches = 0;
+        for chunk in pixels.chunks(LANES) {
+            let m = chunk.len();
+            for (d, x) in s.x.iter_mut().enumerate() {
+                for (l, px) in chunk.iter().enumerate() {
+                    x[l] = f64::from(px[first_col + d]);
+                }
+                x[m..].fill(0.0);
             }
-            let rij = sigmoid(dec, self.prob_a[p], self.prob_b[p])
-                .clamp(MIN_PAIR_PROBABILITY, 1.0 - MIN_PAIR_PROBABILITY);
-            r[i * k + j] = rij;
-            r[j * k + i] = 1.0 - rij;
+            self.dispatch_lanes(s);
+            for c in 0..k {
+                let (p, prod) = (&mut s.p[c], &mut s.prod[c]);
+                // Inactive lanes contribute log 1 = 0.
+                p[m..].fill(1.0);
+                for l in 0..LANES {
+                    prod[l] *= p[l].max(floor);
+                }
+            }
+            batches += 1;
+            if batches == block {
+                flush(&mut s.prod, sum_log);
+                batches = 0;
+            }
+        }
+        flush(&mut s.prod, sum_log);
+    }
+
+    /// [`lanes`](Self::lanes) compiled for the best instruction set present.
+    fn dispatch_lanes(&self, s: &mut Scratch) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: AVX-512F and FMA are present (checked just above),
+                // the only requirement of `lanes_avx512`.
+                #[allow(unsafe_code)]
+                unsafe {
+                    self.lanes_avx512(s);
+                }
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: AVX2 and FMA are present (checked just above), the
+                // only requirement of `lanes_avx2`.
+                #[allow(unsafe_code)]
+                unsafe {
+                    self.lanes_avx2(s);
+                }
+                return;
+            }
+        }
+        self.lanes::<false>(s);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn lanes_avx512(&self, s: &mut Scratch) {
+        self.lanes::<true>(s);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn lanes_avx2(&self, s: &mut Scratch) {
+        self.lanes::<true>(s);
+    }
+
+    /// Probabilities of the [`LANES`] points in `s.x` into `s.p`: decision
+    /// values by the collapsed weights (eq. D-14), LIBSVM's Platt sigmoid
+    /// and clip, then the exact coupling. Fixed-length lane loops are what
+    /// LLVM vectorizes.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn lanes<const FMA: bool>(&self, s: &mut Scratch) {
+        let k = self.k;
+        let dim = self.dim;
+        // Decision values, then A f + B, of every pair and lane.
+        for (p, f) in s.f.chunks_exact_mut(LANES).enumerate() {
+            let wp = &self.w[p * dim..(p + 1) * dim];
+            let mut dec = [self.b[p]; LANES];
+            for (d, &wv) in wp.iter().enumerate() {
+                let x = &s.x[d];
+                for l in 0..LANES {
+                    dec[l] = madd::<FMA>(wv, x[l], dec[l]);
+                }
+            }
+            let (a, b) = (self.prob_a[p], self.prob_b[p]);
+            for l in 0..LANES {
+                f[l] = madd::<FMA>(dec[l], a, b);
+            }
+        }
+        // LIBSVM's sigmoid_predict, branch-free: both of its branches
+        // evaluate exp(-|A f + B|). One flat loop over all pairs and lanes
+        // (a loop of 8 would be unrolled before it could be vectorized).
+        for (e, &f) in s.e.iter_mut().zip(s.f.iter()) {
+            *e = exp_nonpositive_with::<FMA>(-f.abs());
+        }
+        for (p, &(i, j)) in self.pairs.iter().enumerate() {
+            let f = &s.f[p * LANES..(p + 1) * LANES];
+            let e = &s.e[p * LANES..(p + 1) * LANES];
+            let mut rij = [0.0; LANES];
+            let mut rji = [0.0; LANES];
+            for l in 0..LANES {
+                let num = if f[l] >= 0.0 { e[l] } else { 1.0 };
+                rij[l] =
+                    (num / (1.0 + e[l])).clamp(MIN_PAIR_PROBABILITY, 1.0 - MIN_PAIR_PROBABILITY);
+                rji[l] = 1.0 - rij[l];
+            }
+            s.r[i * k + j] = rij;
+            s.r[j * k + i] = rji;
         }
         if k == 2 {
-            out[0] = r[1];
-            out[1] = r[k];
+            s.p[0] = s.r[1];
+            s.p[1] = s.r[2];
             return;
         }
-        couple(k, r, &mut scratch.q, out);
+        match k {
+            3 => couple_lanes::<FMA, 3>(k, &s.r, &mut s.q, &mut s.p),
+            4 => couple_lanes::<FMA, 4>(k, &s.r, &mut s.q, &mut s.p),
+            5 => couple_lanes::<FMA, 5>(k, &s.r, &mut s.q, &mut s.p),
+            6 => couple_lanes::<FMA, 6>(k, &s.r, &mut s.q, &mut s.p),
+            _ => couple_lanes::<FMA, 0>(k, &s.r, &mut s.q, &mut s.p),
+        }
     }
 }
 
-/// LIBSVM's `sigmoid_predict`.
-#[inline]
-fn sigmoid(decision_value: f64, a: f64, b: f64) -> f64 {
-    let f_apb = decision_value * a + b;
-    let e = (-f_apb.abs()).exp();
-    if f_apb >= 0.0 {
-        e / (1.0 + e)
-    } else {
-        1.0 / (1.0 + e)
+/// Add `ln` of every lane's product to its class and reset the products.
+fn flush(prod: &mut [Lanes], sum_log: &mut [f64]) {
+    for (pr, sl) in prod.iter_mut().zip(sum_log.iter_mut()) {
+        for v in pr.iter_mut() {
+            *sl += v.ln();
+            *v = 1.0;
+        }
     }
 }
 
-/// Solve the Wu–Lin–Weng coupling exactly: `Q z = 1`, `p = z / Σ z`, with
-/// `Q_tt = Σ_{j≠t} r_jt²`, `Q_tj = -r_jt r_tj` (LIBSVM's
+/// Pixels per lane whose clamped probabilities can be multiplied without
+/// underflow (`floor^block > 1e-300`).
+pub(crate) fn product_block(floor: f64) -> usize {
+    ((300.0 / -floor.log10()).floor() as usize).clamp(1, 64)
+}
+
+/// Solve the Wu–Lin–Weng coupling exactly for every lane: `Q z = 1`,
+/// `p = z / Σ z`, with `Q_tt = Σ_{j≠t} r_jt²`, `Q_tj = -r_jt r_tj` (LIBSVM's
 /// `multiclass_probability`), by Cholesky in place in `q`.
-#[inline]
-fn couple(k: usize, r: &[f64], q: &mut [f64], p: &mut [f64]) {
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn couple_lanes<const FMA: bool, const K: usize>(
+    k_runtime: usize,
+    r: &[Lanes],
+    q: &mut [Lanes],
+    p: &mut [Lanes],
+) {
+    // A compile-time class count lets the loops unroll (K = 0: run time).
+    let k = if K == 0 { k_runtime } else { K };
     for t in 0..k {
-        let mut diag = 0.0;
+        let mut diag = [0.0; LANES];
         for j in 0..k {
             if j != t {
-                let rjt = r[j * k + t];
-                diag += rjt * rjt;
-                q[t * k + j] = -rjt * r[t * k + j];
+                let (rjt, rtj) = (&r[j * k + t], &r[t * k + j]);
+                let mut off = [0.0; LANES];
+                for l in 0..LANES {
+                    diag[l] = madd::<FMA>(rjt[l], rjt[l], diag[l]);
+                    off[l] = -rjt[l] * rtj[l];
+                }
+                q[t * k + j] = off;
             }
         }
         q[t * k + t] = diag;
     }
-    // Cholesky: lower triangle of q becomes L.
+    // Cholesky: the lower triangle of q becomes L (diagonal stored inverted).
     for j in 0..k {
         let mut d = q[j * k + j];
         for m in 0..j {
-            d -= q[j * k + m] * q[j * k + m];
-        }
-        let ljj = d.max(f64::MIN_POSITIVE).sqrt();
-        q[j * k + j] = ljj;
-        let inv = 1.0 / ljj;
-        for i in j + 1..k {
-            let mut s = q[i * k + j];
-            for m in 0..j {
-                s -= q[i * k + m] * q[j * k + m];
+            let ljm = q[j * k + m];
+            for l in 0..LANES {
+                d[l] = madd::<FMA>(-ljm[l], ljm[l], d[l]);
             }
-            q[i * k + j] = s * inv;
+        }
+        let mut inv = [0.0; LANES];
+        for l in 0..LANES {
+            inv[l] = 1.0 / d[l].max(f64::MIN_POSITIVE).sqrt();
+        }
+        q[j * k + j] = inv;
+        for i in j + 1..k {
+            let mut acc = q[i * k + j];
+            for m in 0..j {
+                let (lim, ljm) = (q[i * k + m], q[j * k + m]);
+                for l in 0..LANES {
+                    acc[l] = madd::<FMA>(-lim[l], ljm[l], acc[l]);
+                }
+            }
+            for l in 0..LANES {
+                acc[l] *= inv[l];
+            }
+            q[i * k + j] = acc;
         }
     }
     // L y = 1, then Lᵀ z = y (z in p).
     for i in 0..k {
-        let mut s = 1.0;
+        let mut acc = [1.0; LANES];
         for m in 0..i {
-            s -= q[i * k + m] * p[m];
+            let (lim, pm) = (q[i * k + m], p[m]);
+            for l in 0..LANES {
+                acc[l] = madd::<FMA>(-lim[l], pm[l], acc[l]);
+            }
         }
-        p[i] = s / q[i * k + i];
+        let inv = q[i * k + i];
+        for l in 0..LANES {
+            acc[l] *= inv[l];
+        }
+        p[i] = acc;
     }
     for i in (0..k).rev() {
-        let mut s = p[i];
+        let mut acc = p[i];
         for m in i + 1..k {
-            s -= q[m * k + i] * p[m];
+            let (lmi, pm) = (q[m * k + i], p[m]);
+            for l in 0..LANES {
+                acc[l] = madd::<FMA>(-lmi[l], pm[l], acc[l]);
+            }
         }
-        p[i] = s / q[i * k + i];
+        let inv = q[i * k + i];
+        for l in 0..LANES {
+            acc[l] *= inv[l];
+        }
+        p[i] = acc;
     }
-    let total: f64 = p.iter().sum();
-    if total.is_finite() && total > 0.0 {
-        let inv = 1.0 / total;
-        for v in p.iter_mut() {
-            *v = (*v * inv).max(0.0);
+    let mut total = [0.0; LANES];
+    for c in 0..k {
+        for l in 0..LANES {
+            total[l] += p[c][l];
         }
-    } else {
-        // Unreachable for r in [1e-7, 1 - 1e-7] (Q positive definite);
-        // fall back to the uninformed answer rather than NaN.
-        p.fill(1.0 / k as f64);
+    }
+    let uniform = 1.0 / k as f64;
+    let mut inv_total = [0.0; LANES];
+    for l in 0..LANES {
+        inv_total[l] = 1.0 / total[l];
+    }
+    for c in 0..k {
+        for l in 0..LANES {
+            // Q is positive definite for r in [1e-7, 1 - 1e-7], so total > 0;
+            // the uninformed answer guards against the impossible case.
+            p[c][l] = if total[l] > 0.0 && total[l].is_finite() {
+                (p[c][l] * inv_total[l]).max(0.0)
+            } else {
+                uniform
+            };
+        }
     }
 }
 
@@ -303,15 +515,21 @@ mod tests {
         let labels = vec![2, 4, 7, 9];
         let fast = LinearProbabilityModel::new(&svm, &scaling, &labels, "test").unwrap();
         let mut scratch = fast.scratch();
-        let mut out = vec![0.0; k];
         let svm_labels = svm.labels();
         let mut worst: f64 = 0.0;
-        for (row, refrow) in x.outer_iter().zip(reference.outer_iter()) {
-            fast.probabilities(row.as_slice().unwrap(), &mut scratch, &mut out);
-            assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-            for (c, &l) in svm_labels.iter().enumerate() {
-                let ours = out[labels.iter().position(|&m| m == l).unwrap()];
-                worst = worst.max((ours - refrow[c]).abs());
+        let xs = x.as_slice().unwrap();
+        // Batches of 7 rows: partial lane batches, the last one of 2 rows.
+        for (b, chunk) in xs.chunks(7 * 3).enumerate() {
+            let m = chunk.len() / 3;
+            let mut out = vec![0.0; m * k];
+            fast.probabilities_rows(chunk, &mut scratch, &mut out);
+            for (i, o) in out.chunks(k).enumerate() {
+                assert!((o.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                let refrow = reference.row(b * 7 + i);
+                for (c, &l) in svm_labels.iter().enumerate() {
+                    let ours = o[labels.iter().position(|&m| m == l).unwrap()];
+                    worst = worst.max((ours - refrow[c]).abs());
+                }
             }
         }
         // LIBSVM stops its iteration at a residual of 0.005 / k.
