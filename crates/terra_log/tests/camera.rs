@@ -184,3 +184,41 @@ fn camera_manifest_rules() -> Result<(), Box<dyn std::error::Error>> {
     assert!(err.to_string().contains("unit quaternion"), "{err}");
     Ok(())
 }
+
+#[test]
+fn bad_range_files_are_errors_naming_the_file() -> Result<(), Box<dyn std::error::Error>> {
+    let log = log_with_cameras();
+    let dir = tempfile::tempdir()?;
+    write_log(dir.path(), &log, None)?;
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    let range = dir.path().join("stereo/000000_range.npy");
+    let expect_error = |what: &str| -> Result<String, Box<dyn std::error::Error>> {
+        let err = read_stereo_frame(dir.path(), &log.manifest, 0)
+            .err()
+            .ok_or(format!("accepted {what}"))?;
+        let text = err.to_string();
+        assert!(text.contains("000000_range.npy"), "{what}: {text}");
+        Ok(text)
+    };
+    // Two coordinates per pixel instead of three.
+    ndarray_npy::write_npy(&range, &Array3::<f32>::zeros((6, 8, 2)))?;
+    expect_error("(6, 8, 2) points")?;
+    // The wrong image size.
+    ndarray_npy::write_npy(&range, &Array3::<f32>::zeros((6, 7, 3)))?;
+    expect_error("a 6x7 range image")?;
+    // float64 instead of float32.
+    ndarray_npy::write_npy(&range, &Array3::<f64>::zeros((6, 8, 3)))?;
+    expect_error("float64 points")?;
+    // A truncated file.
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    let bytes = std::fs::read(&range)?;
+    std::fs::write(&range, &bytes[..bytes.len() - 7])?;
+    expect_error("a truncated file")?;
+    // No valid range at all is not an error: every pixel reads as "no range".
+    let mut empty = stereo_frame(0);
+    empty.points_in_camera_m.fill(f32::NAN);
+    write_stereo_frame(dir.path(), &log.manifest, 0, &empty)?;
+    let back = read_stereo_frame(dir.path(), &log.manifest, 0)?;
+    assert!((0..6).all(|r| (0..8).all(|c| !back.has_range(r, c))));
+    Ok(())
+}

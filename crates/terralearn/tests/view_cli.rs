@@ -100,3 +100,33 @@ fn view_of_a_log_without_cameras_says_what_to_do() -> TestResult {
     );
     Ok(())
 }
+
+#[test]
+fn view_of_a_frame_without_range_is_a_picture_not_a_failure() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    simulate(tmp.path(), true)?;
+    let dir = tmp.path().join("log-true");
+    let log = terra_log::read_sensor_log(&dir)?;
+    let mut frame = terra_log::read_stereo_frame(&dir, &log.manifest, 0)?;
+    frame.points_in_camera_m.fill(f32::NAN);
+    terra_log::write_stereo_frame(&dir, &log.manifest, 0, &frame)?;
+    let png = tmp.path().join("empty.png");
+    let out = Command::new(BIN)
+        .arg("view")
+        .arg(&dir)
+        .args(["--frame", "0", "--out"])
+        .arg(&png)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout)?;
+    assert!(text.contains("0.0 % of pixels with range"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(png.with_extension("json"))?)?;
+    assert_eq!(json["valid_range_fraction"], 0.0);
+    assert_eq!(json["patches_with_range"], 0);
+    Ok(())
+}
