@@ -1007,14 +1007,34 @@ impl Learner {
         }
         self.report.retrains += 1;
         let rows = Array2::from_shape_fn((set.rows.len(), FULL_DIM), |(i, j)| set.rows[i][j]);
+        // Known-class stage, on the classes with enough feature sets to
+        // train an SVM (a class that just arrived with a patch of a few
+        // pixels waits; the novelty stage still sees its rows as known).
         let mut classes = set.labels.clone();
         classes.sort_unstable();
         classes.dedup();
-        // Known-class stage.
-        self.known = match classes.as_slice() {
-            [] => KnownStage::Untrained,
+        let (trainable, waiting): (Vec<i32>, Vec<i32>) = classes.iter().partition(|&&c| {
+            set.labels.iter().filter(|&&l| l == c).count()
+                >= terra_learn::visual::MIN_ROWS_PER_CLASS
+        });
+        if !waiting.is_empty() {
+            self.report.note(
+                time,
+                format!(
+                    "classes {waiting:?} have fewer than {} feature sets: left out of the known-class classifier for now",
+                    terra_learn::visual::MIN_ROWS_PER_CLASS
+                ),
+            );
+        }
+        let keep: Vec<usize> = (0..set.labels.len())
+            .filter(|&i| trainable.contains(&set.labels[i]))
+            .collect();
+        let known_rows = rows.select(ndarray::Axis(0), &keep);
+        let known_labels: Vec<i32> = keep.iter().map(|&i| set.labels[i]).collect();
+        self.known = match trainable.as_slice() {
+            [] => std::mem::replace(&mut self.known, KnownStage::Untrained),
             [only] => KnownStage::Single(*only),
-            _ => match self.fit_known(rows.view(), &set.labels) {
+            _ => match self.fit_known(known_rows.view(), &known_labels) {
                 Ok(c) => KnownStage::Svm(Box::new(c)),
                 Err(e) => {
                     self.report.retrain_failures += 1;
