@@ -85,6 +85,10 @@ pub struct NoveltyConfig {
     pub vote_pixels: usize,
     /// Seed of the detectors.
     pub detector_seed: u64,
+    /// Also score the two-class detector with every pixel voting (eq. 3-39
+    /// exactly), to show the `vote_pixels` subsample changes nothing beyond
+    /// the confidence interval.
+    pub full_vote_check: bool,
     /// Draw progress bars on stderr.
     #[serde(skip)]
     pub show_progress: bool,
@@ -101,6 +105,7 @@ impl Default for NoveltyConfig {
             pool_rows: 40_000,
             vote_pixels: terra_learn::visual::DEFAULT_VOTE_PIXELS,
             detector_seed: 11,
+            full_vote_check: true,
             show_progress: false,
         }
     }
@@ -114,6 +119,7 @@ impl NoveltyConfig {
             data_sets: 2,
             known_frames: 2,
             pool_rows: 5_000,
+            full_vote_check: false,
             ..Self::default()
         }
     }
@@ -180,6 +186,9 @@ pub struct NoveltyCase {
     pub known_patches: usize,
     /// Per detector, in [`DETECTORS`] order.
     pub detectors: Vec<DetectorScore>,
+    /// The two-class detector with every pixel voting
+    /// ([`NoveltyConfig::full_vote_check`]).
+    pub two_class_every_pixel: Option<DetectorScore>,
 }
 
 /// One data set's frames and the cases run on it.
@@ -497,6 +506,30 @@ fn run_case(
             }
         }
     }
+    let two_class_every_pixel = config.full_vote_check.then(|| {
+        let name = "two-class SVM, every pixel votes";
+        let params = NoveltyParams {
+            vote_pixels: usize::MAX,
+            seed: config.detector_seed,
+            ..NoveltyParams::thesis()
+        };
+        match params
+            .fit(known.view(), world.view())
+            .and_then(|m| m.patch_novelties(&test_patches))
+        {
+            Ok(scores) => detector_score(name, &scores, &is_novel),
+            Err(e) => DetectorScore {
+                detector: name.to_string(),
+                true_novel: None,
+                false_novel: None,
+                auc: None,
+                own_true_novel: None,
+                own_false_novel: None,
+                unscored: test_patches.len(),
+                error: Some(e.to_string()),
+            },
+        }
+    });
     // The picture: the first data set with rock novel, middle test frame;
     // every patch of the frame (pure or not) is scored for it.
     if picture.is_none() && novel == TerrainClass::Rock && !test_frames.is_empty() {
@@ -525,6 +558,7 @@ fn run_case(
         novel_patches: n_novel,
         known_patches: is_novel.len() - n_novel,
         detectors,
+        two_class_every_pixel,
     })
 }
 
@@ -631,6 +665,21 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
     }
     let all: Vec<&NoveltyCase> = cases.iter().collect();
     let mut table = rows_for(&all, "all");
+    if config.full_vote_check {
+        let get = |f: fn(&DetectorScore) -> Option<f64>| -> Vec<f64> {
+            cases
+                .iter()
+                .filter_map(|c| c.two_class_every_pixel.as_ref().and_then(f))
+                .collect()
+        };
+        table.push(DetectorRow {
+            detector: "two-class SVM, every pixel votes".into(),
+            cases: "all (every pixel votes)".into(),
+            true_novel: MeanStd::of(&get(|s| s.true_novel)),
+            false_novel: MeanStd::of(&get(|s| s.false_novel)),
+            auc: MeanStd::of(&get(|s| s.auc)),
+        });
+    }
     for novel in &config.novel_classes {
         let these: Vec<&NoveltyCase> = cases
             .iter()
@@ -795,6 +844,7 @@ pub fn markdown(r: &NoveltyReport) -> String {
         "| | One-Class SVM, thesis | ours | MoG, thesis | ours | Two-Class SVM, thesis | ours |\n|---|---|---|---|---|---|---|"
     );
     let all: Vec<&DetectorRow> = r.table.iter().filter(|t| t.cases == "all").collect();
+    let every_pixel = r.table.iter().find(|t| t.cases.contains("every pixel"));
     type Pick = fn(&DetectorRow) -> &MeanStd;
     let rows: [(&str, [[f64; 3]; 3], Pick, bool); 6] = [
         (
@@ -839,12 +889,26 @@ pub fn markdown(r: &NoveltyReport) -> String {
         }
         let _ = writeln!(s);
     }
+    if let Some(e) = every_pixel {
+        let _ = writeln!(
+            s,
+            "\nTwo-class SVM with every pixel voting (eq. 3-39 exactly; above: {} pixels per patch): %True Novel {}, %False Novel {}, P(A) {}.",
+            r.config.vote_pixels,
+            e.true_novel.mean_text(100.0),
+            e.false_novel.mean_text(100.0),
+            e.auc.mean_text(100.0)
+        );
+    }
     let _ = writeln!(s, "\n## By novel class (mean [95 % CI])\n");
     let _ = writeln!(
         s,
         "| novel class | detector | cases | % True Novel | % False Novel | P(A) |\n|---|---|---|---|---|---|"
     );
-    for t in r.table.iter().filter(|t| t.cases != "all") {
+    for t in r
+        .table
+        .iter()
+        .filter(|t| t.cases != "all" && !t.cases.contains("every pixel"))
+    {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} |",
