@@ -437,7 +437,11 @@ fn same_inputs_and_seed_give_the_same_outputs() {
     n_rev.reverse();
     assert_eq!(n1, n_rev);
     assert_eq!(d1.patch_novelty(&case.novel_patches[4]).unwrap(), n1[4]);
-    let m = MixtureBaselineParams::thesis();
+    let m = MixtureBaselineParams {
+        max_components: 2,
+        folds: 3,
+        ..MixtureBaselineParams::thesis()
+    };
     assert_eq!(
         m.fit(case.known.view())
             .unwrap()
@@ -620,4 +624,64 @@ fn public_types_are_send_and_sync() {
     check::<terra_learn::visual::OneClassBaseline>();
     check::<terra_learn::visual::MixtureBaseline>();
     check::<VisualError>();
+}
+
+#[test]
+fn c_is_tuned_by_cross_validation() {
+    let ts = terrains(2, 80);
+    let (train, labels) = training(&ts, &[0, 1], 10, 0.15, 81);
+    let rows = rows_of(&train);
+    let y = pixel_labels(&train, &labels);
+    let p = VisualClassifierParams {
+        per_class: 60,
+        ..small_params()
+    };
+    let t = p.tune_c(rows.view(), &y, &[0.001, 1.0, 10.0], 3).unwrap();
+    assert_eq!(t.accuracy.len(), 3, "one entry per mode");
+    assert!(t.c_values.contains(&t.best_c));
+    for (_, a) in &t.accuracy {
+        assert_eq!(a.len(), 3);
+        assert!(a.iter().all(|v| (0.0..=1.0).contains(v)));
+    }
+    // Separable terrains: some C separates them in every mode.
+    for (mode, a) in &t.accuracy {
+        assert!(
+            a.iter().copied().fold(0.0, f64::max) > 0.9,
+            "{mode:?} {a:?}"
+        );
+    }
+    assert!(p.tune_c(rows.view(), &y, &[], 3).is_err());
+    assert!(p.tune_c(rows.view(), &y, &[1.0], 1).is_err());
+}
+
+/// A frame with no valid range has no patches: empty answers, no error.
+#[test]
+fn empty_frame_gives_empty_answers() {
+    let case = novelty_case(90);
+    let ts = terrains(2, 91);
+    let (train, labels) = training(&ts, &[0, 1], 10, 0.2, 92);
+    let classifier = small_params().fit_patches(&train, &labels).unwrap();
+    assert!(classifier.classify_patches(&[]).unwrap().is_empty());
+    let detectors: Vec<Box<dyn NoveltyScorer>> = vec![
+        Box::new(
+            NoveltyParams::thesis()
+                .fit(case.known.view(), case.world.view())
+                .unwrap(),
+        ),
+        Box::new(OneClassParams::thesis().fit(case.known.view()).unwrap()),
+        Box::new(
+            MixtureBaselineParams {
+                max_components: 1,
+                ..MixtureBaselineParams::thesis()
+            }
+            .fit(case.known.view())
+            .unwrap(),
+        ),
+    ];
+    for d in &detectors {
+        assert!(d.patch_novelties(&[]).unwrap().is_empty());
+        let mut no_geometry = case.known_patches[0].clone();
+        no_geometry.geometry = None;
+        assert_eq!(d.patch_novelty(&no_geometry).unwrap(), None);
+    }
 }

@@ -112,6 +112,84 @@ impl VisualClassifierParams {
     /// mismatch, a single class, fewer than [`MIN_ROWS_PER_CLASS`] rows (for
     /// geometry: distinct geometry vectors) of a class, or an SVM failure.
     pub fn fit(&self, rows: ArrayView2<'_, f64>, labels: &[i32]) -> Result<VisualClassifier> {
+        let (classes, data) = self.rows_training_data(rows, labels)?;
+        self.train(classes, data)
+    }
+
+    /// Choose `C` by `folds`-fold cross-validation (the thesis's "C
+    /// optimized by cross-validation", 3.1.2.2): for every mode, the
+    /// training rows [`fit`](Self::fit) would use (subsampled, standardised)
+    /// are cross-validated per pixel row with every value of `c_values`
+    /// (same folds for every value); the best `C` has the highest accuracy
+    /// averaged over the modes (ties: the earlier value).
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit), empty or non-positive `c_values`, `folds < 2`
+    /// or more folds than rows of a mode.
+    pub fn tune_c(
+        &self,
+        rows: ArrayView2<'_, f64>,
+        labels: &[i32],
+        c_values: &[f64],
+        folds: usize,
+    ) -> Result<CTuning> {
+        if c_values.is_empty() {
+            return Err(VisualError::InvalidParameter {
+                name: "c_values",
+                message: "need at least one value of C".into(),
+            });
+        }
+        for &c in c_values {
+            positive("c_values", c)?;
+        }
+        at_least("folds", folds, 2)?;
+        let (_, data) = self.rows_training_data(rows, labels)?;
+        let mut accuracy = Vec::with_capacity(data.len());
+        for (mode, mut x, y) in data {
+            let scaling = FeatureScaling::fit_or_identity(x.view(), self.standardize);
+            scaling.apply_in_place(&mut x);
+            let what = format!("cross-validating the {} SVM", mode.name());
+            let dataset = Dataset::new(x, y).map_err(|e| VisualError::Svm {
+                context: what.clone(),
+                source: e.into(),
+            })?;
+            let per_c = c_values
+                .par_iter()
+                .map(|&c| {
+                    crate::svm::cross_validate(
+                        &SvmParams::c_svc(Kernel::Linear).c(c),
+                        &dataset,
+                        folds,
+                        derive_seed(self.seed, 0x4356 + mode.index() as u64),
+                    )
+                    .map(|cv| cv.accuracy)
+                    .map_err(VisualError::svm(what.clone()))
+                })
+                .collect::<Result<Vec<f64>>>()?;
+            accuracy.push((mode, per_c));
+        }
+        let mut best = 0;
+        let mean =
+            |i: usize| accuracy.iter().map(|(_, a)| a[i]).sum::<f64>() / accuracy.len() as f64;
+        for i in 0..c_values.len() {
+            if mean(i) > mean(best) {
+                best = i;
+            }
+        }
+        Ok(CTuning {
+            c_values: c_values.to_vec(),
+            accuracy,
+            best_c: c_values[best],
+        })
+    }
+
+    /// Validated, subsampled per-mode training rows from 17-element rows.
+    #[allow(clippy::type_complexity)]
+    fn rows_training_data(
+        &self,
+        rows: ArrayView2<'_, f64>,
+        labels: &[i32],
+    ) -> Result<(Vec<i32>, Vec<(Mode, Array2<f64>, Vec<i32>)>)> {
         self.check()?;
         let cols: Vec<_> = self.modes.modes().map(Mode::columns).collect();
         check_rows("training rows", rows, FULL_DIM, &cols)?;
@@ -146,7 +224,7 @@ impl VisualClassifierParams {
                 Ok((mode, gather(rows, &picked, mode.columns()), y))
             })
             .collect::<Result<_>>()?;
-        self.train(classes, data)
+        Ok((classes, data))
     }
 
     /// Train on whole patches with one class label per patch: color and
@@ -279,6 +357,18 @@ impl VisualClassifierParams {
             params: self.clone(),
         })
     }
+}
+
+/// Result of [`VisualClassifierParams::tune_c`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CTuning {
+    /// The candidate values, as given.
+    pub c_values: Vec<f64>,
+    /// Per trained mode, the cross-validated pixel accuracy (in [0, 1]) of
+    /// each candidate.
+    pub accuracy: Vec<(Mode, Vec<f64>)>,
+    /// The candidate with the best accuracy averaged over modes.
+    pub best_c: f64,
 }
 
 /// Sorted distinct labels; at least two.

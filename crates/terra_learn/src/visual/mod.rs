@@ -104,7 +104,7 @@ mod novelty;
 
 pub use baselines::{MixtureBaseline, MixtureBaselineParams, OneClassBaseline, OneClassParams};
 pub use classifier::{
-    DEFAULT_PROBABILITY_FLOOR, MIN_ROWS_PER_CLASS, PatchClassification, VisualClassifier,
+    CTuning, DEFAULT_PROBABILITY_FLOOR, MIN_ROWS_PER_CLASS, PatchClassification, VisualClassifier,
     VisualClassifierParams,
 };
 pub use common::{FeatureScaling, Mode, ModeSet};
