@@ -139,6 +139,11 @@ pub struct LearnerConfig {
     pub max_speed_m_per_s: f64,
     /// See [`LearnerConfig::max_speed_m_per_s`], m.
     pub jump_tolerance_m: f64,
+    /// A heading step larger than `jump_tolerance_rad + max_yaw_rate_rad_per_s * dt`
+    /// is an odometry jump too.
+    pub max_yaw_rate_rad_per_s: f64,
+    /// See [`LearnerConfig::max_yaw_rate_rad_per_s`], rad.
+    pub jump_tolerance_rad: f64,
     /// A frame or label whose newest pose is older than this has no pose, s.
     pub max_pose_age_s: f64,
     /// A pending labelled patch is committed to training once no label has
@@ -173,6 +178,8 @@ impl LearnerConfig {
             confidence: terra_map::THESIS_CONFIDENCE,
             max_speed_m_per_s: 0.5,
             jump_tolerance_m: 0.05,
+            max_yaw_rate_rad_per_s: 0.5,
+            jump_tolerance_rad: 0.1,
             max_pose_age_s: 1.0,
             settle_s: 3.0,
             pose_history_s: 120.0,
@@ -231,6 +238,8 @@ impl LearnerConfig {
         for (name, v) in [
             ("max_speed_m_per_s", self.max_speed_m_per_s),
             ("jump_tolerance_m", self.jump_tolerance_m),
+            ("max_yaw_rate_rad_per_s", self.max_yaw_rate_rad_per_s),
+            ("jump_tolerance_rad", self.jump_tolerance_rad),
             ("max_pose_age_s", self.max_pose_age_s),
             ("settle_s", self.settle_s),
             ("pose_history_s", self.pose_history_s),
@@ -299,6 +308,8 @@ pub struct OdometryJump {
     pub time_s: f64,
     /// Horizontal length of the step, m.
     pub step_m: f64,
+    /// Heading change of the step (wrapped to [-pi, pi]), rad.
+    pub yaw_step_rad: f64,
     /// Time since the previous pose, s.
     pub dt_s: f64,
 }
@@ -612,15 +623,23 @@ impl Learner {
             let dx = sample.pose.position_m[0] - last.pose.position_m[0];
             let dy = sample.pose.position_m[1] - last.pose.position_m[1];
             let step_m = dx.hypot(dy);
-            if step_m > self.config.jump_tolerance_m + self.config.max_speed_m_per_s * dt_s {
+            let yaw_step_rad = wrap_angle_rad(sample.pose.yaw_rad - last.pose.yaw_rad);
+            let c = &self.config;
+            let is_jump = step_m > c.jump_tolerance_m + c.max_speed_m_per_s * dt_s
+                || yaw_step_rad.abs() > c.jump_tolerance_rad + c.max_yaw_rate_rad_per_s * dt_s;
+            if is_jump {
                 let jump = OdometryJump {
                     time_s: sample.t.as_secs_f64(),
                     step_m,
+                    yaw_step_rad,
                     dt_s,
                 };
                 self.report.note(
                     sample.t,
-                    format!("odometry jump of {step_m:.3} m in {dt_s:.3} s (implausible step)"),
+                    format!(
+                        "odometry jump of {step_m:.3} m and {yaw_step_rad:.3} rad in {dt_s:.3} s \
+                         (implausible step)"
+                    ),
                 );
                 self.report.odometry_jumps.push(jump);
                 self.jump_times.push(sample.t);
@@ -1170,6 +1189,13 @@ impl Learner {
     }
 }
 
+/// `angle` wrapped to `[-pi, pi]`.
+fn wrap_angle_rad(angle: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let a = angle.rem_euclid(tau);
+    if a > std::f64::consts::PI { a - tau } else { a }
+}
+
 /// Eqs. 5-1 and 5-2: `P(class) = P(class | known) (1 - P(novel))`,
 /// `P(Unknown) = P(novel)`; the result sums to 1 when `p_known` does.
 fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
@@ -1195,6 +1221,13 @@ mod tests {
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // Nothing known: all Unknown.
         assert_eq!(two_stage(&[0.0, 0.0], 0.0), vec![0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn angles_wrap() {
+        assert!((wrap_angle_rad(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle_rad(-0.1) + 0.1).abs() < 1e-12);
+        assert!((wrap_angle_rad(std::f64::consts::TAU + 0.2) - 0.2).abs() < 1e-12);
     }
 
     #[test]

@@ -114,6 +114,7 @@ fn learner_reports_every_fault_and_keeps_going() -> TestResult {
     let j = r.odometry_jumps[0];
     assert!((j.step_m - 1.0).abs() < 0.05, "{j:?}");
     assert!((j.time_s - secs(jump_time)).abs() < 1e-6);
+    assert!(j.yaw_step_rad.abs() < 0.01, "{j:?}");
     assert_eq!(r.poses_rejected, 1);
     // The injected label (and the first real one, at the start) fell on
     // patches the cameras never saw.
@@ -157,7 +158,14 @@ fn frames_before_any_pose_and_out_of_order_poses() -> TestResult {
         ..odo[2]
     });
     assert_eq!(learner.report().poses_rejected, 1);
-    let r = learner.on_stereo_frame(odo[5].t, &frame);
+    // A sudden half-turn of the heading estimate is a jump, too.
+    let mut turned = odo[6];
+    turned.pose.yaw_rad += 3.0;
+    learner.on_odometry(turned);
+    let jumps = &learner.report().odometry_jumps;
+    assert_eq!(jumps.len(), 1, "{jumps:?}");
+    assert!((jumps[0].yaw_step_rad - 3.0).abs() < 1e-3);
+    let r = learner.on_stereo_frame(odo[6].t, &frame);
     assert_eq!(r.outcome, FrameOutcome::Mapped);
     assert!(r.patches > 0 && r.unknown_patches == r.patches);
     // A frame whose arrays do not fit the camera model is skipped with the reason.
@@ -165,7 +173,7 @@ fn frames_before_any_pose_and_out_of_order_poses() -> TestResult {
         left_rgb: ndarray::Array3::zeros((4, 4, 3)),
         points_in_camera_m: ndarray::Array3::zeros((4, 4, 3)),
     };
-    match learner.on_stereo_frame(odo[5].t, &small).outcome {
+    match learner.on_stereo_frame(odo[6].t, &small).outcome {
         FrameOutcome::Invalid { message } => assert!(message.contains("shape"), "{message}"),
         other => panic!("expected an invalid frame, got {other:?}"),
     }
