@@ -16,12 +16,14 @@
 //! sensor frames only; truth (the simulation's `GroundTruth`, true class
 //! images) stays on the evaluation side of this module.
 
+pub mod experiment;
 pub mod folder;
 pub mod job;
 pub mod session;
 pub mod source;
 
-pub use job::{RunSummary, run_to_folder, summary_brief, summary_markdown};
+pub use experiment::{LearningSystemConfig, LearningSystemReport, NAME, markdown, run};
+pub use job::{RunSummary, run_to_folder, summary_brief, summary_markdown, timing_brief};
 pub use session::{RunInput, RunOptions};
 
 use std::collections::BTreeSet;

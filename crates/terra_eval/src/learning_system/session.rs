@@ -12,6 +12,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Instant;
 
 use ndarray::Array2;
 use serde::Serialize;
@@ -134,6 +135,8 @@ pub struct Prepared {
     pub snapshots: BTreeSet<usize>,
     /// The truth, when there is one.
     pub truth: Option<TruthSide>,
+    /// Wall time spent simulating, s (0 for a log).
+    pub simulate_s: f64,
 }
 
 struct SimFrames(RenderAhead);
@@ -145,6 +148,39 @@ impl FrameSource for SimFrames {
             kind: FrameFetchErrorKind::Missing,
             message: e.to_string(),
         })
+    }
+}
+
+/// Wall time of a run's parts, s (not in `summary.json`: the same
+/// inputs must give the same bytes).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timing {
+    /// Simulating the traverse (without rendering), s.
+    pub simulate_s: f64,
+    /// Waiting for stereo frames (rendering not hidden behind the learner, or reading), s.
+    pub frame_wait_s: f64,
+    /// The learner's own work on events (frames: features, classification, map; retraining), s.
+    pub learner_s: f64,
+    /// Scoring the map against truth, s.
+    pub scoring_s: f64,
+    /// Snapshot images (and the final map data), s.
+    pub snapshots_s: f64,
+    /// Stereo frames processed.
+    pub frames: usize,
+}
+
+/// A frame source that measures how long the learner waits for frames.
+struct TimedFrames<'a> {
+    inner: &'a mut dyn FrameSource,
+    wait_s: f64,
+}
+
+impl FrameSource for TimedFrames<'_> {
+    fn frame(&mut self, index: usize) -> std::result::Result<StereoFrame, FrameFetchError> {
+        let t0 = Instant::now();
+        let r = self.inner.frame(index);
+        self.wait_s += t0.elapsed().as_secs_f64();
+        r
     }
 }
 
@@ -172,8 +208,10 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 seed: *seed,
                 message,
             };
+            let t0 = Instant::now();
             let sim =
                 terra_sim::simulate(&scenario, *seed).map_err(|e| sim_error(e.to_string()))?;
+            let simulate_s = t0.elapsed().as_secs_f64();
             let cameras = sim
                 .cameras
                 .clone()
@@ -210,6 +248,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     index_problem,
                     images: TruthImageSource::Rendered(truth_images),
                 }),
+                simulate_s,
             })
         }
         RunInput::Log { dir } => {
@@ -252,6 +291,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 log,
                 snapshots,
                 truth,
+                simulate_s: 0.0,
             })
         }
     }
@@ -337,6 +377,9 @@ pub struct DriveOutcome {
     pub final_score_pose_corrected: Option<MapScore>,
     /// Why the map was not scored, when it was not.
     pub evaluation_note: Option<String>,
+    /// Wall time of the parts (not serialized).
+    #[serde(skip)]
+    pub timing: Timing,
 }
 
 fn outcome_key(o: &FrameOutcome) -> &'static str {
@@ -485,6 +528,10 @@ pub fn drive(
     let mut series = MapScoreSeries::default();
     let mut series_pc = MapScoreSeries::default();
     let mut last_time = Timestamp::ZERO;
+    let mut timing = Timing {
+        simulate_s: prepared.simulate_s,
+        ..Timing::default()
+    };
     for event in &events {
         last_time = last_time.max(event.time());
         match event {
@@ -499,9 +546,18 @@ pub fn drive(
             }
             _ => {}
         }
-        let Some(report) = learner.on_event(event, prepared.frames.as_mut()) else {
+        let t0 = Instant::now();
+        let mut timed = TimedFrames {
+            inner: prepared.frames.as_mut(),
+            wait_s: 0.0,
+        };
+        let report = learner.on_event(event, &mut timed);
+        timing.frame_wait_s += timed.wait_s;
+        timing.learner_s += t0.elapsed().as_secs_f64() - timed.wait_s;
+        let Some(report) = report else {
             continue;
         };
+        timing.frames += 1;
         bar.inc(1);
         *frames_by_outcome
             .entry(outcome_key(&report.outcome).to_string())
@@ -515,7 +571,10 @@ pub fn drive(
         if let Some(s) = &scorer
             && (k % eval_every == 0 || is_snapshot)
         {
-            match s.score(learner.map(), time) {
+            let t0 = Instant::now();
+            let scored = s.score(learner.map(), time);
+            timing.scoring_s += t0.elapsed().as_secs_f64();
+            match scored {
                 Ok((a, pc)) => {
                     series.push(time.as_secs_f64(), d, a.clone());
                     if let Some(pc) = pc {
@@ -542,7 +601,9 @@ pub fn drive(
                 rover_path_m: &path,
                 is_final: false,
             };
+            let t0 = Instant::now();
             let files = on_snapshot(&view)?;
+            timing.snapshots_s += t0.elapsed().as_secs_f64();
             let (predicted_cells, unknown_cells, touched_cells) = map_counts(learner.map());
             let in_view = prepared
                 .truth
@@ -578,7 +639,9 @@ pub fn drive(
         rover_path_m: &path,
         is_final: true,
     };
+    let t0 = Instant::now();
     on_snapshot(&final_view)?;
+    timing.snapshots_s += t0.elapsed().as_secs_f64();
     let (final_score, final_score_pose_corrected) = match &scorer {
         Some(s) => match s.score(learner.map(), last_time) {
             Ok((a, pc)) => (Some(a), pc),
@@ -614,6 +677,7 @@ pub fn drive(
         final_score,
         final_score_pose_corrected,
         evaluation_note,
+        timing,
     })
 }
 

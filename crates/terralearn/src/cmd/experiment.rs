@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use terra_eval::index::{IndexEntry, write_index};
+use terra_eval::learning_system;
 use terra_eval::mech::{beach as mech_beach, testbed as mech_testbed};
 use terra_eval::output::OutputDir;
 use terra_eval::{novelty, self_supervised, visual_classifier};
@@ -49,7 +51,9 @@ pub enum ExperimentCommand {
     Novelty(Common),
     /// Tables 5-1, 5-2 and Figs. 5-8 to 5-10 (self-supervised local and remote training vs manual supervision).
     SelfSupervised(Common),
-    /// Every experiment above.
+    /// Figs. 5-12 to 5-14 (the 5.2 terrain learning system on a simulated 10 m beach traverse) and the accuracy of its DP/W map against truth.
+    LearningSystem(Common),
+    /// Every experiment above, and index.md listing their tables and figures.
     All(Common),
 }
 
@@ -216,6 +220,57 @@ fn run_self_supervised(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn run_learning_system(c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut out = open(dir)?;
+    let mut cfg = if c.tiny {
+        learning_system::LearningSystemConfig::tiny()
+    } else {
+        learning_system::LearningSystemConfig::default()
+    };
+    if let Some(d) = c.distance_m {
+        cfg.distance_m = d;
+    }
+    if let Some(s) = c.seed {
+        cfg.seed = s;
+    }
+    cfg.show_progress = !c.quiet;
+    let report = learning_system::run(&cfg, &mut out)
+        .context("experiment learning-system (Figs. 5-12 to 5-14)")?;
+    println!("{}", learning_system::markdown(&report));
+    report_written(&out, started);
+    Ok(())
+}
+
+/// What `experiment all` runs, in order: folder name, what it regenerates.
+const ALL: [(&str, &str); 8] = [
+    (vibration::NAME, "Fig. 2-4, Fig. 2-5"),
+    (torque::NAME, "Table 2-2, Figs. 2-6, 2-7"),
+    (mech_testbed::NAME, "Table 4-5, Figs. 4-12 to 4-15"),
+    (mech_beach::NAME, "Fig. 4-16"),
+    (visual_classifier::NAME, "Table 3-1, Fig. 3-5"),
+    (novelty::NAME, "Table 3-2, Figs. 3-6, 3-7"),
+    (self_supervised::NAME, "Tables 5-1, 5-2, Figs. 5-8 to 5-10"),
+    (
+        learning_system::NAME,
+        "Figs. 5-12 to 5-14, map accuracy vs. truth",
+    ),
+];
+
+fn run_one(name: &str, c: &Common, dir: PathBuf) -> anyhow::Result<()> {
+    match name {
+        n if n == vibration::NAME => run_vibration(c, dir),
+        n if n == torque::NAME => run_torque(c, dir),
+        n if n == mech_testbed::NAME => run_mech_testbed(c, dir),
+        n if n == mech_beach::NAME => run_mech_beach(c, dir),
+        n if n == visual_classifier::NAME => run_visual_classifier(c, dir),
+        n if n == novelty::NAME => run_novelty(c, dir),
+        n if n == self_supervised::NAME => run_self_supervised(c, dir),
+        n if n == learning_system::NAME => run_learning_system(c, dir),
+        n => anyhow::bail!("unknown experiment {n}"),
+    }
+}
+
 fn report_written(out: &OutputDir, started: Instant) {
     println!(
         "wrote {} ({} files, {:.1} s)",
@@ -277,18 +332,36 @@ pub fn run(command: ExperimentCommand) -> anyhow::Result<()> {
                 .unwrap_or_else(|| OutputDir::default_path(self_supervised::NAME));
             run_self_supervised(&c, dir)
         }
+        ExperimentCommand::LearningSystem(c) => {
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| OutputDir::default_path(learning_system::NAME));
+            run_learning_system(&c, dir)
+        }
         ExperimentCommand::All(c) => {
             let root = c
                 .out
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(terra_eval::output::DEFAULT_RESULTS_DIR));
-            run_vibration(&c, root.join(vibration::NAME))?;
-            run_torque(&c, root.join(torque::NAME))?;
-            run_mech_testbed(&c, root.join(mech_testbed::NAME))?;
-            run_mech_beach(&c, root.join(mech_beach::NAME))?;
-            run_visual_classifier(&c, root.join(visual_classifier::NAME))?;
-            run_novelty(&c, root.join(novelty::NAME))?;
-            run_self_supervised(&c, root.join(self_supervised::NAME))
+            // Run every experiment even if one fails, so the index shows
+            // what was regenerated; report the failures at the end.
+            let mut failed = Vec::new();
+            for (name, _) in ALL {
+                if let Err(e) = run_one(name, &c, root.join(name)) {
+                    eprintln!("error: {e:#}");
+                    failed.push(name);
+                }
+            }
+            let entries: Vec<IndexEntry> = ALL.iter().map(|(n, d)| IndexEntry::new(n, d)).collect();
+            let index = write_index(&root, &entries)
+                .with_context(|| format!("writing the index in {}", root.display()))?;
+            println!("index of every table and figure: {}", index.display());
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                anyhow::bail!("experiments failed: {}", failed.join(", "))
+            }
         }
     }
 }

@@ -119,6 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = learning_system::run_to_folder(&input, &options, &out)
         .with_context(|| format!("terralearn run into {}", out.display()))?;
     println!("{}", learning_system::summary_brief(&summary));
+    println!("{}", learning_system::timing_brief(&summary.outcome.timing));
     println!(
         "wrote {} ({} files; summary.md, map images under frames/ and final/; {:.1} s wall)",
         out.display(),

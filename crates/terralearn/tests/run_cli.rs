@@ -1,0 +1,244 @@
+//! `terralearn run` end to end on a tiny Mars traverse (1.5 m, 160 x 120
+//! stereo frames): in memory, from a recorded log, bad inputs, re-runs;
+//! and `terralearn experiment learning-system --tiny`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+type TestResult = Result<(), Box<dyn std::error::Error>>;
+
+const BIN: &str = env!("CARGO_BIN_EXE_terralearn");
+
+/// The built-in mars scenario, 1.5 m long with the drift from 0.8 m and
+/// small stereo frames.
+fn tiny_mars_toml() -> String {
+    let mars = terra_sim::BUILTINS
+        .iter()
+        .find(|(n, _)| *n == "mars")
+        .map_or("", |(_, t)| *t);
+    let t = mars
+        .replace("distance_m = 10.0", "distance_m = 1.5")
+        .replace("first_at_m = 6.0", "first_at_m = 0.8")
+        .replace(
+            "enabled = true",
+            "enabled = true\nstereo_width_px = 160\nstereo_height_px = 120",
+        );
+    assert!(t.contains("distance_m = 1.5") && t.contains("stereo_width_px"));
+    t
+}
+
+fn run(args: &[&str], extra: &[&Path]) -> std::io::Result<Output> {
+    let mut c = Command::new(BIN);
+    c.args(args);
+    for p in extra {
+        c.arg(p);
+    }
+    c.output()
+}
+
+fn assert_ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "stderr: {}\nstdout: {}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
+
+/// Fails with a message, no panic.
+fn assert_clean_failure(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "should fail: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.contains("error:") && err.contains(needle), "{err}");
+}
+
+#[test]
+fn run_writes_images_map_data_summary_and_reruns_cleanly() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let scenario = tmp.path().join("tiny.toml");
+    std::fs::write(&scenario, tiny_mars_toml())?;
+    let dir = tmp.path().join("out");
+    let args = ["run", "--quiet", "--every", "10", "--scenario"];
+    let out = run(&args, &[&scenario, Path::new("--out"), &dir])?;
+    assert_ok(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("wrote") && stdout.contains(&dir.display().to_string()),
+        "{stdout}"
+    );
+    for f in [
+        "frames/frame_0000_plan.png",
+        "frames/frame_0000_3d.png",
+        "frames/frame_0010_plan.png",
+        "final/plan.png",
+        "final/3d.png",
+        "final/map/map.json",
+        "final/map/dpw.npy",
+        "map_scores.png",
+        "summary.md",
+        "summary.json",
+        "run.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    assert!(!dir.join(".run-in-progress").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+    let o = &summary["outcome"];
+    assert!(o["frames_total"].as_u64().is_some_and(|n| n > 10), "{o}");
+    assert!(o["distance_m"].as_f64().is_some_and(|d| d > 1.0));
+    // A simulation has truth: the map was scored along the traverse.
+    assert!(
+        o["series"]["points"]
+            .as_array()
+            .is_some_and(|p| !p.is_empty())
+    );
+    assert!(o["final_score"]["calibration"]["allowed_share_below"].is_number());
+    let md = std::fs::read_to_string(dir.join("summary.md"))?;
+    assert!(
+        md.contains("How right the map was") && md.contains("Fig. 5-12"),
+        "{md}"
+    );
+    let first = std::fs::read(dir.join("summary.json"))?;
+
+    // Re-run into the same folder: a stale file of the old run is gone,
+    // the results are byte-identical (same scenario and seed).
+    std::fs::write(dir.join("frames/frame_9999_plan.png"), b"stale")?;
+    let args2 = ["run", "--quiet", "--every", "0", "--scenario"];
+    let out = run(&args2, &[&scenario, Path::new("--out"), &dir])?;
+    assert_ok(&out);
+    assert!(!dir.join("frames/frame_9999_plan.png").exists());
+    assert!(
+        !dir.join("frames/frame_0010_plan.png").exists(),
+        "--every 0"
+    );
+    assert!(dir.join("run.json").is_file());
+    let second: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+    let first: serde_json::Value = serde_json::from_slice(&first)?;
+    assert_eq!(first["outcome"]["series"], second["outcome"]["series"]);
+    assert_eq!(first["outcome"]["learner"], second["outcome"]["learner"]);
+    Ok(())
+}
+
+#[test]
+fn run_replays_a_recorded_log_with_truth() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let scenario = tmp.path().join("tiny.toml");
+    std::fs::write(&scenario, tiny_mars_toml())?;
+    let log = tmp.path().join("log");
+    let out = run(
+        &["simulate", "--quiet", "--seed", "2", "--scenario"],
+        &[&scenario, Path::new("--out"), &log],
+    )?;
+    assert_ok(&out);
+    let dir = tmp.path().join("replay");
+    let out = run(
+        &["run", "--quiet", "--log"],
+        &[&log, Path::new("--out"), &dir],
+    )?;
+    assert_ok(&out);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+    assert_eq!(summary["input"]["kind"], "log");
+    assert_eq!(summary["input"]["seed"], 2);
+    assert!(
+        summary["outcome"]["final_score"].is_object(),
+        "truth/ is scored"
+    );
+    assert!(dir.join("final/plan.png").is_file() && dir.join("run.json").is_file());
+
+    // Without truth/ the run still works and says it is not scored.
+    std::fs::remove_dir_all(log.join("truth"))?;
+    let dir2 = tmp.path().join("replay-no-truth");
+    let out = run(
+        &["run", "--quiet", "--log"],
+        &[&log, Path::new("--out"), &dir2],
+    )?;
+    assert_ok(&out);
+    let md = std::fs::read_to_string(dir2.join("summary.md"))?;
+    assert!(md.contains("Not scored"), "{md}");
+
+    // A dropped frame is reported, not fatal.
+    std::fs::remove_file(log.join("stereo").join("000003_left.png"))?;
+    let dir3 = tmp.path().join("replay-dropped");
+    let out = run(
+        &["run", "--quiet", "--log"],
+        &[&log, Path::new("--out"), &dir3],
+    )?;
+    assert_ok(&out);
+    let md = std::fs::read_to_string(dir3.join("summary.md"))?;
+    assert!(md.contains("dropped"), "{md}");
+    Ok(())
+}
+
+#[test]
+fn bad_inputs_fail_with_a_message_not_a_panic() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let missing = tmp.path().join("no-such-log");
+    let out = run(&["run", "--quiet", "--log"], &[&missing])?;
+    assert_clean_failure(&out, "no such folder");
+
+    // A log folder whose manifest is not JSON.
+    let corrupt = tmp.path().join("corrupt");
+    std::fs::create_dir_all(&corrupt)?;
+    std::fs::write(corrupt.join("manifest.json"), b"{ not json")?;
+    let out = run(
+        &["run", "--quiet", "--log"],
+        &[&corrupt, Path::new("--out"), &tmp.path().join("o1")],
+    )?;
+    assert_clean_failure(&out, "manifest.json");
+
+    let out = run(
+        &["run", "--quiet", "--scenario", "moon", "--out"],
+        &[&tmp.path().join("o2")],
+    )?;
+    assert_clean_failure(&out, "moon");
+
+    let out = run(&["run", "--quiet", "--distance-m=-3"], &[])?;
+    assert_clean_failure(&out, "--distance-m");
+
+    // A non-empty folder that is not a run folder is refused, untouched.
+    let foreign = tmp.path().join("foreign");
+    std::fs::create_dir_all(&foreign)?;
+    std::fs::write(foreign.join("notes.txt"), b"mine")?;
+    let scenario = tmp.path().join("tiny.toml");
+    std::fs::write(&scenario, tiny_mars_toml())?;
+    let out = run(
+        &["run", "--quiet", "--scenario"],
+        &[&scenario, Path::new("--out"), &foreign],
+    )?;
+    assert_clean_failure(&out, "not empty");
+    assert!(foreign.join("notes.txt").is_file());
+    Ok(())
+}
+
+#[test]
+fn experiment_learning_system_tiny_writes_figures_and_table() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let out = run(
+        &[
+            "experiment",
+            "learning-system",
+            "--tiny",
+            "--quiet",
+            "--out",
+        ],
+        &[tmp.path()],
+    )?;
+    assert_ok(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("| 5-12 | 5 | 0.13 |"), "{stdout}");
+    for f in [
+        "learning-system.json",
+        "learning-system.md",
+        "fig5-12a_3d.png",
+        "fig5-12b_plan.png",
+        "final_plan.png",
+        "map_scores.png",
+    ] {
+        assert!(tmp.path().join(f).is_file(), "{f} missing");
+    }
+    Ok(())
+}
