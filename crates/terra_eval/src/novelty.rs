@@ -40,7 +40,7 @@ use terra_learn::visual::{
 };
 
 use crate::error::{EvalError, Result};
-use crate::output::{OutputDir, pct};
+use crate::output::{OutputDir, pct, pct_opt};
 use crate::plot::{Axes, Series, line_chart};
 use crate::progress::bar;
 use crate::visual_data::{
@@ -89,6 +89,12 @@ pub struct NoveltyConfig {
     /// exactly), to show the `vote_pixels` subsample changes nothing beyond
     /// the confidence interval.
     pub full_vote_check: bool,
+    /// Also train the two-class detector on a patch-balanced world sample
+    /// (at most the same number of pixels from every world patch) instead of
+    /// the thesis's pixel sample, in which near patches (thousands of
+    /// pixels) outweigh far ones: a diagnostic of why it does or does not
+    /// beat the baselines.
+    pub balanced_world_check: bool,
     /// Draw progress bars on stderr.
     #[serde(skip)]
     pub show_progress: bool,
@@ -106,6 +112,7 @@ impl Default for NoveltyConfig {
             vote_pixels: terra_learn::visual::DEFAULT_VOTE_PIXELS,
             detector_seed: 11,
             full_vote_check: true,
+            balanced_world_check: true,
             show_progress: false,
         }
     }
@@ -120,6 +127,7 @@ impl NoveltyConfig {
             known_frames: 2,
             pool_rows: 5_000,
             full_vote_check: false,
+            balanced_world_check: false,
             ..Self::default()
         }
     }
@@ -189,6 +197,15 @@ pub struct NoveltyCase {
     /// The two-class detector with every pixel voting
     /// ([`NoveltyConfig::full_vote_check`]).
     pub two_class_every_pixel: Option<DetectorScore>,
+    /// The two-class detector trained on a patch-balanced world sample
+    /// ([`NoveltyConfig::balanced_world_check`]).
+    pub two_class_balanced_world: Option<DetectorScore>,
+    /// Truth diagnostic over the labelled world frames: share of the pure
+    /// patches' pixels that are of the novel class (what a pixel sample of
+    /// the world holds) ...
+    pub world_novel_pixel_share: Option<f64>,
+    /// ... and share of the pure patches that are.
+    pub world_novel_patch_share: Option<f64>,
 }
 
 /// One data set's frames and the cases run on it.
@@ -341,6 +358,42 @@ fn pool(patches: &[&PatchAppearance], max: usize) -> Array2<f64> {
     Array2::from_shape_vec((n, FULL_DIM), data).unwrap_or_else(|_| Array2::zeros((0, FULL_DIM)))
 }
 
+/// 17-element rows with at most `ceil(max / patches)` evenly spaced pixels
+/// from every patch with geometry (each patch weighs about the same).
+fn pool_per_patch(patches: &[&PatchAppearance], max: usize) -> Array2<f64> {
+    let n = patches.iter().filter(|p| p.geometry.is_some()).count();
+    let per = max.div_ceil(n.max(1)).max(1);
+    let mut data = Vec::new();
+    for p in patches {
+        if let Some(rows) = p.feature_rows() {
+            let stride = p.pixel_count().div_ceil(per).max(1);
+            for row in rows.step_by(stride) {
+                data.extend_from_slice(&row);
+            }
+        }
+    }
+    let n = data.len() / FULL_DIM;
+    // Invariant: `data` holds whole rows.
+    Array2::from_shape_vec((n, FULL_DIM), data).unwrap_or_else(|_| Array2::zeros((0, FULL_DIM)))
+}
+
+/// Share of pure patches (and of their pixels) of class `c` in labelled frames.
+fn class_shares(frames: &[&FrameRecord], c: usize) -> (Option<f64>, Option<f64>) {
+    let (mut px, mut px_c, mut n, mut n_c) = (0usize, 0usize, 0usize, 0usize);
+    for (p, k, _) in pure(frames) {
+        px += p.pixel_count();
+        n += 1;
+        if k == c {
+            px_c += p.pixel_count();
+            n_c += 1;
+        }
+    }
+    (
+        (px > 0).then(|| px_c as f64 / px as f64),
+        (n > 0).then(|| n_c as f64 / n as f64),
+    )
+}
+
 /// Pure patches (with class index) of labelled frames, and where they came from.
 fn pure<'a>(frames: &[&'a FrameRecord]) -> Vec<(&'a PatchAppearance, usize, (usize, usize))> {
     let mut v = Vec::new();
@@ -458,6 +511,7 @@ fn run_case(
     known_frames: &[&FrameRecord],
     test_frames: &[&FrameRecord],
     world: &Array2<f64>,
+    world_balanced: Option<&Array2<f64>>,
     pooled: &mut Pool,
     warnings: &mut Vec<String>,
     picture: &mut Option<Picture>,
@@ -530,6 +584,32 @@ fn run_case(
             },
         }
     });
+    let two_class_balanced_world = world_balanced.map(|wb| {
+        let name = "two-class SVM, patch-balanced world";
+        let params = NoveltyParams {
+            vote_pixels: config.vote_pixels,
+            seed: config.detector_seed,
+            ..NoveltyParams::thesis()
+        };
+        match params
+            .fit(known.view(), wb.view())
+            .and_then(|m| m.patch_novelties(&test_patches))
+        {
+            Ok(scores) => detector_score(name, &scores, &is_novel),
+            Err(e) => DetectorScore {
+                detector: name.to_string(),
+                true_novel: None,
+                false_novel: None,
+                auc: None,
+                own_true_novel: None,
+                own_false_novel: None,
+                unscored: test_patches.len(),
+                error: Some(e.to_string()),
+            },
+        }
+    });
+    let labelled_world: Vec<&FrameRecord> = data.world().filter(|f| f.is_labelled()).collect();
+    let (world_novel_pixel_share, world_novel_patch_share) = class_shares(&labelled_world, nc);
     // The picture: the first data set with rock novel, middle test frame;
     // every patch of the frame (pure or not) is scored for it.
     if picture.is_none() && novel == TerrainClass::Rock && !test_frames.is_empty() {
@@ -559,6 +639,9 @@ fn run_case(
         known_patches: is_novel.len() - n_novel,
         detectors,
         two_class_every_pixel,
+        two_class_balanced_world,
+        world_novel_pixel_share,
+        world_novel_patch_share,
     })
 }
 
@@ -615,6 +698,9 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
         let world_patches: Vec<&PatchAppearance> =
             data.world().flat_map(|f| f.sensor.patches.iter()).collect();
         let world = pool(&world_patches, config.pool_rows);
+        let world_balanced = config
+            .balanced_world_check
+            .then(|| pool_per_patch(&world_patches, config.pool_rows));
         let mut test_per_class = vec![0; CLASSES.len()];
         for (_, c, _) in pure(test_frames) {
             test_per_class[c] += 1;
@@ -640,6 +726,7 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
                 known_frames,
                 test_frames,
                 &world,
+                world_balanced.as_ref(),
                 &mut pooled,
                 &mut warnings,
                 &mut picture,
@@ -679,6 +766,28 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
             false_novel: MeanStd::of(&get(|s| s.false_novel)),
             auc: MeanStd::of(&get(|s| s.auc)),
         });
+    }
+    if config.balanced_world_check {
+        for novel in std::iter::once(None).chain(config.novel_classes.iter().map(Some)) {
+            let these: Vec<&DetectorScore> = cases
+                .iter()
+                .filter(|c| novel.is_none_or(|n| c.novel_class == n.name()))
+                .filter_map(|c| c.two_class_balanced_world.as_ref())
+                .collect();
+            let get = |f: fn(&DetectorScore) -> Option<f64>| -> Vec<f64> {
+                these.iter().filter_map(|s| f(s)).collect()
+            };
+            table.push(DetectorRow {
+                detector: "two-class SVM, patch-balanced world".into(),
+                cases: format!(
+                    "{} (patch-balanced world)",
+                    novel.map_or("all", |n| n.name())
+                ),
+                true_novel: MeanStd::of(&get(|s| s.true_novel)),
+                false_novel: MeanStd::of(&get(|s| s.false_novel)),
+                auc: MeanStd::of(&get(|s| s.auc)),
+            });
+        }
     }
     for novel in &config.novel_classes {
         let these: Vec<&NoveltyCase> = cases
@@ -899,6 +1008,42 @@ pub fn markdown(r: &NoveltyReport) -> String {
             e.auc.mean_text(100.0)
         );
     }
+    for b in r
+        .table
+        .iter()
+        .filter(|t| t.cases.contains("patch-balanced"))
+    {
+        let _ = writeln!(
+            s,
+            "\nDiagnostic — two-class SVM trained on a patch-balanced world sample, {}: %True Novel {}, %False Novel {}, P(A) {}.",
+            b.cases,
+            b.true_novel.mean_text(100.0),
+            b.false_novel.mean_text(100.0),
+            b.auc.mean_text(100.0)
+        );
+    }
+    let own: Vec<String> = DETECTORS
+        .iter()
+        .enumerate()
+        .map(|(d, name)| {
+            let get = |f: fn(&DetectorScore) -> Option<f64>| -> Vec<f64> {
+                r.cases
+                    .iter()
+                    .filter_map(|c| c.detectors.get(d).and_then(f))
+                    .collect()
+            };
+            format!(
+                "{name} %TN {}, %FN {}",
+                MeanStd::of(&get(|x| x.own_true_novel)).mean_text(100.0),
+                MeanStd::of(&get(|x| x.own_false_novel)).mean_text(100.0)
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nAt each detector's own threshold (majority vote of eq. 3-39 at the SVM's zero, MoG at its 5 % training quantile) instead of the best ROC point: {}.",
+        own.join("; ")
+    );
     let _ = writeln!(s, "\n## By novel class (mean [95 % CI])\n");
     let _ = writeln!(
         s,
@@ -907,7 +1052,7 @@ pub fn markdown(r: &NoveltyReport) -> String {
     for t in r
         .table
         .iter()
-        .filter(|t| t.cases != "all" && !t.cases.contains("every pixel"))
+        .filter(|t| t.cases != "all" && !t.cases.contains('('))
     {
         let _ = writeln!(
             s,
@@ -949,7 +1094,7 @@ pub fn markdown(r: &NoveltyReport) -> String {
     let _ = writeln!(s, "\n## Per case (ours)\n");
     let _ = writeln!(
         s,
-        "| data set | novel | test patches novel / known | known pool px | {} |\n|---|---|---|---|---|---|---|",
+        "| data set | novel | test patches novel / known | known pool px | novel share of world px / patches (labelled world frames) | {} |\n|---|---|---|---|---|---|---|---|",
         DETECTORS
             .iter()
             .map(|d| format!("{d}: %TN / %FN, P(A) [unscored]"))
@@ -969,12 +1114,14 @@ pub fn markdown(r: &NoveltyReport) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} / {} | {} | {} |",
+            "| {} | {} | {} / {} | {} | {} / {} | {} |",
             c.data_set,
             c.novel_class,
             c.novel_patches,
             c.known_patches,
             c.known_pool_pixels,
+            pct_opt(c.world_novel_pixel_share),
+            pct_opt(c.world_novel_patch_share),
             cells.join(" | ")
         );
     }
@@ -1051,5 +1198,11 @@ mod tests {
         };
         assert_eq!(pool(&[&p, &no_geometry], 10).nrows(), 10);
         assert_eq!(pool(&[&p], 1000).nrows(), 100);
+        // Patch-balanced: a 100-pixel and a 4-pixel patch give 5 and 4 rows.
+        let small = PatchAppearance {
+            pixels: vec![[0.1; 13]; 4],
+            ..p.clone()
+        };
+        assert_eq!(pool_per_patch(&[&p, &small], 10).nrows(), 5 + 4);
     }
 }
