@@ -340,12 +340,19 @@ fn render_view(
                     }
                     (Some(hh), _) => {
                         let p = hh.point;
-                        let n = terrain.normal(p[0], p[1]);
+                        let n0 = terrain.normal(p[0], p[1]);
                         let code = terrain.class_code(p[0], p[1]);
-                        let cos_view = (dir[0] * n[0] + dir[1] * n[1] + dir[2] * n[2])
+                        let cos_view = (dir[0] * n0[0] + dir[1] * n0[1] + dir[2] * n0[2])
                             .abs()
                             .max(0.15);
                         let footprint = hh.t_m / k.fx_px / cos_view;
+                        // Shading normal averaged over about two pixel footprints
+                        // (no ripple moiré where a pixel covers half a ripple or more).
+                        let n = if footprint > terrain.res_m() {
+                            terrain.normal_over(p[0], p[1], footprint)
+                        } else {
+                            n0
+                        };
                         let alb = render::albedo(
                             code,
                             p[0],

@@ -18,7 +18,9 @@
 //! and steep faces; beach grass is highly textured mixed browns with dark
 //! gaps. Texture octaves finer than a pixel's footprint are faded to their
 //! mean (a cheap level of detail), so far terrain loses texture as a real
-//! camera's does. **Lighting:** Lambertian sun with cast shadows (shadow
+//! camera's does; likewise the shading normal is the height-field slope
+//! averaged over about two pixel footprints ([`Terrain::normal_over`]), so
+//! sand ripples fade with distance instead of aliasing into moiré. **Lighting:** Lambertian sun with cast shadows (shadow
 //! rays through the height field and the rover body) plus hemispherical sky
 //! light.
 
@@ -126,6 +128,11 @@ impl<'a> Terrain<'a> {
         self.color_overlap
     }
 
+    /// Height-field cell size, m.
+    pub(crate) fn res_m(&self) -> f64 {
+        self.res_m
+    }
+
     /// Appearance noise salt.
     pub(crate) fn salt(&self) -> u64 {
         self.salt
@@ -148,7 +155,17 @@ impl<'a> Terrain<'a> {
     /// Upward surface normal at `(x, y)` in world coordinates (z down, so the
     /// returned normal has a negative z).
     pub(crate) fn normal(&self, x_m: f64, y_m: f64) -> [f64; 3] {
-        let e = self.res_m;
+        self.normal_over(x_m, y_m, self.res_m)
+    }
+
+    /// The normal of the surface smoothed over a pixel footprint: central
+    /// differences `half_baseline_m` (at least one cell) either side. Far
+    /// away a pixel covers several sand ripples; sampling their slope at one
+    /// point would alias into moiré, so the slope is averaged over the
+    /// footprint instead (the geometric counterpart of the faded texture
+    /// octaves in [`albedo`]).
+    pub(crate) fn normal_over(&self, x_m: f64, y_m: f64, half_baseline_m: f64) -> [f64; 3] {
+        let e = half_baseline_m.max(self.res_m);
         let dhdx = (self.height_m(x_m + e, y_m) - self.height_m(x_m - e, y_m)) / (2.0 * e);
         let dhdy = (self.height_m(x_m, y_m + e) - self.height_m(x_m, y_m - e)) / (2.0 * e);
         // Surface z = -h(x, y): normal pointing up (-z) is (dh/dx, dh/dy, -1)/|.|.
