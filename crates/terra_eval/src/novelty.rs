@@ -950,6 +950,11 @@ pub fn markdown(r: &NoveltyReport) -> String {
     );
     let _ = writeln!(
         s,
+        "Simulated appearance: `cameras.appearance.color_overlap` = {} (see visual-classifier). A test patch a detector cannot score (no geometry: 1-2 range points) is called novel at every threshold.\n",
+        r.config.data.color_overlap
+    );
+    let _ = writeln!(
+        s,
         "| | One-Class SVM, thesis | ours | MoG, thesis | ours | Two-Class SVM, thesis | ours |\n|---|---|---|---|---|---|---|"
     );
     let all: Vec<&DetectorRow> = r.table.iter().filter(|t| t.cases == "all").collect();

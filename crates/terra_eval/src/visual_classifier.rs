@@ -800,6 +800,11 @@ pub fn markdown(r: &VisualClassifierReport) -> String {
         r.config.train_frames,
         100.0 * r.config.data.pure_patch_fraction
     );
+    let _ = writeln!(
+        s,
+        "Simulated appearance: `cameras.appearance.color_overlap` = {} (with the built-in 0, colour alone labelled 99.9 % of patches correctly: too easy; thesis colour only 96.6 %, Table 5-1).\n",
+        r.config.data.color_overlap
+    );
     let _ = write!(s, "| | thesis (fused, C = 10) |");
     for c in &r.table {
         let _ = write!(s, " ours: {} |", c.name);
