@@ -94,3 +94,46 @@ fn same_log_gives_the_same_map() -> TestResult {
     assert_eq!(a.report(), b.report());
     Ok(())
 }
+
+#[test]
+fn disagreeing_labels_on_a_patch_give_no_training_data() -> TestResult {
+    use terra_core::Timestamp;
+    use terra_system::proprio::{ProprioClass, ProprioLabel};
+    let f = common::fixture();
+    let mut learner = Learner::new(LearnerConfig::traction(), &f.log.manifest)?;
+    for p in f.log.odometry.as_deref().unwrap_or_default() {
+        learner.on_odometry(*p);
+    }
+    let label = |t0: f64, class| ProprioLabel {
+        start: Timestamp::from_secs_f64(t0),
+        end: Timestamp::from_secs_f64(t0 + 1.0),
+        class: ProprioClass::Traction(class),
+        probability: None,
+        dpw_bounds: None,
+    };
+    // Two segments over the same stretch of wheel track disagree ...
+    learner.on_label(&label(40.0, TractionClass::B));
+    learner.on_label(&label(40.1, TractionClass::C));
+    // ... a later, lone segment elsewhere agrees with itself.
+    learner.on_label(&label(60.0, TractionClass::B));
+    learner.flush_labels(Timestamp::from_secs_f64(70.0));
+    let r = learner.report();
+    assert!(r.patches_disagreed >= 1, "{r:?}");
+    assert!(r.patches_labelled >= 1, "{r:?}");
+    // Disagreed patches get no wheel label in the map.
+    let touched = learner
+        .map()
+        .cells()
+        .filter(|(_, c)| c.is_touched())
+        .count();
+    assert_eq!(touched, r.patches_labelled);
+    // Labels for a class the learner does not know are counted, not used.
+    let mut other = label(65.0, TractionClass::B);
+    other.class = ProprioClass::Material(terra_core::TerrainClass::Sand);
+    learner.on_label(&other);
+    assert_eq!(
+        learner.report().proprio_skipped.get("class_not_configured"),
+        Some(&1)
+    );
+    Ok(())
+}
