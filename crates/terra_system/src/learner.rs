@@ -1223,6 +1223,17 @@ mod tests {
         assert_eq!(two_stage(&[0.0, 0.0], 0.0), vec![0.0, 0.0, 1.0]);
     }
 
+    /// The learner can move to a worker thread (a live rover's pipeline).
+    #[test]
+    fn autotraits() {
+        fn check<T: Send + Sync>() {}
+        check::<Learner>();
+        check::<LearnerReport>();
+        check::<FrameReport>();
+        check::<crate::events::Event>();
+        check::<LearnerConfig>();
+    }
+
     #[test]
     fn angles_wrap() {
         assert!((wrap_angle_rad(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
