@@ -159,6 +159,15 @@ fn bench(c: &mut Criterion) {
         cpu_time_per_call("novelty_mixture_vote32", || {
             mixture.patch_novelties(&s.frame).unwrap();
         });
+        cpu_time_per_call("novelty_two_class_every_pixel", || {
+            full_vote.patch_novelties(&s.frame).unwrap();
+        });
+        cpu_time_per_call("train_one_class", || {
+            op.fit(s.known.view()).unwrap();
+        });
+        cpu_time_per_call("train_mixture", || {
+            mp.fit(s.known.view()).unwrap();
+        });
         cpu_time_per_call("train_classifier", || {
             cp.fit(s.train_rows.view(), &s.train_labels).unwrap();
         });
