@@ -31,7 +31,10 @@
 //!   labelled segment is mapped to the patches under the right-front wheel
 //!   by the odometry (`terra_system::proprio::wheel_patches`); a patch
 //!   whose segments agree (`terra_map::PatchLabels`, 5.1.2.2) recalls its
-//!   stored appearance. Colour, texture and geometry are trained on it.
+//!   stored appearance. Colour, texture and geometry are trained on it —
+//!   colour and texture only when a class has fewer than
+//!   `MIN_ROWS_PER_CLASS` (5) patches with geometry, since geometry has
+//!   one vector per patch (reported in [`RemoteSummary::modes`]).
 //! * **Manual training** (5.1.3.3): the pure patches (one class covers at
 //!   least [`DataSetConfig::pure_patch_fraction`] of the pixels) of the
 //!   first [`SelfSupervisedConfig::train_frames`] hand-labelled frames, all
@@ -127,7 +130,8 @@ pub struct SelfSupervisedConfig {
     pub belly_width_px: u32,
     /// Belly camera image height, px (thesis: 240).
     pub belly_height_px: u32,
-    /// Use every this many belly frames (1 = all, 2 Hz).
+    /// Use every this many belly frames (1 = all, 2 Hz; default 2, i.e.
+    /// 1 Hz: still far more than the 400 colour rows per class trained).
     pub belly_every: usize,
     /// At most this many ground pixels per belly frame (an even,
     /// deterministic subsample), so long traverses stay small.
@@ -135,7 +139,8 @@ pub struct SelfSupervisedConfig {
     /// Which ground next to the wheel the belly pixels show.
     pub belly_region: BellyRegion,
     /// A self-supervised class needs at least this many labelled patches
-    /// (remote) or belly frames (local) to be trained.
+    /// (remote) or belly frames (local) to be trained (thesis: every
+    /// agreed patch is training data, so 1).
     pub min_class_instances: usize,
     /// Seed of the visual classifiers (subsampling, probability CV).
     pub classifier_seed: u64,
@@ -149,7 +154,12 @@ pub struct SelfSupervisedConfig {
 impl Default for SelfSupervisedConfig {
     fn default() -> Self {
         SelfSupervisedConfig {
-            data: DataSetConfig::default(),
+            // Thesis: traverses of 10 to 35 m, 10 to 28 labelled frames
+            // (105 over six data sets: about 16 m each on average).
+            data: DataSetConfig {
+                distance_m: 15.0,
+                ..DataSetConfig::default()
+            },
             first_seed: 301,
             data_sets: 6,
             range_every: 5,
@@ -160,10 +170,10 @@ impl Default for SelfSupervisedConfig {
             vibration_gamma: VIBRATION_GAMMA,
             belly_width_px: 320,
             belly_height_px: 240,
-            belly_every: 1,
+            belly_every: 2,
             belly_pixels_per_frame: 64,
             belly_region: BellyRegion::default(),
-            min_class_instances: 5,
+            min_class_instances: 1,
             classifier_seed: 7,
             vibration_seed: 42,
             show_progress: false,
@@ -186,7 +196,6 @@ impl SelfSupervisedConfig {
             belly_width_px: 160,
             belly_height_px: 120,
             belly_every: 2,
-            min_class_instances: 2,
             ..Self::default()
         }
     }
@@ -541,6 +550,9 @@ pub struct RemoteSummary {
     /// (vibration errors and registration errors together; the view's
     /// patch index is taken as the true patch).
     pub training_label_accuracy: Option<f64>,
+    /// Sensing modes trained (all, or color + texture when a class has too
+    /// few patches with geometry).
+    pub modes: String,
 }
 
 /// What local training found.
@@ -1044,6 +1056,7 @@ fn remote_training_set(
         patches_never_seen: never_seen,
         training_patches_per_class: per_class,
         training_label_accuracy: None,
+        modes: String::new(),
     };
     (patches, classes, summary)
 }
@@ -1220,6 +1233,36 @@ fn usable_classes(
             ok
         })
         .collect()
+}
+
+/// All modes if every class with at least `min` patches has at least
+/// `MIN_ROWS_PER_CLASS` patches with geometry, else colour + texture.
+fn remote_modes(patches: &[PatchAppearance], classes: &[usize], min: usize) -> ModeSet {
+    let k = CLASSES.len();
+    let (mut n, mut g) = (vec![0; k], vec![0; k]);
+    for (p, &c) in patches.iter().zip(classes) {
+        n[c] += 1;
+        g[c] += usize::from(p.geometry.is_some());
+    }
+    if (0..k).all(|c| n[c] < min || g[c] >= MIN_ROWS_PER_CLASS) {
+        ModeSet::ALL
+    } else {
+        ModeSet::PIXEL
+    }
+}
+
+fn mode_names(m: ModeSet) -> String {
+    let mut v = Vec::new();
+    if m.color {
+        v.push("color");
+    }
+    if m.texture {
+        v.push("texture");
+    }
+    if m.geometry {
+        v.push("geometry");
+    }
+    v.join(" + ")
 }
 
 fn params(config: &SelfSupervisedConfig, modes: ModeSet) -> VisualClassifierParams {
@@ -1471,8 +1514,18 @@ fn evaluate(
     let (remote_p, remote_c, mut remote) = remote_training_set(t, &labels, &memory, frames_stored);
     remote.training_label_accuracy = remote_label_accuracy(&t.sim.truth, &remote_p, &remote_c);
     drop(memory);
+    // Geometry has one vector per patch: with fewer than
+    // MIN_ROWS_PER_CLASS patches with geometry in a trained class, train
+    // colour and texture only (and say so).
+    let remote_modes = remote_modes(&remote_p, &remote_c, config.min_class_instances);
+    if remote_modes != ModeSet::ALL {
+        warnings.push(format!(
+            "{name}: remote training: a class has fewer than {MIN_ROWS_PER_CLASS} patches with geometry; trained on color and texture only"
+        ));
+    }
+    remote.modes = mode_names(remote_modes);
     let remote_model = fit_patches(
-        &params(config, ModeSet::ALL),
+        &params(config, remote_modes),
         &remote_p,
         &remote_c,
         config.min_class_instances,
@@ -1776,7 +1829,7 @@ pub fn run(config: &SelfSupervisedConfig, out: &mut OutputDir) -> Result<SelfSup
         if let Some(img) = &e.belly_picture {
             image_panels(
                 &out.file("belly_training_pixels.png"),
-                &format!("Belly pixels for local training ({name})"),
+                &format!("Local training pixels ({name})"),
                 &[(
                     "belly frame, training pixels tinted".to_string(),
                     img.clone(),
@@ -1951,22 +2004,20 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
     let _ = writeln!(s, "\n## Training data per data set\n");
     let _ = writeln!(
         s,
-        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches (label accuracy) | local: belly frames | local rows | manual training patches |\n|---|---|---|---|---|---|---|"
+        "| data set | vibration labels (sand / grass / rock) | remote: labelled / disagreed / never seen patches | remote training patches (label accuracy; modes) | local: belly frames | local rows | manual training patches |\n|---|---|---|---|---|---|---|"
     );
     for d in &r.data_sets {
         let _ = writeln!(
             s,
-            "| {} | {} | {} / {} / {} | {} | {} | {} | {} |",
+            "| {} | {} | {} / {} / {} | {} ({}; {}) | {} | {} | {} |",
             d.spec.name,
             join(&d.vibration.labelled_per_class),
             d.remote.patches_labelled,
             d.remote.patches_disagreed,
             d.remote.patches_never_seen,
-            format!(
-                "{} ({})",
-                join(&d.remote.training_patches_per_class),
-                d.remote.training_label_accuracy.map_or("—".into(), pct)
-            ),
+            join(&d.remote.training_patches_per_class),
+            d.remote.training_label_accuracy.map_or("—".into(), pct),
+            d.remote.modes,
             join(&d.local.frames_per_class),
             join(&d.local.rows_per_class),
             d.scores
