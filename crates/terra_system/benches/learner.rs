@@ -147,6 +147,24 @@ fn bench(c: &mut Criterion) {
         novelty.svm().n_support_vectors()
     );
 
+    // Wall time depends on what else runs on the machine; the CPU time the
+    // process spends (all threads) is a second, load-independent figure.
+    cpu_per_call("learner step", 20, || {
+        black_box(learner.on_stereo_frame(*t, black_box(frame)));
+    });
+    cpu_per_call("stage vision", 20, || {
+        black_box(vision(10));
+    });
+    cpu_per_call("stage known classes", 20, || {
+        black_box(known.classify_patches(black_box(&patches)).ok());
+    });
+    cpu_per_call("stage novelty", 20, || {
+        black_box(novelty.patch_novelties(black_box(&patches)).ok());
+    });
+    cpu_per_call("retrain", 5, || {
+        black_box(learner.retrain_now(*t));
+    });
+
     let mut g = c.benchmark_group("learner");
     g.sample_size(20);
     g.bench_function("step_640x480", |b| {
@@ -165,3 +183,33 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 criterion_main!(benches);
+
+/// User + system CPU time of this process, s (Linux `/proc/self/stat`,
+/// clock ticks of 10 ms); `None` elsewhere.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are
+    // fields 14 and 15 of the whole line.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// Print the CPU and wall time per call of `f` over `n` calls.
+fn cpu_per_call(what: &str, n: u32, mut f: impl FnMut()) {
+    let cpu0 = process_cpu_s();
+    let wall0 = std::time::Instant::now();
+    for _ in 0..n {
+        f();
+    }
+    let wall_ms = 1e3 * wall0.elapsed().as_secs_f64() / f64::from(n);
+    match (cpu0, process_cpu_s()) {
+        (Some(a), Some(b)) => eprintln!(
+            "{what}: {:.1} ms CPU (user+sys, all threads), {wall_ms:.1} ms wall per call over {n} calls",
+            1e3 * (b - a) / f64::from(n)
+        ),
+        _ => eprintln!("{what}: {wall_ms:.1} ms wall per call over {n} calls"),
+    }
+}
