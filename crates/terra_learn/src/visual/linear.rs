@@ -366,9 +366,9 @@ fn flush(prod: &mut [Lanes], sum_log: &mut [f64]) {
 }
 
 /// Pixels per lane whose clamped probabilities can be multiplied without
-/// underflow (`floor^block > 1e-300`).
+/// underflow (`floor^block >= 1e-299`, far above the smallest normal f64).
 pub(crate) fn product_block(floor: f64) -> usize {
-    ((300.0 / -floor.log10()).floor() as usize).clamp(1, 64)
+    ((299.0 / -floor.log10()).floor() as usize).clamp(1, 64)
 }
 
 /// Solve the Wu–Lin–Weng coupling exactly for every lane: `Q z = 1`,
@@ -493,16 +493,25 @@ mod tests {
     use crate::svm::SvmParams;
 
     /// The collapsed model with folded scaling and exact coupling agrees with
-    /// the SVM engine's LIBSVM-faithful probabilities on scaled rows.
+    /// the SVM engine's LIBSVM-faithful probabilities on scaled rows, for
+    /// two classes (no coupling), a compile-time class count (4) and a run
+    /// time one (7).
     #[test]
     fn matches_svm_engine_probabilities() {
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let k = 4;
-        let n = 60;
+        for k in [2usize, 4, 7] {
+            check_against_engine(k);
+        }
+    }
+
+    fn check_against_engine(k: usize) {
+        let mut rng = ChaCha8Rng::seed_from_u64(5 + k as u64);
+        let n = 40;
         let x = Array2::from_shape_fn((k * n, 3), |(i, j)| {
             10.0 * ((i / n) as f64 * 0.6 + j as f64 * 0.2) + rng.random_range(-8.0..8.0) + 3.0
         });
-        let y: Vec<i32> = (0..k * n).map(|i| [7, 2, 9, 4][i / n]).collect();
+        // Labels deliberately out of order: 3k, 3k-3, ..., 3.
+        let label_of = |c: usize| 3 * (k - c) as i32;
+        let y: Vec<i32> = (0..k * n).map(|i| label_of(i / n)).collect();
         let scaling = FeatureScaling::fit(x.view());
         let xs = scaling.apply(x.view());
         let svm = SvmParams::c_svc(Kernel::Linear)
@@ -512,13 +521,14 @@ mod tests {
             .fit(&Dataset::new(xs.clone(), y).unwrap())
             .unwrap();
         let reference = svm.predict_probabilities(xs.view()).unwrap();
-        let labels = vec![2, 4, 7, 9];
+        let mut labels: Vec<i32> = (0..k).map(label_of).collect();
+        labels.sort_unstable();
         let fast = LinearProbabilityModel::new(&svm, &scaling, &labels, "test").unwrap();
         let mut scratch = fast.scratch();
         let svm_labels = svm.labels();
         let mut worst: f64 = 0.0;
         let xs = x.as_slice().unwrap();
-        // Batches of 7 rows: partial lane batches, the last one of 2 rows.
+        // Batches of 7 rows: partial lane batches.
         for (b, chunk) in xs.chunks(7 * 3).enumerate() {
             let m = chunk.len() / 3;
             let mut out = vec![0.0; m * k];
@@ -533,6 +543,19 @@ mod tests {
             }
         }
         // LIBSVM stops its iteration at a residual of 0.005 / k.
-        assert!(worst < 5e-3, "max difference {worst}");
+        assert!(worst < 5e-3, "{k} classes: max difference {worst}");
+        if k == 2 {
+            // No coupling: the same Platt sigmoid up to the vectorized exp.
+            assert!(worst < 1e-12, "two classes: {worst}");
+        }
+    }
+
+    #[test]
+    fn product_block_cannot_underflow() {
+        for floor in [1e-7, 1e-3, 1e-12, 0.009] {
+            let b = product_block(floor);
+            assert!(b >= 1);
+            assert!(floor.powi(b as i32) > 1e-300, "{floor}: {b}");
+        }
     }
 }
