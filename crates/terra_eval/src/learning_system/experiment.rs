@@ -29,6 +29,10 @@ pub struct LearningSystemConfig {
     pub distance_m: f64,
     /// Stereo image size `(width, height)` px; `None`: the scenario's (640 x 480).
     pub stereo_px: Option<(u32, u32)>,
+    /// `cameras.appearance.color_overlap` of the traverse: 1.0 as in the
+    /// Chapter 3 data sets (with 0, colour alone names beach materials
+    /// almost perfectly; docs/scenarios.md).
+    pub color_overlap: f64,
     /// Score the map every this many frames.
     pub eval_every: usize,
     /// Progress bar.
@@ -42,6 +46,7 @@ impl Default for LearningSystemConfig {
             seed: 1,
             distance_m: 10.0,
             stereo_px: None,
+            color_overlap: 1.0,
             eval_every: 5,
             show_progress: false,
         }
@@ -79,6 +84,7 @@ impl LearningSystemConfig {
         s.drive.distance_m = self.distance_m;
         s.terrain.length_m = s.terrain.length_m.max(self.distance_m + 3.0);
         s.cameras.enabled = true;
+        s.cameras.appearance.color_overlap = self.color_overlap;
         if let Some((w, h)) = self.stereo_px {
             s.cameras.stereo_width_px = w;
             s.cameras.stereo_height_px = h;
@@ -125,6 +131,8 @@ pub struct LearningSystemReport {
     pub input: InputInfo,
     /// Traverse length asked for, m.
     pub distance_m: f64,
+    /// `cameras.appearance.color_overlap` of the traverse.
+    pub color_overlap: f64,
     /// The learner.
     pub learner: String,
     /// Figs. 5-12 to 5-14, ours beside the thesis's.
@@ -214,6 +222,7 @@ pub fn run(cfg: &LearningSystemConfig, out: &mut OutputDir) -> Result<LearningSy
     let report = LearningSystemReport {
         input: info,
         distance_m: cfg.distance_m,
+        color_overlap: cfg.color_overlap,
         learner: LEARNER_DESCRIPTION.into(),
         moments,
         outcome,
@@ -235,9 +244,10 @@ pub fn markdown(r: &LearningSystemReport) -> String {
         r.distance_m, r.input.scenario, r.input.seed
     );
     t.push_str(&format!(
-        "Learner: {}. Stereo frames {}; traverse {:.1} s, {:.2} m by odometry{}.\n\n",
+        "Learner: {}. Stereo frames {} (`cameras.appearance.color_overlap` = {}); traverse {:.1} s, {:.2} m by odometry{}.\n\n",
         r.learner,
         r.input.frames,
+        r.color_overlap,
         o.duration_s,
         o.distance_m,
         o.true_distance_m

@@ -44,8 +44,9 @@ pub struct RunSummary {
 /// The learner's description (5.2).
 pub const LEARNER_DESCRIPTION: &str = "thesis 5.2 learner (b): classes A-E from the BAS lower bound of DP/W at the 67 % Incremental Slip stage (Table 5-3), remote training, two-stage visual classifier with novelty (eqs. 5-1, 5-2), conservative DP/W at 80 % (5.2.2.5)";
 
-/// Caption of a map image.
-pub fn caption(view: &SnapshotView<'_>) -> String {
+/// Caption of a map image; `short` for the 3-D view, whose renderer
+/// appends its own legend to the caption.
+pub fn caption(view: &SnapshotView<'_>, short: bool) -> String {
     let what = if view.is_final {
         "final map".to_string()
     } else {
@@ -54,16 +55,27 @@ pub fn caption(view: &SnapshotView<'_>) -> String {
     let thesis = view
         .moment
         .map(|m| {
-            format!(
-                " (cf. Fig. {}: t = {} s, {} m)",
-                m.figure, m.time_s, m.distance_m
-            )
+            if short {
+                format!(" (cf. Fig. {})", m.figure)
+            } else {
+                format!(
+                    " (cf. Fig. {}: t = {} s, {} m)",
+                    m.figure, m.time_s, m.distance_m
+                )
+            }
         })
         .unwrap_or_default();
-    format!(
-        "t = {:.1} s, distance travelled {:.2} m, {what}{thesis}",
-        view.time_s, view.distance_m
-    )
+    if short {
+        format!(
+            "t = {:.1} s, {:.2} m, {what}{thesis}",
+            view.time_s, view.distance_m
+        )
+    } else {
+        format!(
+            "t = {:.1} s, distance travelled {:.2} m, {what}{thesis}",
+            view.time_s, view.distance_m
+        )
+    }
 }
 
 /// Plan-view and 3-D PNG bytes of a snapshot.
@@ -75,11 +87,10 @@ pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
         .map
         .layers()
         .map_err(|e| crate::EvalError::Config(format!("map layers: {e}")))?;
-    let title = caption(view);
     let plan = plan_view_png(
         &layers,
         &PlanViewOptions {
-            title: title.clone(),
+            title: caption(view, false),
             rover_path_m: view.rover_path_m.to_vec(),
             ..PlanViewOptions::default()
         },
@@ -87,7 +98,7 @@ pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
     let oblique = oblique_view_png(
         &layers,
         &ObliqueViewOptions {
-            title,
+            title: caption(view, true),
             rover_path_m: view.rover_path_m.to_vec(),
             ..ObliqueViewOptions::default()
         },
