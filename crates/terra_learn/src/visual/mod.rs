@@ -45,9 +45,14 @@
 //!   pixels, the same pixels for a patch alone or in any batch (seeded by
 //!   the patch index and frame time). Speed in BENCHMARKS.md.
 //! * **Scores for ROC sweeps.** [`NoveltyScore::score`] of the SVM
-//!   detectors is minus the `⌊n/2⌋`-th smallest pixel decision value, so a
-//!   threshold on it is the majority vote with a moved pixel threshold;
-//!   the mixture's is minus the fused log density.
+//!   detectors is minus the sorted pixel decision values' entry at 0-based
+//!   rank `⌊n/2⌋` (decision values with "known" positive), so a threshold
+//!   on it is exactly the majority vote with a moved pixel threshold; the
+//!   mixture's is minus the fused log density.
+//! * **P(Novel).** Eq. 5-2 needs a probability from the detector; we use
+//!   the share of voting pixels judged novel ([`NoveltyScore::p_novel`]; for
+//!   the mixture, pixels whose fused log density is below the 5 % quantile
+//!   of the known training rows').
 //!
 //! # Example
 //! ```

@@ -28,10 +28,11 @@ pub struct NoveltyScore {
     /// the `P(Novel)` of eq. 5-2.
     pub p_novel: f64,
     /// Higher = more novel, for ROC sweeps. For the SVM detectors it is
-    /// minus the `⌊n/2⌋`-th smallest pixel decision value ("known" side
-    /// positive): thresholding it at `t` is exactly the majority vote with
-    /// the pixels' decision threshold moved to `t`, so `score > 0` ⇔ novel
-    /// by strict majority at the SVM's own threshold.
+    /// minus the entry at 0-based rank `⌊n/2⌋` of the voting pixels' sorted
+    /// decision values ("known" side positive): thresholding it at `t` is
+    /// exactly the majority vote with the pixels' decision threshold moved
+    /// to `-t`, so `score > 0` ⇔ novel by strict majority at the SVM's own
+    /// threshold. For the mixture: minus the fused log density.
     pub score: f64,
     /// Pixels that voted (at most the detector's `vote_pixels`).
     pub pixels_used: usize,
