@@ -415,6 +415,9 @@ pub struct LearnerReport {
     pub labels_across_jump: usize,
     /// Patches with an agreed label committed to training.
     pub patches_labelled: usize,
+    /// Patches labelled again after their first commit (the wheel came
+    /// back): the map's wheel label is updated, the buffer is not.
+    pub patches_relabelled: usize,
     /// Patches whose segments disagreed (no training data, 5.1.2.2).
     pub patches_disagreed: usize,
     /// Labelled patches the cameras never saw (nothing to recall).
@@ -480,6 +483,7 @@ pub struct Learner {
     jump_times: Vec<Timestamp>,
     patch_labels: PatchLabels<i32>,
     pending: BTreeMap<PatchIndex, Pending>,
+    committed: std::collections::BTreeSet<PatchIndex>,
     memory: AppearanceMemory,
     buffer: TrainingBuffer<i32>,
     trained_revision: Option<u64>,
@@ -521,6 +525,7 @@ impl Learner {
             jump_times: Vec::new(),
             patch_labels: PatchLabels::new(),
             pending: BTreeMap::new(),
+            committed: std::collections::BTreeSet::new(),
             memory,
             buffer,
             trained_revision: None,
@@ -802,7 +807,12 @@ impl Learner {
         let Some(class_index) = self.class_labels.iter().position(|&l| l == label) else {
             return;
         };
-        self.report.patches_labelled += 1;
+        let is_first_commit = self.committed.insert(patch);
+        if is_first_commit {
+            self.report.patches_labelled += 1;
+        } else {
+            self.report.patches_relabelled += 1;
+        }
         let proprio = ProprioCell {
             // Invariant: fewer than 255 classes (ClassLegend checks).
             class_code: class_index as u8,
@@ -815,6 +825,12 @@ impl Learner {
             self.report.map_rejected += 1;
             self.report
                 .note(now, format!("map refused the wheel's label: {e}"));
+        }
+        if !is_first_commit {
+            // Its appearance is in the buffer already: adding it again
+            // would count one patch twice (footnote 27 spreads the sets
+            // over patches).
+            return;
         }
         let Some(appearance) = self.memory.recall(patch) else {
             self.report.labels_for_unseen_patches += 1;

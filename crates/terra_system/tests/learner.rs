@@ -127,6 +127,12 @@ fn disagreeing_labels_on_a_patch_give_no_training_data() -> TestResult {
         .filter(|(_, c)| c.is_touched())
         .count();
     assert_eq!(touched, r.patches_labelled);
+    // The wheel coming back over a committed patch updates the map only.
+    let before = learner.training_buffer().len();
+    learner.on_label(&label(60.0, TractionClass::B));
+    learner.flush_labels(Timestamp::from_secs_f64(70.0));
+    assert!(learner.report().patches_relabelled >= 1);
+    assert_eq!(learner.training_buffer().len(), before);
     // Labels for a class the learner does not know are counted, not used.
     let mut other = label(65.0, TractionClass::B);
     other.class = ProprioClass::Material(terra_core::TerrainClass::Sand);
