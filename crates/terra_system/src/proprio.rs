@@ -552,42 +552,46 @@ impl TractionLabeler {
     pub fn label_log(&self, log: &SensorLog) -> Result<Vec<ProprioOutcome>, ProprioError> {
         let wheel = Self::wheel(log);
         let cycles = slip_state_measurements(log, BehaviorState::Slip67)?;
-        Ok(cycles
-            .iter()
-            .map(|c| {
-                let skip = |reason| {
-                    ProprioOutcome::Skipped(ProprioSkip {
-                        start: c.start,
-                        end: c.end,
-                        reason,
-                    })
-                };
-                match c.outcome {
-                    CycleOutcome::NoMeasurement { reason } => {
-                        skip(SkipReason::NoMeasurement { missing: reason })
-                    }
-                    CycleOutcome::Measured(m) => match bas_bounds(&m, &wheel, &self.bounds) {
-                        Ok(BoundsOutcome::Bounded(b)) => ProprioOutcome::Label(ProprioLabel {
-                            start: c.start,
-                            end: c.end,
-                            class: ProprioClass::Traction(TractionClass::from_dpw_lower_bound(
-                                b.lower.dp_per_w,
-                            )),
-                            probability: None,
-                            dpw_bounds: Some((b.lower.dp_per_w, b.upper.dp_per_w)),
-                        }),
-                        Ok(BoundsOutcome::NoMatchingTerrain(n)) => {
-                            skip(SkipReason::NoMatchingTerrain {
-                                best_residual: n.best_residual,
-                            })
-                        }
-                        Err(e) => skip(SkipReason::BoundsRejected {
-                            message: e.to_string(),
-                        }),
-                    },
-                }
+        Ok(cycles.iter().map(|c| self.label_cycle(c, &wheel)).collect())
+    }
+
+    /// Label one slip cycle's steady-state measurement (what a live rover
+    /// calls at the end of each 67 % slip state). `wheel` is the
+    /// estimator's wheel ([`TractionLabeler::wheel`]).
+    pub fn label_cycle(
+        &self,
+        cycle: &crate::mech_measure::SlipCycleMeasurement,
+        wheel: &WheelGeometry,
+    ) -> ProprioOutcome {
+        let skip = |reason| {
+            ProprioOutcome::Skipped(ProprioSkip {
+                start: cycle.start,
+                end: cycle.end,
+                reason,
             })
-            .collect())
+        };
+        match cycle.outcome {
+            CycleOutcome::NoMeasurement { reason } => {
+                skip(SkipReason::NoMeasurement { missing: reason })
+            }
+            CycleOutcome::Measured(m) => match bas_bounds(&m, wheel, &self.bounds) {
+                Ok(BoundsOutcome::Bounded(b)) => ProprioOutcome::Label(ProprioLabel {
+                    start: cycle.start,
+                    end: cycle.end,
+                    class: ProprioClass::Traction(TractionClass::from_dpw_lower_bound(
+                        b.lower.dp_per_w,
+                    )),
+                    probability: None,
+                    dpw_bounds: Some((b.lower.dp_per_w, b.upper.dp_per_w)),
+                }),
+                Ok(BoundsOutcome::NoMatchingTerrain(n)) => skip(SkipReason::NoMatchingTerrain {
+                    best_residual: n.best_residual,
+                }),
+                Err(e) => skip(SkipReason::BoundsRejected {
+                    message: e.to_string(),
+                }),
+            },
+        }
     }
 }
 
@@ -638,6 +642,44 @@ mod tests {
         match r {
             Err(e) => assert!(e.to_string().contains("stream") || e.to_string().contains("load")),
             Ok(v) => assert!(v.is_empty()),
+        }
+    }
+
+    #[test]
+    fn cycles_without_a_usable_measurement_are_skipped_with_the_reason() {
+        use crate::mech_measure::SlipCycleMeasurement;
+        let labeler = TractionLabeler::default();
+        let wheel = terra_mech::TORTOISE_WHEEL;
+        let mut cycle = SlipCycleMeasurement {
+            start: Timestamp::from_secs_f64(18.5),
+            end: Timestamp::from_secs_f64(20.0),
+            state: BehaviorState::Slip67,
+            commanded_slip: 2.0 / 3.0,
+            wheel_position_m: None,
+            torque_samples: 0,
+            sinkage_samples: 3,
+            sinkage_gaps: 0,
+            outcome: CycleOutcome::NoMeasurement {
+                reason: MissingData::NoTorque,
+            },
+        };
+        match labeler.label_cycle(&cycle, &wheel) {
+            ProprioOutcome::Skipped(s) => {
+                assert_eq!(s.end, cycle.end);
+                assert_eq!(s.reason.key(), "no_measurement");
+            }
+            other => panic!("expected a skip, got {other:?}"),
+        }
+        // A sinkage reading above the surface: the estimator refuses it.
+        cycle.outcome = CycleOutcome::Measured(terra_mech::AbsoluteSinkageMeasurement {
+            torque_nm: 1.0,
+            load_n: 30.0,
+            sinkage_m: -0.01,
+            slip: 2.0 / 3.0,
+        });
+        match labeler.label_cycle(&cycle, &wheel) {
+            ProprioOutcome::Skipped(s) => assert_eq!(s.reason.key(), "bounds_rejected"),
+            other => panic!("expected a skip, got {other:?}"),
         }
     }
 
