@@ -20,6 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use terra_core::Timestamp;
 use terra_core::appearance::{FULL_DIM, GEOMETRY_DIM, PIXEL_DIM, PatchAppearance};
 use terra_core::grid::PatchIndex;
+use terra_learn::metrics::RocCurve;
 use terra_learn::visual::{
     MixtureBaselineParams, Mode, NoveltyParams, NoveltyScorer, OneClassParams,
     VisualClassifierParams,
@@ -143,6 +144,31 @@ fn bench(c: &mut Criterion) {
         Mode::ALL.map(|m| mixture.components(m)),
     );
 
+    // Accuracy of the vote subsample on this frame: the sixth terrain
+    // (patch i % 6 == 5) is novel.
+    let truth: Vec<bool> = (0..PATCHES).map(|i| i % (CLASSES + 1) == CLASSES).collect();
+    for (name, scorer) in [
+        ("two-class vote 32", &detector as &dyn NoveltyScorer),
+        ("two-class vote 16", &vote16),
+        ("two-class every pixel", &full_vote),
+        ("one-class vote 32", &one_class),
+        ("mixture 32 pixels", &mixture),
+    ] {
+        let scores: Vec<f64> = scorer
+            .patch_novelties(&s.frame)
+            .unwrap()
+            .iter()
+            .map(|n| n.unwrap().score)
+            .collect();
+        let roc = RocCurve::from_scores(&scores, &truth).unwrap();
+        let best = roc.best_operating_point();
+        eprintln!(
+            "accuracy {name}: P(A) {:.4}, best point {:.1} % true novel, {:.1} % false novel",
+            roc.auc(),
+            100.0 * best.true_positive_rate,
+            100.0 * best.false_positive_rate
+        );
+    }
     if std::env::var_os("VISUAL_BENCH_CPU").is_some() {
         cpu_time_per_call("classify_patches", || {
             classifier.classify_patches(&s.frame).unwrap();
