@@ -22,6 +22,11 @@
 //!   to the held-out predictions, with patches from the rover's odometry.
 //! * [`torque`] — Table 2-2 (k-means maximum classification accuracy, mean
 //!   and 95 % CI over traverses, per behavior) and Figs. 2-6, 2-7.
+//! * [`learning_system`] — Figs. 5-12 to 5-14 (the 5.2 learner on a
+//!   simulated 10 m beach traverse) with the map scored against truth over
+//!   distance; also the engine of `terralearn run` (render-ahead frame
+//!   source that splits truth off at the source, interrupt-safe run folder).
+//! * [`index`] — `index.md` over every experiment's tables and figures.
 //!
 //! Supporting modules: [`output`] (result folders, JSON, markdown),
 //! [`plot`] (figures), [`pca`] (principal components with nalgebra).
