@@ -22,6 +22,12 @@
 //!   to the held-out predictions, with patches from the rover's odometry.
 //! * [`torque`] — Table 2-2 (k-means maximum classification accuracy, mean
 //!   and 95 % CI over traverses, per behavior) and Figs. 2-6, 2-7.
+//! * [`visual_classifier`] — Table 3-1 and Fig. 3-5 (per-mode linear SVMs
+//!   fused by naive Bayes on six simulated beach data sets, C = 10 and C
+//!   tuned by cross-validation), and [`novelty`] — Table 3-2 and Figs. 3-6,
+//!   3-7 (two-class vs one-class SVM vs mixture of Gaussians, rock and grass
+//!   novel); their data sets come from [`visual_data`] (sensor path and
+//!   truth path in separate modules).
 //! * [`learning_system`] — Figs. 5-12 to 5-14 (the 5.2 learner on a
 //!   simulated 10 m beach traverse) with the map scored against truth over
 //!   distance; also the engine of `terralearn run` (render-ahead frame
