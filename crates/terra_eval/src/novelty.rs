@@ -173,6 +173,9 @@ pub struct DetectorScore {
     pub own_false_novel: Option<f64>,
     /// Test patches it could not score (called novel).
     pub unscored: usize,
+    /// P(A) over the patches it could score only (a diagnostic of what the
+    /// "unscored = novel" rule costs).
+    pub auc_scored_only: Option<f64>,
     /// Why the detector was not trained, if it was not.
     pub error: Option<String>,
 }
@@ -487,6 +490,14 @@ fn detector_score(name: &str, scores: &[Option<NoveltyScore>], is_novel: &[bool]
         own_true_novel: (n_novel > 0).then(|| tn as f64 / n_novel as f64),
         own_false_novel: (n_known > 0).then(|| fnv as f64 / n_known as f64),
         unscored: scores.iter().filter(|s| s.is_none()).count(),
+        auc_scored_only: {
+            let (sc, tr): (Vec<f64>, Vec<bool>) = scores
+                .iter()
+                .zip(is_novel)
+                .filter_map(|(s, &n)| s.map(|s| (s.score.clamp(-1e300, 1e300), n)))
+                .unzip();
+            RocCurve::from_scores(&sc, &tr).ok().map(|r| r.auc())
+        },
         error: None,
     }
 }
@@ -554,6 +565,7 @@ fn run_case(
                     own_true_novel: None,
                     own_false_novel: None,
                     unscored: test_patches.len(),
+                    auc_scored_only: None,
                     error: Some(e),
                 });
                 frame_decisions.push(None);
@@ -580,6 +592,7 @@ fn run_case(
                 own_true_novel: None,
                 own_false_novel: None,
                 unscored: test_patches.len(),
+                auc_scored_only: None,
                 error: Some(e.to_string()),
             },
         }
@@ -604,6 +617,7 @@ fn run_case(
                 own_true_novel: None,
                 own_false_novel: None,
                 unscored: test_patches.len(),
+                auc_scored_only: None,
                 error: Some(e.to_string()),
             },
         }
@@ -1044,6 +1058,23 @@ pub fn markdown(r: &NoveltyReport) -> String {
             )
         })
         .collect();
+    let scored_only: Vec<String> = DETECTORS
+        .iter()
+        .enumerate()
+        .map(|(d, name)| {
+            let v: Vec<f64> = r
+                .cases
+                .iter()
+                .filter_map(|c| c.detectors.get(d).and_then(|x| x.auc_scored_only))
+                .collect();
+            format!("{name} {}", MeanStd::of(&v).mean_text(100.0))
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nP(A) over the patches each detector could score (unscored ones left out instead of called novel): {}.",
+        scored_only.join("; ")
+    );
     let _ = writeln!(
         s,
         "\nAt each detector's own threshold (majority vote of eq. 3-39 at the SVM's zero, MoG at its 5 % training quantile) instead of the best ROC point: {}.",
