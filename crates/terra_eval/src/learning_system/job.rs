@@ -421,7 +421,7 @@ pub fn summary_markdown(s: &RunSummary) -> String {
 pub fn timing_brief(t: &super::session::Timing) -> String {
     let per_frame_ms = |s: f64| 1e3 * s / t.frames.max(1) as f64;
     format!(
-        "time: simulate {:.1} s; learner {:.1} s ({:.0} ms per stereo frame, retraining included); waiting for frames {:.1} s ({:.0} ms per frame; rendering not hidden behind the learner); scoring vs. truth {:.1} s; map images {:.1} s",
+        "wall time: simulate {:.1} s; learner {:.1} s ({:.0} ms per stereo frame, retraining included, sharing the cores with the frames rendered ahead); waiting for frames {:.1} s ({:.0} ms per frame: rendering not hidden behind the learner); scoring vs. truth {:.1} s; map images {:.1} s",
         t.simulate_s,
         t.learner_s,
         per_frame_ms(t.learner_s),
