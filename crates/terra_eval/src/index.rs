@@ -65,14 +65,21 @@ fn is_relative_link(target: &str) -> bool {
         || target.starts_with("mailto:"))
 }
 
-/// Rewrite a report's markdown for embedding at the index's level:
-/// headings one level deeper, `](target)` links and images relative to
-/// `folder`.
+fn heading_level(line: &str) -> Option<usize> {
+    let n = line.chars().take_while(|&c| c == '#').count();
+    (n > 0 && line[n..].starts_with(' ')).then_some(n)
+}
+
+/// Rewrite a report's markdown for embedding under the index's `##`
+/// section of its experiment: headings shifted so the report's top level
+/// becomes `###`, `](target)` links and images made relative to `folder`.
 pub fn embed_markdown(text: &str, folder: &str) -> String {
     let mut out = String::with_capacity(text.len() + 64);
+    let top = text.lines().filter_map(heading_level).min().unwrap_or(3);
+    let shift = 3usize.saturating_sub(top);
     for line in text.lines() {
-        let line = if line.starts_with('#') {
-            format!("#{line}")
+        let line = if heading_level(line).is_some() {
+            format!("{}{line}", "#".repeat(shift))
         } else {
             line.to_string()
         };
@@ -185,12 +192,15 @@ mod tests {
 
     #[test]
     fn embedding_demotes_headings_and_rewrites_relative_links() {
-        let md = "## Table 2-2\n\n| a |\n|---|\n\n![roc](fig.png) and [web](https://x.org/a) [here](#t)\n";
+        let md = "## Table 2-2\n\n| a |\n|---|\n\n![roc](fig.png) and [web](https://x.org/a) [here](#t)\n### Part\n";
         let e = embed_markdown(md, "vibration");
         assert!(e.starts_with("### Table 2-2\n"), "{e}");
+        assert!(e.contains("\n#### Part\n"), "{e}");
         assert!(e.contains("![roc](vibration/fig.png)"), "{e}");
         assert!(e.contains("[web](https://x.org/a)"), "{e}");
         assert!(e.contains("[here](#t)"), "{e}");
+        let e = embed_markdown("# Top\n## Sub\n#hashtag\n", "x");
+        assert!(e.starts_with("### Top\n#### Sub\n#hashtag\n"), "{e}");
     }
 
     #[test]
