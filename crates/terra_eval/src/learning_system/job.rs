@@ -112,8 +112,9 @@ pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
 /// [`crate::EvalError`] naming the input or the file that failed; the
 /// folder then has no `run.json`.
 pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Result<RunSummary> {
-    let mut folder = RunFolder::open(out)?;
+    // Bad input fails before the output folder is touched.
     let prepared = prepare(input, options)?;
+    let mut folder = RunFolder::open(out)?;
     let info = prepared.info.clone();
     let mut on_snapshot = |view: &SnapshotView<'_>| -> Result<Vec<String>> {
         let (plan, oblique) = snapshot_pngs(view)?;
