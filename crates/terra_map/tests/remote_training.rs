@@ -30,7 +30,8 @@ fn view(estimated_forward: i32, true_forward: i32, t_s: f64, range_m: f64) -> Pa
 
 #[test]
 fn labels_recall_stored_views_and_fill_the_buffer() -> TestResult {
-    let mut memory = AppearanceMemory::new(MemoryConfig::default())?;
+    // One view per patch (the range-bin memory is tested in memory.rs).
+    let mut memory = AppearanceMemory::new(MemoryConfig::single_view())?;
     // Frames at 0, 1.5, 3 s see true patches 10..20 as the rover
     // approaches; the pose estimate is right at these times.
     for (k, t) in [0.0, 1.5, 3.0].into_iter().enumerate() {

@@ -21,7 +21,8 @@
 //!    P(novel)` (eqs. 5-1, 5-2);
 //! 6. update the map (topography, geometry, probabilities; conservative
 //!    DP/W at 80 %, 5.2.2.5);
-//! 7. store the appearances in the remote-training memory (5.1.2.4.2).
+//! 7. store the appearances in the remote-training memory (5.1.2.4.2; one
+//!    view per range bin, so a patch trains on how it looked near and far).
 //!
 //! A proprioceptive label ([`Learner::on_proprio`]) is mapped to the
 //! patches under the right-front wheel during its interval by the pose
@@ -422,7 +423,8 @@ pub struct LearnerReport {
     pub patches_disagreed: usize,
     /// Labelled patches the cameras never saw (nothing to recall).
     pub labels_for_unseen_patches: usize,
-    /// Labelled patches recalled without geometry (no 17-element rows).
+    /// Labelled patches none of whose recalled views has geometry (no
+    /// 17-element rows).
     pub labels_without_geometry: usize,
     /// Feature sets added to the training buffer.
     pub training_sets_added: usize,
@@ -832,7 +834,10 @@ impl Learner {
             // over patches).
             return;
         }
-        let Some(appearance) = self.memory.recall(patch) else {
+        // Every stored view (one per range bin, 5.1.2.4.2): the classifiers
+        // are tested on patches at all ranges, so they train on all ranges.
+        let views = self.memory.recall_all(patch);
+        if views.is_empty() {
             self.report.labels_for_unseen_patches += 1;
             self.report.note(
                 now,
@@ -841,11 +846,18 @@ impl Learner {
                 ),
             );
             return;
-        };
-        if appearance.geometry.is_none() {
+        }
+        // One patch, one footnote-27 addition: the sensed feature sets are
+        // the rows of all its views.
+        let rows: Vec<[f64; FULL_DIM]> = views
+            .iter()
+            .filter_map(|v| v.feature_rows())
+            .flatten()
+            .collect();
+        if rows.is_empty() {
             self.report.labels_without_geometry += 1;
         }
-        match self.buffer.add_appearance(label, appearance) {
+        match self.buffer.add_patch(label, patch, &rows) {
             Ok(r) => self.report.training_sets_added += r.added,
             Err(e) => {
                 self.report.memory_rejected += 1;

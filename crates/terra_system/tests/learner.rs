@@ -78,6 +78,24 @@ fn learns_and_maps_a_tiny_mars_traverse() -> TestResult {
         }
     }
     assert_eq!(touched, r.patches_labelled);
+    // The memory keeps one view per range bin (near and far appearance,
+    // 5.1.2.4.2): patches approached from afar have several, in distinct
+    // bins, nearest first.
+    let memory = learner.memory();
+    let cfg = *memory.config();
+    assert!(
+        memory.view_count() > memory.len(),
+        "only one view per patch"
+    );
+    assert!(memory.view_count() <= memory.len() * cfg.range_bins);
+    for v in memory.iter() {
+        let bins: Vec<usize> = memory
+            .recall_all(v.patch)
+            .iter()
+            .map(|w| cfg.range_bin(w.mean_range_m))
+            .collect();
+        assert!(bins.windows(2).all(|b| b[0] < b[1]), "{bins:?}");
+    }
     Ok(())
 }
 
