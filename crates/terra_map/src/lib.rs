@@ -8,8 +8,8 @@
 //! * [`PatchLabels`] — the label agreement rule of 5.1.2.2: a patch gets a
 //!   proprioceptive label only if all its 1 s segments agree.
 //! * [`memory::AppearanceMemory`] — remote training memory (5.1.2.4.2):
-//!   one stored stereo view per patch (nearest range by default, pixel
-//!   cap), recalled when the wheel labels the patch.
+//!   one stored stereo view per patch and range bin (nearest in its bin by
+//!   default, pixel cap), recalled when the wheel labels the patch.
 //! * [`buffer::TrainingBuffer`] — the training buffer (5.1.2.4.3, footnote
 //!   27): at most 400 feature sets per class, the footnote's addition rule,
 //!   seeded random discard of older sets; rows + labels for the visual
