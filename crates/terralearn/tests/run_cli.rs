@@ -189,7 +189,10 @@ fn bad_inputs_fail_with_a_message_not_a_panic() -> TestResult {
         &[&corrupt, Path::new("--out"), &tmp.path().join("o1")],
     )?;
     assert_clean_failure(&out, "manifest.json");
-    assert!(!tmp.path().join("o1").exists(), "no output folder for bad input");
+    assert!(
+        !tmp.path().join("o1").exists(),
+        "no output folder for bad input"
+    );
 
     let out = run(
         &["run", "--quiet", "--scenario", "moon", "--out"],
