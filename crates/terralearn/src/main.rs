@@ -45,7 +45,28 @@ enum Command {
     View(cmd::view::Args),
 }
 
+/// Exit quietly (status 141, as a shell reports SIGPIPE) when whoever reads
+/// our standard output goes away (`terralearn log info DIR | head`):
+/// `println!` panics on a broken pipe, and a panic message there would only
+/// confuse. Every other panic keeps the default report.
+fn quiet_on_broken_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default_hook(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(args),
