@@ -87,7 +87,6 @@ use terra_system::proprio::{ProprioClass, ProprioOutcome, VibrationLabeler};
 
 use crate::error::{EvalError, Result};
 use crate::output::{OutputDir, pct};
-use crate::plot::{Axes, Series, line_chart};
 use crate::progress::bar;
 use crate::sensors::{self, VibrationSegment};
 use crate::visual_data::{
@@ -695,14 +694,8 @@ pub const THESIS_TABLE_5_2: [ThesisColumn; 3] = [
     },
 ];
 
-/// One per-class ROC curve of Figs. 5-8 to 5-10.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RocSeries {
-    /// Class.
-    pub class: String,
-    /// `(%FP, %TP)` fractions, origin first.
-    pub points: Vec<(f64, f64)>,
-}
+/// One per-class ROC curve of Figs. 5-8 to 5-10 (the type of Fig. 3-5).
+pub use crate::visual_classifier::RocSeries;
 
 /// The curves of one figure.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -1657,39 +1650,7 @@ fn roc_series(d: &[Decision], truth: &[usize]) -> Vec<RocSeries> {
 }
 
 fn draw_roc(path: &std::path::Path, title: &str, curves: &[RocSeries]) -> Result<()> {
-    let max_fp = curves
-        .iter()
-        .filter_map(|s| s.points.last().map(|p| p.0))
-        .fold(0.0f64, f64::max);
-    let x_max = (max_fp * 100.0 * 1.15).clamp(2.0, 100.0);
-    let series: Vec<Series> = curves
-        .iter()
-        .map(|s| Series {
-            name: s.class.clone(),
-            color: CLASSES
-                .iter()
-                .position(|c| c.name() == s.class)
-                .unwrap_or(5),
-            points: s
-                .points
-                .iter()
-                .map(|p| (100.0 * p.0, 100.0 * p.1))
-                .collect(),
-            is_secondary: false,
-        })
-        .collect();
-    line_chart(
-        path,
-        &Axes {
-            title: title.to_string(),
-            x_desc: "% false positive (x axis magnified)".into(),
-            y_desc: "% true positive".into(),
-            x: (0.0, x_max),
-            y: (0.0, 100.0),
-        },
-        &series,
-        true,
-    )
+    crate::visual_classifier::draw_class_roc(path, title, curves, true)
 }
 
 /// Run the experiment; write `self-supervised.json`, `self-supervised.md`

@@ -697,6 +697,22 @@ pub fn run(config: &VisualClassifierConfig, out: &mut OutputDir) -> Result<Visua
 }
 
 fn draw_roc(path: &std::path::Path, data_set: &str, roc: &[RocSeries]) -> Result<()> {
+    draw_class_roc(
+        path,
+        &format!("Fig. 3-5: visual classifier ROC, data set {data_set}"),
+        roc,
+        false,
+    )
+}
+
+/// Per-class ROC curves (`%FP` magnified on the x axis, class colours of
+/// [`CLASSES`]), shared by Fig. 3-5 and Figs. 5-8 to 5-10.
+pub(crate) fn draw_class_roc(
+    path: &std::path::Path,
+    title: &str,
+    roc: &[RocSeries],
+    chance_diagonal: bool,
+) -> Result<()> {
     let max_fp = roc
         .iter()
         .filter_map(|s| s.points.last().map(|p| p.0))
@@ -721,14 +737,14 @@ fn draw_roc(path: &std::path::Path, data_set: &str, roc: &[RocSeries]) -> Result
     line_chart(
         path,
         &Axes {
-            title: format!("Fig. 3-5: visual classifier ROC, data set {data_set}"),
+            title: title.to_string(),
             x_desc: "% false positive (x axis magnified)".into(),
             y_desc: "% true positive".into(),
             x: (0.0, x_max),
             y: (0.0, 100.0),
         },
         &series,
-        false,
+        chance_diagonal,
     )
 }
 
