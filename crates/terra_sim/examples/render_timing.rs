@@ -1,8 +1,11 @@
 //! Time the stereo renderer over a traverse and fingerprint its images, to
 //! compare renderer versions (speed and "same images").
 //!
-//! `cargo run --release -p terra_sim --example render_timing -- [SCENARIO] [EVERY] [OUT_DIR]`
-//! renders every EVERY-th stereo frame (default mars, 20) of seed 1, prints
+//! `cargo run --release -p terra_sim --example render_timing -- [SCENARIO] [EVERY] [OUT_DIR] [DISTANCE_M]`
+//! renders every EVERY-th stereo frame (default mars, 20) of seed 1 (over
+//! the first DISTANCE_M of the traverse when given: a short simulation, so
+//! an instruction count under `valgrind --tool=callgrind` is mostly
+//! rendering), prints
 //! the mean wall time per frame and, per frame, the mean RGB and range
 //! validity; with OUT_DIR it also writes the frames as `.npy` (RGB) so two
 //! versions can be compared pixel by pixel.
@@ -13,8 +16,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map_or("mars", String::as_str);
     let every: usize = args.get(2).map_or(Ok(20), |s| s.parse())?;
-    let out = args.get(3).map(std::path::PathBuf::from);
+    let out = args
+        .get(3)
+        .filter(|s| s.as_str() != "-")
+        .map(std::path::PathBuf::from);
     let mut scenario = terra_sim::Scenario::builtin(name)?;
+    if let Some(d) = args.get(4) {
+        scenario = scenario.shortened(d.parse()?);
+    }
     scenario.cameras.enabled = true;
     let sim = terra_sim::simulate(&scenario, 1)?;
     let cameras = sim.cameras.as_ref().ok_or("cameras disabled")?;

@@ -368,8 +368,7 @@ fn render_view(
                                 p[1] + 0.004 * n[1],
                                 p[2] + 0.004 * n[2],
                             ];
-                            let blocked_by_terrain =
-                                terrain.intersect(start, s, 0.0, 20.0).is_some();
+                            let blocked_by_terrain = terrain.occluded(start, s, 0.0, 20.0);
                             let start_r = to_rover(start);
                             let blocked_by_rover = bodies
                                 .iter()

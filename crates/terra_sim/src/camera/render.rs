@@ -28,8 +28,13 @@ use terra_core::TerrainClass;
 
 use crate::world::World;
 
-/// Cells per coarse block side.
-const BLOCK_CELLS: usize = 16;
+/// Cells per block side of the finest acceleration level; each coarser
+/// level has blocks [`LEVEL_FACTOR`] times wider.
+const BLOCK_CELLS: usize = 4;
+/// Block growth from one acceleration level to the next.
+const LEVEL_FACTOR: usize = 4;
+/// Most acceleration levels (4, 16, 64, 256 cells: 8 cm to 5 m at 2 cm).
+const MAX_LEVELS: usize = 4;
 /// Fine-march step growth with distance along the ray, m per m.
 const FINE_STEP_PER_M: f64 = 0.003;
 /// Rays stop after this distance, m.
@@ -44,10 +49,8 @@ pub(crate) struct Terrain<'a> {
     cols: usize,
     res_m: f64,
     origin_m: [f64; 2],
-    coarse_rows: usize,
-    coarse_cols: usize,
-    /// Dilated block maxima, m (up).
-    coarse_max_m: Vec<f32>,
+    /// Acceleration levels, finest first.
+    levels: Vec<Level>,
     /// Global maximum height, m (up).
     max_height_m: f64,
     /// Appearance noise salt (from the seed).
@@ -74,6 +77,17 @@ fn mirror(i: i64, n: usize) -> usize {
     }
 }
 
+/// `(mirror(i, n), mirror(i + 1, n))`, without the reflections when both
+/// are inside.
+#[inline]
+fn mirror_pair(i: i64, n: usize) -> (usize, usize) {
+    if i >= 0 && i + 1 < n as i64 {
+        (i as usize, i as usize + 1)
+    } else {
+        (mirror(i, n), mirror(i + 1, n))
+    }
+}
+
 /// `x.floor() as i64` without the libm call (x86-64's baseline has no
 /// rounding instruction): truncate, then step down for negative fractions.
 /// Equal to `floor` for every finite `|x| < 2^63`; NaN gives 0 as the cast does.
@@ -96,40 +110,28 @@ impl<'a> Terrain<'a> {
     pub(crate) fn new(world: &'a World, seed: u64) -> Self {
         let g = &world.geometry;
         let (rows, cols) = (g.rows, g.cols);
-        let coarse_rows = rows.div_ceil(BLOCK_CELLS);
-        let coarse_cols = cols.div_ceil(BLOCK_CELLS);
-        let mut block = vec![f32::NEG_INFINITY; coarse_rows * coarse_cols];
-        for i in 0..rows {
-            for j in 0..cols {
-                let b = (i / BLOCK_CELLS) * coarse_cols + j / BLOCK_CELLS;
-                block[b] = block[b].max(world.height_m[i * cols + j]);
+        let mut levels = vec![Level::new(&world.height_m, rows, cols, BLOCK_CELLS)];
+        while levels.len() < MAX_LEVELS {
+            let cells = levels[levels.len() - 1].cells * LEVEL_FACTOR;
+            if cells >= 2 * rows.max(cols) {
+                break;
             }
+            levels.push(Level::new(&world.height_m, rows, cols, cells));
         }
-        let mut coarse_max_m = vec![f32::NEG_INFINITY; block.len()];
-        for bi in 0..coarse_rows {
-            for bj in 0..coarse_cols {
-                let mut m = f32::NEG_INFINITY;
-                for di in -1i64..=1 {
-                    for dj in -1i64..=1 {
-                        // Neighbours across the edge are mirror images: the edge block itself.
-                        let ni = (bi as i64 + di).clamp(0, coarse_rows as i64 - 1) as usize;
-                        let nj = (bj as i64 + dj).clamp(0, coarse_cols as i64 - 1) as usize;
-                        m = m.max(block[ni * coarse_cols + nj]);
-                    }
-                }
-                coarse_max_m[bi * coarse_cols + bj] = m;
-            }
-        }
-        let max_height_m = f64::from(block.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+        let max_height_m = f64::from(
+            world
+                .height_m
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max),
+        );
         Terrain {
             world,
             rows,
             cols,
             res_m: g.resolution_m,
             origin_m: g.origin_m,
-            coarse_rows,
-            coarse_cols,
-            coarse_max_m,
+            levels,
             max_height_m,
             salt: seed,
             color_overlap: 0.0,
@@ -159,13 +161,14 @@ impl<'a> Terrain<'a> {
     }
 
     /// Bilinear height at world `(x, y)`, m (up), mirrored outside the terrain.
+    #[inline]
     pub(crate) fn height_m(&self, x_m: f64, y_m: f64) -> f64 {
         let fx = (x_m - self.origin_m[0]) / self.res_m - 0.5;
         let fy = (y_m - self.origin_m[1]) / self.res_m - 0.5;
         let (i0, j0) = (floor_i64(fx), floor_i64(fy));
         let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
-        let (ia, ib) = (mirror(i0, self.rows), mirror(i0 + 1, self.rows));
-        let (ja, jb) = (mirror(j0, self.cols), mirror(j0 + 1, self.cols));
+        let (ia, ib) = mirror_pair(i0, self.rows);
+        let (ja, jb) = mirror_pair(j0, self.cols);
         let h = |i: usize, j: usize| f64::from(self.world.height_m[i * self.cols + j]);
         (h(ia, ja) * (1.0 - ty) + h(ia, jb) * ty) * (1.0 - tx)
             + (h(ib, ja) * (1.0 - ty) + h(ib, jb) * ty) * tx
@@ -199,12 +202,12 @@ impl<'a> Terrain<'a> {
         self.world.class_codes[mirror(i, self.rows) * self.cols + mirror(j, self.cols)]
     }
 
-    fn coarse_max(&self, x_m: f64, y_m: f64) -> f64 {
+    /// The mirrored height-cell index `(i, j)` of world `(x, y)`.
+    #[inline]
+    fn mirrored_cell(&self, x_m: f64, y_m: f64) -> (usize, usize) {
         let i = floor_i64((x_m - self.origin_m[0]) / self.res_m);
         let j = floor_i64((y_m - self.origin_m[1]) / self.res_m);
-        let bi = (mirror(i, self.rows) / BLOCK_CELLS).min(self.coarse_rows - 1);
-        let bj = (mirror(j, self.cols) / BLOCK_CELLS).min(self.coarse_cols - 1);
-        f64::from(self.coarse_max_m[bi * self.coarse_cols + bj])
+        (mirror(i, self.rows), mirror(j, self.cols))
     }
 
     /// First intersection of the ray `origin + t dir` (unit `dir`, world
@@ -216,69 +219,204 @@ impl<'a> Terrain<'a> {
         t_min: f64,
         t_max: f64,
     ) -> Option<Hit> {
-        let horizontal = dir[0].hypot(dir[1]);
-        let block_m = (BLOCK_CELLS as f64 - 2.0) * self.res_m;
-        let fine_m = 0.5 * self.res_m;
-        let above = |t: f64| {
-            let p = [
-                origin[0] + t * dir[0],
-                origin[1] + t * dir[1],
-                origin[2] + t * dir[2],
-            ];
-            (-p[2] - self.height_m(p[0], p[1]), p)
+        let (lo, hi, gap_hi) = self.bracket(origin, dir, t_min, t_max)?;
+        let t_hit = self.refine(origin, dir, lo, hi, gap_hi);
+        if t_hit >= t_max {
+            return None;
+        }
+        Some(Hit {
+            t_m: t_hit,
+            point: [0, 1, 2].map(|k| origin[k] + t_hit * dir[k]),
+        })
+    }
+
+    /// The crossing inside a bracket `(lo, hi)` of [`bracket`](Self::bracket)
+    /// (`gap_hi` the gap at `hi`): three Illinois (modified regula falsi)
+    /// steps and a final secant. The gap is nearly linear over a bracket
+    /// (at most a few cm), so this lands within micrometres of the crossing
+    /// with four height samples, where bisection needed nine for 0.1 mm.
+    fn refine(&self, origin: [f64; 3], dir: [f64; 3], lo: f64, hi: f64, gap_hi: f64) -> f64 {
+        let (mut a, mut b) = (lo, hi);
+        let (mut ga, mut gb) = (self.gap_m(origin, dir, lo).0.max(0.0), gap_hi);
+        let secant = |a: f64, b: f64, ga: f64, gb: f64| {
+            let c = (a * gb - b * ga) / (gb - ga);
+            // ga >= 0 > gb keeps c in [a, b]; guard rounding anyway.
+            if c.is_finite() {
+                c.clamp(a, b)
+            } else {
+                0.5 * (a + b)
+            }
         };
+        // Which end moved last (+1: a, -1: b), for the Illinois halving.
+        let mut last = 0i8;
+        for _ in 0..3 {
+            let c = secant(a, b, ga, gb);
+            let gc = self.gap_m(origin, dir, c).0;
+            if gc < 0.0 {
+                b = c;
+                gb = gc;
+                if last == -1 {
+                    ga *= 0.5;
+                }
+                last = -1;
+            } else {
+                a = c;
+                ga = gc;
+                if last == 1 {
+                    gb *= 0.5;
+                }
+                last = 1;
+            }
+        }
+        secant(a, b, ga, gb)
+    }
+
+    /// Whether the ray meets the surface for `t` in `(t_min, t_max)`: the
+    /// same answer as `intersect(..).is_some()`, without refining the hit
+    /// (shadow rays only need the yes or no).
+    pub(crate) fn occluded(&self, origin: [f64; 3], dir: [f64; 3], t_min: f64, t_max: f64) -> bool {
+        match self.bracket(origin, dir, t_min, t_max) {
+            None => false,
+            // The crossing lies before `hi`, which is before `t_max`.
+            Some((_, hi, _)) if hi < t_max => true,
+            // The bracket straddles `t_max` (rare): refine as `intersect` does.
+            Some(_) => self.intersect(origin, dir, t_min, t_max).is_some(),
+        }
+    }
+
+    /// Height of the ray point at `t` above the surface, m, and the point.
+    #[inline]
+    fn gap_m(&self, origin: [f64; 3], dir: [f64; 3], t: f64) -> (f64, [f64; 3]) {
+        let p = [
+            origin[0] + t * dir[0],
+            origin[1] + t * dir[1],
+            origin[2] + t * dir[2],
+        ];
+        (-p[2] - self.height_m(p[0], p[1]), p)
+    }
+
+    /// March the ray to its first surface crossing: `(lo, hi, gap at hi)`
+    /// with the ray above the surface at `lo` and below it at `hi`, or `None` when it
+    /// leaves `(t_min, t_max)` (or starts below the surface). Far above the
+    /// surface it skips empty space through the acceleration levels (it
+    /// climbs one level after a skip and descends when a level's bound is
+    /// too close); near the surface it marches in half-cell steps that grow
+    /// with distance.
+    fn bracket(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(f64, f64, f64)> {
+        let horizontal = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+        let fine_m = 0.5 * self.res_m;
         let mut t = t_min;
-        if above(t).0 < 0.0 {
+        if self.gap_m(origin, dir, t).0 < 0.0 {
             // Starts below the surface (e.g. a shadow ray from a grazing hit).
             return None;
         }
-        while t < t_max {
+        // The level to try first (climbs after a skip, descends on failure).
+        let mut level = 0usize;
+        'march: while t < t_max {
             let z_up = -(origin[2] + t * dir[2]);
             // Above everything and level or rising (z is down): no hit.
             if z_up > self.max_height_m + 1e-3 && dir[2] <= 0.0 {
                 return None;
             }
-            let x = origin[0] + t * dir[0];
-            let y = origin[1] + t * dir[1];
-            let gap_coarse = z_up - self.coarse_max(x, y) - 1e-4;
-            let mut step = if horizontal > 1e-9 {
-                block_m / horizontal
-            } else {
-                f64::INFINITY
-            };
-            if dir[2] > 0.0 {
-                step = step.min(gap_coarse / dir[2]);
+            let (i, j) = self.mirrored_cell(origin[0] + t * dir[0], origin[1] + t * dir[1]);
+            for l in (0..=level).rev() {
+                let lv = &self.levels[l];
+                let gap = z_up - f64::from(lv.dilated_max(i, j)) - 1e-4;
+                let mut step = if horizontal > 1e-9 {
+                    (lv.cells as f64 - 2.0) * self.res_m / horizontal
+                } else {
+                    f64::INFINITY
+                };
+                if dir[2] > 0.0 {
+                    step = step.min(gap / dir[2]);
+                }
+                if gap > 0.0 && step > fine_m {
+                    t += step;
+                    level = (l + 1).min(self.levels.len() - 1);
+                    continue 'march;
+                }
             }
-            if gap_coarse > 0.0 && step > fine_m {
-                t += step;
-                continue;
-            }
+            level = 0;
             // Fine march; far away the step grows with distance (a pixel's
             // footprint grows too, 3 mm per metre of range stays below it).
             let t_next = t + fine_m.max(FINE_STEP_PER_M * t);
-            let (gap_next, _) = above(t_next);
+            let gap_next = self.gap_m(origin, dir, t_next).0;
             if gap_next < 0.0 {
-                let (mut lo, mut hi) = (t, t_next);
-                for _ in 0..8 {
-                    let mid = 0.5 * (lo + hi);
-                    if above(mid).0 < 0.0 {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                let t_hit = 0.5 * (lo + hi);
-                if t_hit >= t_max {
-                    return None;
-                }
-                return Some(Hit {
-                    t_m: t_hit,
-                    point: above(t_hit).1,
-                });
+                return Some((t, t_next, gap_next));
             }
             t = t_next;
         }
         None
+    }
+}
+
+/// One acceleration level: blocks of `cells` x `cells` height cells, each
+/// holding the maximum height over itself and its 8 neighbours, so a ray
+/// more than that above its block may advance `cells - 2` cells
+/// horizontally without meeting the surface (mirroring is distance
+/// non-increasing, so this holds outside the terrain too).
+struct Level {
+    /// Cells per block side (a power of two).
+    cells: usize,
+    /// `log2(cells)`.
+    shift: u32,
+    /// Blocks along x.
+    rows: usize,
+    /// Blocks along y.
+    cols: usize,
+    /// Dilated block maxima, m (up).
+    dilated_max_m: Vec<f32>,
+}
+
+impl Level {
+    /// Dilated maximum of the block holding mirrored cell `(i, j)`, m (up).
+    #[inline]
+    fn dilated_max(&self, i: usize, j: usize) -> f32 {
+        let bi = (i >> self.shift).min(self.rows - 1);
+        let bj = (j >> self.shift).min(self.cols - 1);
+        self.dilated_max_m[bi * self.cols + bj]
+    }
+
+    /// The level of `cells`-cell blocks (a power of two) over a `rows` x
+    /// `cols` height field.
+    fn new(height_m: &[f32], rows: usize, cols: usize, cells: usize) -> Self {
+        debug_assert!(cells.is_power_of_two());
+        let (block_rows, block_cols) = (rows.div_ceil(cells), cols.div_ceil(cells));
+        let mut block = vec![f32::NEG_INFINITY; block_rows * block_cols];
+        for i in 0..rows {
+            for j in 0..cols {
+                let b = (i / cells) * block_cols + j / cells;
+                block[b] = block[b].max(height_m[i * cols + j]);
+            }
+        }
+        let mut dilated_max_m = vec![f32::NEG_INFINITY; block.len()];
+        for bi in 0..block_rows {
+            for bj in 0..block_cols {
+                let mut m = f32::NEG_INFINITY;
+                for di in -1i64..=1 {
+                    for dj in -1i64..=1 {
+                        // Neighbours across the edge are mirror images: the edge block itself.
+                        let ni = (bi as i64 + di).clamp(0, block_rows as i64 - 1) as usize;
+                        let nj = (bj as i64 + dj).clamp(0, block_cols as i64 - 1) as usize;
+                        m = m.max(block[ni * block_cols + nj]);
+                    }
+                }
+                dilated_max_m[bi * block_cols + bj] = m;
+            }
+        }
+        Level {
+            cells,
+            shift: cells.trailing_zeros(),
+            rows: block_rows,
+            cols: block_cols,
+            dilated_max_m,
+        }
     }
 }
 
