@@ -335,6 +335,43 @@ fn majority_vote_matches_pixel_decisions() {
     assert_eq!(s.pixels_used, 16);
 }
 
+/// The votes' single-precision decision values track the `f64` SVM's:
+/// within 1e-5 of `sum |coef|`, and the same sign wherever the `f64` value
+/// is clear of that margin.
+#[test]
+fn vote_decision_values_track_the_f64_svm() {
+    let case = novelty_case(31);
+    let detector = NoveltyParams::thesis()
+        .fit(case.known.view(), case.world.view())
+        .unwrap();
+    let rows = rows_of(&case.novel_patches[..5])
+        .into_iter()
+        .chain(rows_of(&case.known_patches[..5]))
+        .collect::<Vec<f64>>();
+    let rows = Array2::from_shape_vec((rows.len() / FULL_DIM, FULL_DIM), rows).unwrap();
+    let votes = detector.pixel_decision_values(rows.view()).unwrap();
+    let svm = detector.svm();
+    let exact = svm
+        .decision_values(detector.scaling().apply(rows.view()).view())
+        .unwrap();
+    let sign = if svm.labels()[0] == 1 { 1.0 } else { -1.0 };
+    let margin = 1e-5 * svm.parts().sv_coef.iter().map(|c| c.abs()).sum::<f64>();
+    let (mut worst, mut clear) = (0.0f64, 0);
+    for (v, e) in votes.iter().zip(exact.column(0)) {
+        let e = sign * e;
+        worst = worst.max((v - e).abs());
+        if e.abs() > margin {
+            assert_eq!(v.signum(), e.signum(), "vote {v} vs f64 {e}");
+            clear += 1;
+        }
+    }
+    assert!(worst < margin, "worst difference {worst}, margin {margin}");
+    // Not vacuous: rows on both sides, and the paths really differ.
+    assert!(clear > votes.len() / 2);
+    assert!(votes.iter().any(|&v| v > 0.0) && votes.iter().any(|&v| v < 0.0));
+    assert!(worst > 0.0);
+}
+
 #[test]
 fn baselines_rank_the_novel_cluster_above_known_terrain() {
     let case = novelty_case(40);

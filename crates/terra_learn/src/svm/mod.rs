@@ -47,6 +47,12 @@
 //! reciprocals instead of repeated divisions and the vectorized `exp`
 //! (differences from LIBSVM: rounding only, measured ≤ 1.1e-14).
 //!
+//! The novelty detectors' pixel votes (`visual`) use a single-precision
+//! variant of the fused RBF kernel for one-decision-value models (private
+//! `rbf32` module: AVX2+FMA intrinsics or a portable loop, picked at run
+//! time; decision values within ~1e-6 of the coefficients' sum of the
+//! `f64` engine's), which is what a frame's novelty costs.
+//!
 //! # Agreement with LIBSVM
 //! Tested against models, decision values and probabilities of the real
 //! LIBSVM (Python `libsvm-official` 3.37, fixtures in `tests/fixtures`):
@@ -64,6 +70,7 @@ mod params;
 mod parts;
 mod predict;
 mod rbf;
+pub(crate) mod rbf32;
 mod select;
 mod train;
 

@@ -93,13 +93,7 @@ impl OneClassParams {
             .fit(&data)
             .map_err(VisualError::svm(what))?;
         Ok(OneClassBaseline {
-            voter: SvmVoter {
-                svm,
-                scaling,
-                known_sign: 1.0,
-                vote_pixels: self.vote_pixels,
-                seed: self.seed,
-            },
+            voter: SvmVoter::new(svm, scaling, 1.0, self.vote_pixels, self.seed),
             params: self.clone(),
         })
     }

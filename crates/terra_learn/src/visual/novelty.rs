@@ -9,6 +9,7 @@ use terra_core::appearance::{FULL_DIM, PatchAppearance};
 use terra_core::learn::Fit;
 
 use crate::Dataset;
+use crate::svm::rbf32::RbfF32;
 use crate::svm::{Kernel, SvmModel, SvmParams};
 
 use super::common::{
@@ -131,6 +132,34 @@ impl NoveltyParams {
         at_least("vote_pixels", self.vote_pixels, 1)
     }
 
+    /// The SVM's training set as [`fit`](Self::fit) builds it: the seeded
+    /// subsamples of known (label +1, first) and world rows (label -1),
+    /// standardised by the returned scaling (for cross-checks against
+    /// LIBSVM: `svm-train -c C -g gamma -w-1 world_cost_ratio`).
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit), before any training.
+    pub fn training_set(
+        &self,
+        known: ArrayView2<'_, f64>,
+        world: ArrayView2<'_, f64>,
+    ) -> Result<(Dataset, FeatureScaling)> {
+        self.check()?;
+        let known = training_rows("known rows", known, self.max_known, self.seed, 1)?;
+        let world = training_rows("world rows", world, self.max_world, self.seed, 2)?;
+        let mut x = concatenate![ndarray::Axis(0), known, world];
+        let scaling = FeatureScaling::fit_total_or_identity(x.view(), self.standardize);
+        scaling.apply_in_place(&mut x);
+        let y: Vec<i32> = (0..x.nrows())
+            .map(|i| if i < known.nrows() { KNOWN } else { WORLD })
+            .collect();
+        let data = Dataset::new(x, y).map_err(|e| VisualError::Svm {
+            context: "the novelty detector's training set (known vs world)".into(),
+            source: e.into(),
+        })?;
+        Ok((data, scaling))
+    }
+
     /// Train on known rows (labelled terrain of any known class) and world
     /// rows (unlabeled pixels of the surroundings), both 17-element rows.
     ///
@@ -142,20 +171,8 @@ impl NoveltyParams {
         known: ArrayView2<'_, f64>,
         world: ArrayView2<'_, f64>,
     ) -> Result<NoveltyDetector> {
-        self.check()?;
-        let known = training_rows("known rows", known, self.max_known, self.seed, 1)?;
-        let world = training_rows("world rows", world, self.max_world, self.seed, 2)?;
-        let mut x = concatenate![ndarray::Axis(0), known, world];
-        let scaling = FeatureScaling::fit_total_or_identity(x.view(), self.standardize);
-        scaling.apply_in_place(&mut x);
-        let y: Vec<i32> = (0..x.nrows())
-            .map(|i| if i < known.nrows() { KNOWN } else { WORLD })
-            .collect();
+        let (data, scaling) = self.training_set(known, world)?;
         let what = "training the novelty detector (known vs world)";
-        let data = Dataset::new(x, y).map_err(|e| VisualError::Svm {
-            context: what.into(),
-            source: e.into(),
-        })?;
         let svm = SvmParams::c_svc(Kernel::Rbf { gamma: self.gamma })
             .c(self.c)
             .class_weight(WORLD, self.world_cost_ratio)
@@ -168,13 +185,7 @@ impl NoveltyParams {
             -1.0
         };
         Ok(NoveltyDetector {
-            voter: SvmVoter {
-                svm,
-                scaling,
-                known_sign,
-                vote_pixels: self.vote_pixels,
-                seed: self.seed,
-            },
+            voter: SvmVoter::new(svm, scaling, known_sign, self.vote_pixels, self.seed),
             params: self.clone(),
         })
     }
@@ -231,7 +242,9 @@ impl NoveltyDetector {
     }
 
     /// Per-row "knownness" of 17-element rows: the SVM decision value with
-    /// the known side positive (a pixel is novel where it is < 0).
+    /// the known side positive (a pixel is novel where it is < 0), computed
+    /// as the votes are, in single precision (within about
+    /// `1e-6 * sum |coef|` of the `f64` [`SvmModel::decision_values`]).
     ///
     /// # Errors
     /// Wrong column count or non-finite values.
@@ -265,12 +278,55 @@ pub(crate) struct SvmVoter {
     pub(crate) known_sign: f64,
     pub(crate) vote_pixels: usize,
     pub(crate) seed: u64,
+    /// The RBF decision function in single precision (the `rbf32` module):
+    /// pixel votes are the per-frame cost, and twice the SIMD lanes halve
+    /// it. `None` for other kernels (the `f64` engine then votes).
+    fast: Option<RbfF32>,
 }
 
 impl SvmVoter {
+    pub(crate) fn new(
+        svm: SvmModel,
+        scaling: FeatureScaling,
+        known_sign: f64,
+        vote_pixels: usize,
+        seed: u64,
+    ) -> Self {
+        let parts = svm.parts();
+        let fast = match parts.kernel {
+            Kernel::Rbf { gamma } if parts.rho.len() == 1 && parts.sv_coef.nrows() == 1 => {
+                let coef: Vec<f64> = parts.sv_coef.row(0).to_vec();
+                Some(RbfF32::new(
+                    parts.support_vectors.view(),
+                    &coef,
+                    gamma,
+                    parts.rho[0],
+                ))
+            }
+            _ => None,
+        };
+        Self {
+            svm,
+            scaling,
+            known_sign,
+            vote_pixels,
+            seed,
+            fast,
+        }
+    }
+
     /// Knownness of unscaled 17-element rows.
     fn knownness(&self, mut x: Array2<f64>) -> Result<Vec<f64>> {
         self.scaling.apply_in_place(&mut x);
+        if let Some(fast) = self.fast.as_ref().filter(|f| f.n_features() == x.ncols()) {
+            let x = x.as_standard_layout();
+            let rows = x.as_slice().expect("standard-layout rows are contiguous");
+            return Ok(fast
+                .decision_values(rows)
+                .into_iter()
+                .map(|d| self.known_sign * d)
+                .collect());
+        }
         let dec = self
             .svm
             .decision_values(x.view())
