@@ -151,14 +151,13 @@ pub fn vision_frame(frame: &StereoFrame, info: &CameraInfo) -> Result<VisionFram
         // Unreachable: a standard-layout array is contiguous.
         None => RgbImage::from_rgb8(w, h, &rgb_bytes.iter().copied().collect::<Vec<_>>())?,
     };
-    let points: Vec<[f32; 3]> = frame
-        .points_in_camera_m
-        .outer_iter()
-        .flat_map(|row| {
-            row.outer_iter()
-                .map(|p| [p[0], p[1], p[2]])
-                .collect::<Vec<_>>()
-        })
+    // Row-major (h, w, 3): one point per three values, no per-pixel views.
+    let points_std = frame.points_in_camera_m.as_standard_layout();
+    let points: Vec<[f32; 3]> = points_std
+        .as_slice()
+        .expect("a standard-layout array is contiguous")
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
         .collect();
     let range = RangeImage::new(w, h, points)?;
     Ok(VisionFrame { rgb, range, camera })

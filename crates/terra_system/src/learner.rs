@@ -1078,24 +1078,32 @@ impl Learner {
             .collect();
         let known_rows = rows.select(ndarray::Axis(0), &keep);
         let known_labels: Vec<i32> = keep.iter().map(|&i| set.labels[i]).collect();
-        self.known = match trainable.as_slice() {
-            [] => std::mem::replace(&mut self.known, KnownStage::Untrained),
-            [only] => KnownStage::Single(*only),
-            _ => match self.fit_known(known_rows.view(), &known_labels) {
-                Ok(c) => KnownStage::Svm(Box::new(c)),
-                Err(e) => {
-                    self.report.retrain_failures += 1;
-                    self.report
-                        .note(time, format!("known-class classifier not retrained: {e}"));
-                    std::mem::replace(&mut self.known, KnownStage::Untrained)
-                }
-            },
-        };
         // Novelty stage: known = buffer rows, world = first frames' pixels.
-        if self.config.use_novelty {
-            let world =
-                Array2::from_shape_fn((self.world.len(), FULL_DIM), |(i, j)| self.world[i][j]);
-            match self.config.novelty.fit(rows.view(), world.view()) {
+        // Its SMO is serial, so it trains beside the known-class stage.
+        let novelty = self.config.novelty.clone();
+        let world = self.config.use_novelty.then(|| {
+            Array2::from_shape_fn((self.world.len(), FULL_DIM), |(i, j)| self.world[i][j])
+        });
+        let ((), fitted) = rayon::join(
+            || {
+                self.known = match trainable.as_slice() {
+                    [] => std::mem::replace(&mut self.known, KnownStage::Untrained),
+                    [only] => KnownStage::Single(*only),
+                    _ => match self.fit_known(known_rows.view(), &known_labels) {
+                        Ok(c) => KnownStage::Svm(Box::new(c)),
+                        Err(e) => {
+                            self.report.retrain_failures += 1;
+                            self.report
+                                .note(time, format!("known-class classifier not retrained: {e}"));
+                            std::mem::replace(&mut self.known, KnownStage::Untrained)
+                        }
+                    },
+                };
+            },
+            || world.map(|w| novelty.fit(rows.view(), w.view())),
+        );
+        if let Some(fitted) = fitted {
+            match fitted {
                 Ok(d) => self.novelty = Some(d),
                 Err(e) => {
                     self.report.retrain_failures += 1;
