@@ -139,6 +139,18 @@ fn bench(c: &mut Criterion) {
     let novelty = NoveltyParams::thesis()
         .fit(rows.view(), world.view())
         .expect("novelty detector");
+    // The detector's (standardised) training set in LIBSVM format, for
+    // cross-checks: `svm-train -c 1 -g 1 -w-1 0.05 FILE`.
+    if let Some(path) = std::env::var_os("LEARNER_BENCH_NOVELTY_DATA") {
+        let (data, _) = NoveltyParams::thesis()
+            .training_set(rows.view(), world.view())
+            .expect("novelty training set");
+        let labels: Vec<f64> = data.labels().iter().map(|&l| f64::from(l)).collect();
+        let file = std::fs::File::create(&path).expect("novelty data file");
+        terra_learn::svm::write_data(std::io::BufWriter::new(file), data.features(), &labels)
+            .expect("writing the novelty data");
+        eprintln!("novelty training set written to {}", path.to_string_lossy());
+    }
     let patches = vision(10).patches;
     eprintln!(
         "frame 10: {} patches, {} pixels; novelty SVM {} support vectors",
@@ -163,6 +175,18 @@ fn bench(c: &mut Criterion) {
     });
     cpu_per_call("retrain", 5, || {
         black_box(learner.retrain_now(*t));
+    });
+    // The retrain's two parts alone (the learner trains them concurrently).
+    cpu_per_call("retrain part: known classes", 5, || {
+        black_box(
+            VisualClassifierParams::thesis()
+                .fit(rows.view(), &set.labels)
+                .or_else(|_| params.fit(rows.view(), &set.labels))
+                .ok(),
+        );
+    });
+    cpu_per_call("retrain part: novelty", 5, || {
+        black_box(NoveltyParams::thesis().fit(rows.view(), world.view()).ok());
     });
 
     let mut g = c.benchmark_group("learner");
