@@ -48,6 +48,8 @@ pub(crate) struct Terrain<'a> {
     rows: usize,
     cols: usize,
     res_m: f64,
+    /// `1 / res_m`, per m (a multiplication where a division would stall the march).
+    per_res: f64,
     origin_m: [f64; 2],
     /// Acceleration levels, finest first.
     levels: Vec<Level>,
@@ -130,6 +132,7 @@ impl<'a> Terrain<'a> {
             rows,
             cols,
             res_m: g.resolution_m,
+            per_res: 1.0 / g.resolution_m,
             origin_m: g.origin_m,
             levels,
             max_height_m,
@@ -163,8 +166,8 @@ impl<'a> Terrain<'a> {
     /// Bilinear height at world `(x, y)`, m (up), mirrored outside the terrain.
     #[inline]
     pub(crate) fn height_m(&self, x_m: f64, y_m: f64) -> f64 {
-        let fx = (x_m - self.origin_m[0]) / self.res_m - 0.5;
-        let fy = (y_m - self.origin_m[1]) / self.res_m - 0.5;
+        let fx = (x_m - self.origin_m[0]) * self.per_res - 0.5;
+        let fy = (y_m - self.origin_m[1]) * self.per_res - 0.5;
         let (i0, j0) = (floor_i64(fx), floor_i64(fy));
         let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
         let (ia, ib) = mirror_pair(i0, self.rows);
@@ -197,16 +200,16 @@ impl<'a> Terrain<'a> {
 
     /// Class code at `(x, y)` (nearest cell, mirrored outside the terrain).
     pub(crate) fn class_code(&self, x_m: f64, y_m: f64) -> u8 {
-        let i = floor_i64((x_m - self.origin_m[0]) / self.res_m);
-        let j = floor_i64((y_m - self.origin_m[1]) / self.res_m);
+        let i = floor_i64((x_m - self.origin_m[0]) * self.per_res);
+        let j = floor_i64((y_m - self.origin_m[1]) * self.per_res);
         self.world.class_codes[mirror(i, self.rows) * self.cols + mirror(j, self.cols)]
     }
 
     /// The mirrored height-cell index `(i, j)` of world `(x, y)`.
     #[inline]
     fn mirrored_cell(&self, x_m: f64, y_m: f64) -> (usize, usize) {
-        let i = floor_i64((x_m - self.origin_m[0]) / self.res_m);
-        let j = floor_i64((y_m - self.origin_m[1]) / self.res_m);
+        let i = floor_i64((x_m - self.origin_m[0]) * self.per_res);
+        let j = floor_i64((y_m - self.origin_m[1]) * self.per_res);
         (mirror(i, self.rows), mirror(j, self.cols))
     }
 
@@ -312,8 +315,12 @@ impl<'a> Terrain<'a> {
         let horizontal = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
         let fine_m = 0.5 * self.res_m;
         let mut t = t_min;
-        if self.gap_m(origin, dir, t).0 < 0.0 {
-            // Starts below the surface (e.g. a shadow ray from a grazing hit).
+        // Starts below the surface (e.g. a shadow ray from a grazing hit)?
+        // Only worth a height sample when the start is not above its block.
+        let (i, j) = self.mirrored_cell(origin[0] + t * dir[0], origin[1] + t * dir[1]);
+        if -(origin[2] + t * dir[2]) <= f64::from(self.levels[0].dilated_max(i, j))
+            && self.gap_m(origin, dir, t).0 < 0.0
+        {
             return None;
         }
         // The level to try first (climbs after a skip, descends on failure).
