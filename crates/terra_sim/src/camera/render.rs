@@ -6,12 +6,15 @@
 //! continuous beach; the truth raster covers only the generated terrain, and
 //! the true class image reports the mirrored class that was rendered.
 //!
-//! **Acceleration.** A coarse grid of 16x16-cell blocks holds each block's
-//! maximum height dilated over its 8 neighbours, so a ray more than that
-//! height above the block may advance by up to one block (mirroring is
-//! distance non-increasing, so this is safe everywhere). Close to the surface
-//! the ray advances in half-cell steps and the crossing is refined by
-//! bisection.
+//! **Acceleration.** Four levels of square blocks (4, 16, 64 and 256 cells)
+//! hold each block's maximum height dilated over its 8 neighbours, so a ray
+//! more than that height above its block may advance by up to one block
+//! (mirroring is distance non-increasing, so this is safe everywhere). The
+//! march climbs one level after each skip and descends when a level's bound
+//! is too close; near the surface the ray advances in half-cell steps that
+//! grow with distance, and a primary ray's crossing is refined by three
+//! Illinois (modified regula falsi) steps. Shadow rays only ask whether
+//! anything is in the way, so they stop at the first bracketed crossing.
 //!
 //! **Appearance** (DESIGN.md "The simulator is our field site"): sand is
 //! uniform gray and nearly textureless; rock is tan/orange with fine texture
