@@ -8,8 +8,11 @@
 use serde::Serialize;
 use terra_sim::Scenario;
 
-use terra_report::output::{OutputDir, pct, pct_opt};
-use terra_run::job::{LEARNER_DESCRIPTION, learner_markdown, series_table, snapshot_pngs};
+use terra_report::output::{OutputDir, pct_opt};
+use terra_run::job::{
+    LEARNER_DESCRIPTION, QUALITY_DEFINITIONS, learner_markdown, quality_table,
+    reclassify_description, series_table, snapshot_pngs,
+};
 use terra_run::map_eval::plot_series;
 use terra_run::moments::{THESIS_MOMENTS, ThesisMoment};
 use terra_run::session::{
@@ -126,10 +129,10 @@ pub struct MomentRow {
     pub unknown_cells: Option<usize>,
     /// Cells the wheel touched.
     pub touched_cells: Option<usize>,
-    /// Class accuracy of the map shown (known cells), truth.
-    pub class_accuracy: Option<f64>,
-    /// Share of cells whose true DP/W is below the conservative estimate, truth.
-    pub share_below: Option<f64>,
+    /// Safety: share of claimed cells whose true DP/W is below the claim, truth.
+    pub share_true_below: Option<f64>,
+    /// Informativeness on terrain classes already touched, truth.
+    pub informativeness_touched_classes: Option<f64>,
     /// Share of truly novel terrain labelled Unknown, truth.
     pub novel_unknown: Option<f64>,
     /// Image files (3-D view, plan view).
@@ -224,8 +227,14 @@ pub fn run(cfg: &LearningSystemConfig, out: &mut OutputDir) -> Result<LearningSy
                 predicted_cells: r.map(|r| r.predicted_cells),
                 unknown_cells: r.map(|r| r.unknown_cells),
                 touched_cells: r.map(|r| r.touched_cells),
-                class_accuracy: r.and_then(|r| r.score.as_ref()?.class.shown_accuracy),
-                share_below: r.and_then(|r| r.score.as_ref()?.calibration.share_below),
+                share_true_below: r.and_then(|r| r.score.as_ref()?.quality.ours.share_true_below),
+                informativeness_touched_classes: r.and_then(|r| {
+                    r.score
+                        .as_ref()?
+                        .quality
+                        .ours
+                        .informativeness_touched_classes
+                }),
                 novel_unknown: r.and_then(|r| r.score.as_ref()?.novelty.share_novel_unknown),
                 files: r.map(|r| r.files.clone()).unwrap_or_default(),
             }
@@ -266,7 +275,7 @@ pub fn markdown(r: &LearningSystemReport) -> String {
             .map(|d| format!(" ({d:.2} m true)"))
             .unwrap_or_default()
     ));
-    t.push_str("| figure | thesis t (s) | thesis distance (m) | our frame | our t (s) | our distance, odometry (m) | true distance (m) | cells predicted | Unknown | touched | class accuracy | true DP/W below conservative | novel terrain labelled U | images |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    t.push_str("| figure | thesis t (s) | thesis distance (m) | our frame | our t (s) | our distance, odometry (m) | true distance (m) | cells predicted | Unknown | touched | safety: claims with true DP/W below | informativeness, touched classes | novel terrain labelled U | images |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for m in &r.moments {
         let images: Vec<String> = m.files.iter().map(|f| format!("[{f}]({f})")).collect();
         t.push_str(&format!(
@@ -283,8 +292,8 @@ pub fn markdown(r: &LearningSystemReport) -> String {
             opt(m.predicted_cells),
             opt(m.unknown_cells),
             opt(m.touched_cells),
-            pct_opt(m.class_accuracy),
-            pct_opt(m.share_below),
+            pct_opt(m.share_true_below),
+            pct_opt(m.informativeness_touched_classes),
             pct_opt(m.novel_unknown),
             images.join(", ")
         ));
@@ -303,26 +312,21 @@ pub fn markdown(r: &LearningSystemReport) -> String {
     t.push_str("### Predicted classes and DP/W against truth over the traverse\n\n");
     match &o.final_score {
         Some(f) => {
+            t.push_str(QUALITY_DEFINITIONS);
             t.push_str(&format!(
-                "Final map: {} cells predicted, {} not Unknown; class accuracy {} (most probable known class: {}); true DP/W below the conservative estimate in {} of {} cells ({}; {} allowed by the 80 % construction); truly novel terrain labelled Unknown {}; known terrain labelled Unknown {}.",
+                "\n\nFinal map ({} cells predicted; {}):\n\n",
                 f.cells_predicted,
-                f.class.known_cells,
-                pct_opt(f.class.shown_accuracy),
-                pct_opt(f.class.most_probable_accuracy),
-                f.calibration.true_below_estimate,
-                f.calibration.cells_with_value,
-                pct_opt(f.calibration.share_below),
-                pct(f.calibration.allowed_share_below),
-                pct_opt(f.novelty.share_novel_unknown),
-                pct_opt(f.novelty.share_known_unknown),
+                reclassify_description(o.reclassify)
             ));
-            if let Some(pc) = &o.final_score_pose_corrected {
-                t.push_str(&format!(
-                    " With odometry drift removed: class accuracy {}, truth below the conservative estimate {}.",
-                    pct_opt(pc.class.shown_accuracy),
-                    pct_opt(pc.calibration.share_below)
-                ));
-            }
+            t.push_str(&quality_table(
+                f,
+                "**learned map**",
+                o.final_score_pose_corrected.as_ref(),
+            ));
+            t.push_str(&format!(
+                "\nKnown terrain labelled Unknown: {}.",
+                pct_opt(f.novelty.share_known_unknown)
+            ));
             t.push_str("\n\n");
             t.push_str(&series_table(&o.series, 25));
             t.push_str("\n![map scores over distance](map_scores.png)\n\n");

@@ -87,7 +87,7 @@ pub use error::{MapError, Result};
 pub use fusion::{ClassProbabilities6, ConservativeDpw, THESIS_CONFIDENCE, conservative_dpw};
 pub use map::{
     CellPrediction, ClassLegend, DpwBounds, FrameObservation, FrameUpdate, Fused, MapCell,
-    MapLayers, PatchBounds, PatchTopography, ProprioCell, TerrainMap, Topography,
+    MapLayers, PatchBounds, PatchTopography, ProprioCell, Reclassification, TerrainMap, Topography,
 };
 pub use memory::{AppearanceMemory, KeepPolicy, MemoryConfig, StoreOutcome, StoreReport};
 pub use patch_labels::{PatchLabelStatus, PatchLabels};

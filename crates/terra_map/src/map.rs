@@ -16,9 +16,23 @@
 //!   [`TerrainMap::set_proprio`] call wins (label agreement across segments
 //!   is [`crate::PatchLabels`]' job, upstream);
 //! * the class probabilities `[P(class 0), …, P(class k-1), P(Unknown)]`
-//!   from the **latest** frame that classified it, with that frame's time,
-//!   and their fusion ([`Fused`]): for traction classes A..E the
-//!   conservative DP/W of 5.2.2.5 ([`crate::fusion`]).
+//!   from the **latest** classification of it, with its time, and their
+//!   fusion ([`Fused`]): for traction classes A..E the conservative DP/W of
+//!   5.2.2.5 ([`crate::fusion`]). A classification comes from a stereo frame
+//!   ([`TerrainMap::update_from_frame`]: the frame's own view) or from a
+//!   re-classification of a remembered view after a retrain
+//!   ([`TerrainMap::reclassify`]: classified at `time`, view seen at
+//!   [`CellPrediction::seen`]).
+//!
+//! ## Order of observations
+//! A patch's answer does not depend on the order in which its
+//! observations are applied: topography is a sum, geometry and prediction
+//! are those of the latest time. For predictions "latest" is the largest
+//! `(time, seen)` pair: a frame's classification at `t` and a
+//! re-classification at `t` of a view seen earlier are ordered by `seen`,
+//! so the frame's own, newer view wins. Give one observation per patch
+//! per `(time, seen)`; two with the same pair are merged as if applied in
+//! call order.
 //!
 //! The class set is a runtime [`ClassLegend`], so the 5.2 learner (A..E
 //! with conservative DP/W) and the 5.1 learner (sand / beach grass / rock,
@@ -368,8 +382,12 @@ impl ProprioCell {
 /// The latest classification of a cell.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellPrediction {
-    /// Time of the frame that classified the cell.
+    /// When the cell was classified: the frame's time, or the time of the
+    /// retrain that re-classified its remembered view.
     pub time: Timestamp,
+    /// Time of the stereo frame whose view was classified (= `time` for a
+    /// frame's own classification; earlier for a re-classification).
+    pub seen: Timestamp,
     /// `[P(class 0), …, P(Unknown)]` in legend order.
     pub probabilities: Vec<f64>,
     /// Their fusion.
@@ -447,7 +465,31 @@ impl FrameObservation {
     }
 }
 
-/// What [`TerrainMap::update_from_frame`] did.
+/// One remembered view of a patch, re-classified (see
+/// [`TerrainMap::reclassify`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reclassification {
+    /// The patch (under the pose estimate when the view was seen).
+    pub patch: PatchIndex,
+    /// Time of the stereo frame the view came from.
+    pub seen: Timestamp,
+    /// Class probabilities in legend order (*Unknown* last).
+    pub probabilities: Vec<f64>,
+}
+
+/// Replace `slot` with `new` if `new` is at least as late by `(time,
+/// seen)`; returns whether it was replaced.
+fn set_if_latest(slot: &mut Option<CellPrediction>, new: CellPrediction) -> bool {
+    let is_later = slot
+        .as_ref()
+        .is_none_or(|old| (old.time, old.seen) <= (new.time, new.seen));
+    if is_later {
+        *slot = Some(new);
+    }
+    is_later
+}
+
+/// What [`TerrainMap::update_from_frame`] (or [`TerrainMap::reclassify`]) did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FrameUpdate {
     /// Observations applied.
@@ -625,13 +667,13 @@ impl TerrainMap {
                         cell.geometry = Some((time, g));
                     }
                     if let (Some(p), Some(fused)) = (&obs.probabilities, fused) {
-                        if cell.prediction.as_ref().is_none_or(|old| old.time <= time) {
-                            cell.prediction = Some(CellPrediction {
-                                time,
-                                probabilities: p.clone(),
-                                fused,
-                            });
-                        } else {
+                        let new = CellPrediction {
+                            time,
+                            seen: time,
+                            probabilities: p.clone(),
+                            fused,
+                        };
+                        if !set_if_latest(&mut cell.prediction, new) {
                             report.stale_predictions += 1;
                         }
                     }
@@ -642,6 +684,58 @@ impl TerrainMap {
             }
         }
         report
+    }
+
+    /// Re-classify cells from remembered views (after a retrain at `time`):
+    /// only the predictions change (topography and geometry were merged
+    /// when the views were seen). A re-classification replaces the cell's
+    /// prediction when its `(time, seen)` is later (see the module docs);
+    /// patches without a cell are skipped (counted in
+    /// [`FrameUpdate::stale_predictions`] with the older ones); invalid
+    /// probabilities are rejected and listed.
+    pub fn reclassify(&mut self, time: Timestamp, items: &[Reclassification]) -> FrameUpdate {
+        let mut report = FrameUpdate::default();
+        for item in items {
+            let fused = match self.check_probabilities(item.patch, &item.probabilities) {
+                Ok(f) => f,
+                Err(e) => {
+                    report.rejected.push(e);
+                    continue;
+                }
+            };
+            let Some(cell) = self.cells.get_mut(&item.patch) else {
+                report.stale_predictions += 1;
+                continue;
+            };
+            let new = CellPrediction {
+                time,
+                seen: item.seen.min(time),
+                probabilities: item.probabilities.clone(),
+                fused,
+            };
+            if set_if_latest(&mut cell.prediction, new) {
+                report.applied += 1;
+            } else {
+                report.stale_predictions += 1;
+            }
+        }
+        report
+    }
+
+    fn check_probabilities(&self, patch: PatchIndex, p: &[f64]) -> Result<Fused> {
+        if p.len() != self.legend.probability_len() {
+            return Err(MapError::ProbabilityLength {
+                patch,
+                got: p.len(),
+                expected: self.legend.probability_len(),
+            });
+        }
+        self.legend.fuse(p).map_err(|e| match e {
+            MapError::InvalidProbabilities(m) => {
+                MapError::InvalidProbabilities(format!("patch {patch:?}: {m}"))
+            }
+            other => other,
+        })
     }
 
     fn check(&self, obs: &FrameObservation) -> Result<Option<Fused>> {
@@ -658,21 +752,7 @@ impl TerrainMap {
         }
         match &obs.probabilities {
             None => Ok(None),
-            Some(p) => {
-                if p.len() != self.legend.probability_len() {
-                    return Err(MapError::ProbabilityLength {
-                        patch: obs.patch,
-                        got: p.len(),
-                        expected: self.legend.probability_len(),
-                    });
-                }
-                self.legend.fuse(p).map(Some).map_err(|e| match e {
-                    MapError::InvalidProbabilities(m) => {
-                        MapError::InvalidProbabilities(format!("patch {:?}: {m}", obs.patch))
-                    }
-                    other => other,
-                })
-            }
+            Some(p) => self.check_probabilities(obs.patch, p).map(Some),
         }
     }
 
@@ -892,6 +972,85 @@ mod tests {
         let c = map.cell(p);
         assert_eq!(c.and_then(|c| c.dpw()), None);
         assert_eq!(c.and_then(|c| c.display_code()), Some(5));
+        Ok(())
+    }
+
+    /// A re-classification changes the prediction only, and the answer is
+    /// the same whichever order the frame and the re-classification of the
+    /// same time are applied in: the frame's own (newer) view wins.
+    #[test]
+    fn reclassify_is_order_independent_and_leaves_topography() -> Result<()> {
+        let a = vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let c = vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        let u = vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let (p, q) = (patch(0, 0), patch(1, 0));
+        let build = |frame_first: bool| -> Result<TerrainMap> {
+            let mut map = TerrainMap::new(ClassLegend::traction(0.8)?);
+            map.update_from_frame(
+                Timestamp(1),
+                &[
+                    obs(p, &[0.0], Some(u.clone()))?,
+                    obs(q, &[0.2], Some(u.clone()))?,
+                ],
+            );
+            let frame = [obs(p, &[0.0], Some(a.clone()))?];
+            let redo = [p, q].map(|patch| Reclassification {
+                patch,
+                seen: Timestamp(1),
+                probabilities: c.clone(),
+            });
+            if frame_first {
+                map.update_from_frame(Timestamp(9), &frame);
+                map.reclassify(Timestamp(9), &redo);
+            } else {
+                let r = map.reclassify(Timestamp(9), &redo);
+                assert_eq!(r.applied, 2);
+                map.update_from_frame(Timestamp(9), &frame);
+            }
+            Ok(map)
+        };
+        let (m1, m2) = (build(true)?, build(false)?);
+        assert_eq!(m1, m2);
+        // p: the frame at t = 9 saw it (class A); q: re-classified (class C).
+        assert_eq!(m1.cell(p).and_then(|c| c.dpw()), Some(0.5));
+        assert_eq!(m1.cell(q).and_then(|c| c.dpw()), Some(0.1));
+        let pq = m1.cell(q).and_then(|c| c.prediction.clone());
+        assert_eq!(
+            pq.map(|p| (p.time, p.seen)),
+            Some((Timestamp(9), Timestamp(1)))
+        );
+        // Topography counts q's one frame only.
+        assert_eq!(
+            m1.cell(q).and_then(|c| c.topography).map(|t| t.frame_count),
+            Some(1)
+        );
+        // An older re-classification, an unmapped patch and bad input.
+        let mut m = m1.clone();
+        let r = m.reclassify(
+            Timestamp(5),
+            &[
+                Reclassification {
+                    patch: q,
+                    seen: Timestamp(1),
+                    probabilities: u.clone(),
+                },
+                Reclassification {
+                    patch: patch(7, 7),
+                    seen: Timestamp(1),
+                    probabilities: u.clone(),
+                },
+                Reclassification {
+                    patch: q,
+                    seen: Timestamp(1),
+                    probabilities: vec![0.5; 2],
+                },
+            ],
+        );
+        assert_eq!(
+            (r.applied, r.stale_predictions, r.rejected.len()),
+            (0, 2, 1)
+        );
+        assert_eq!(m, m1);
         Ok(())
     }
 

@@ -352,6 +352,11 @@ impl AppearanceMemory {
             .unwrap_or_default()
     }
 
+    /// Every patch with a stored view, in patch order.
+    pub fn patches(&self) -> impl Iterator<Item = PatchIndex> + '_ {
+        self.views.keys().copied()
+    }
+
     /// Number of patches stored.
     pub fn len(&self) -> usize {
         self.views.len()

@@ -124,6 +124,114 @@ pub fn line_chart(
     Ok(())
 }
 
+/// One estimate with its confidence interval in an [`interval_chart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntervalPoint {
+    /// Which series (legend entry) it belongs to: index into the names.
+    pub series: usize,
+    /// The point estimate.
+    pub estimate: f64,
+    /// The interval `[lower, upper]`, if there is one.
+    pub interval: Option<[f64; 2]>,
+}
+
+/// One category on the x axis of an [`interval_chart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntervalGroup {
+    /// Category label under the axis.
+    pub label: String,
+    /// Its points, at most one per series.
+    pub points: Vec<IntervalPoint>,
+}
+
+/// Estimates with confidence intervals by category ("forest plot" turned
+/// upright): one x position per group, the series side by side within it,
+/// a dot at the estimate and a bar over the interval. Series `i` is
+/// drawn in [`color`]`(i)` and named `series_names[i]` in the legend.
+///
+/// # Errors
+/// [`ReportError::Plot`].
+pub fn interval_chart(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    y: (f64, f64),
+    series_names: &[String],
+    groups: &[IntervalGroup],
+) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let n = groups.len().max(1);
+    let labels: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT_NAME, 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y.0..y.1)
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x: &f64| {
+            let k = x.round();
+            if (x - k).abs() < 1e-6 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc(y_desc)
+        .label_style((FONT_NAME, 15))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    let k = series_names.len().max(1) as f64;
+    let offset = |s: usize| -0.3 + 0.6 * (s as f64 + 0.5) / k;
+    for (si, name) in series_names.iter().enumerate() {
+        let c = color(si);
+        let mut dots = Vec::new();
+        for (gi, g) in groups.iter().enumerate() {
+            for p in g.points.iter().filter(|p| p.series == si) {
+                let x = gi as f64 + offset(si);
+                if let Some([lo, hi]) = p.interval {
+                    let lo = lo.clamp(y.0, y.1);
+                    let hi = hi.clamp(y.0, y.1);
+                    let w = 0.15 / k;
+                    for seg in [
+                        vec![(x, lo), (x, hi)],
+                        vec![(x - w, lo), (x + w, lo)],
+                        vec![(x - w, hi), (x + w, hi)],
+                    ] {
+                        chart
+                            .draw_series(LineSeries::new(seg, c.stroke_width(2)))
+                            .map_err(|e| plot_err(path, e))?;
+                    }
+                }
+                if p.estimate.is_finite() {
+                    dots.push((x, p.estimate.clamp(y.0, y.1)));
+                }
+            }
+        }
+        chart
+            .draw_series(dots.into_iter().map(|q| Circle::new(q, 5, c.filled())))
+            .map_err(|e| plot_err(path, e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT_NAME, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))?;
+    Ok(())
+}
+
 /// One group of a scatter panel: legend name, palette index ([`color`]), points.
 pub type ScatterGroup = (String, usize, Vec<(f64, f64)>);
 

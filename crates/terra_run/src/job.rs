@@ -8,7 +8,7 @@
 //! frames/frame_0086_3d.png     3-D view after that frame (Fig. 5-13a style)
 //! final/plan.png, final/3d.png the final map
 //! final/map/                   the final map as data (.npy layers + map.json)
-//! map_scores.png               (truth) accuracy, calibration, Unknown share over distance
+//! map_scores.png               (truth) safety, informativeness, Unknown share over distance
 //! map_scores_pose_corrected.png  the same with odometry drift removed
 //! summary.md, summary.json     what happened and how right the map was
 //! run.json                     written last: the run is complete
@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::folder::RunFolder;
-use crate::map_eval::{MapScore, MapScoreSeries, plot_series};
+use crate::map_eval::{MapQuality, MapScore, MapScoreSeries, plot_series};
 use crate::map_file::{MapSnapshotInfo, write_map_data};
 use crate::session::{DriveOutcome, InputInfo, RunInput, RunOptions, SnapshotView, drive, prepare};
 use terra_report::map_view::{
@@ -43,6 +43,18 @@ pub struct RunSummary {
 
 /// The learner's description (5.2).
 pub const LEARNER_DESCRIPTION: &str = "thesis 5.2 learner (b): classes A-E from the BAS lower bound of DP/W at the 67 % Incremental Slip stage (Table 5-3), remote training, two-stage visual classifier with novelty (eqs. 5-1, 5-2), conservative DP/W at 80 % (5.2.2.5)";
+
+/// How the map treats patches out of view after a retrain, in words.
+pub fn reclassify_description(r: terra_system::learner::Reclassify) -> &'static str {
+    match r {
+        terra_system::learner::Reclassify::Memory => {
+            "after every retrain the remembered view of every mapped patch is classified again (beyond the thesis; `--reclassify latest-frame` is the thesis)"
+        }
+        terra_system::learner::Reclassify::LatestFrame => {
+            "a cell keeps the classification of the latest frame that saw it (the thesis; `--reclassify memory` re-classifies the remembered views after every retrain)"
+        }
+    }
+}
 
 /// Caption of a map image; `short` for the 3-D view, whose renderer
 /// appends its own legend to the caption.
@@ -195,12 +207,23 @@ pub fn summary_brief(s: &RunSummary) -> String {
         o.learner.patches_labelled,
     );
     if let Some(f) = &o.final_score {
+        let q = &f.quality.ours;
+        let nb = o.series.novel_unknown_before_touch(|q| &q.ours);
         text.push_str(&format!(
-            "\nfinal map vs. truth: class accuracy {} (known cells), truth below the conservative DP/W in {} of cells (allowed {}), novel terrain labelled Unknown {}",
-            pct_opt(f.class.shown_accuracy),
-            pct_opt(f.calibration.share_below),
-            pct(f.calibration.allowed_share_below),
-            pct_opt(f.novelty.share_novel_unknown),
+            "\nnovel terrain labelled Unknown before its first touch: {} pooled over {} scored frames, {} at the last of them",
+            pct_opt(nb.pooled_share),
+            nb.frames,
+            pct_opt(nb.last_frame_share),
+        ));
+        text.push_str(&format!(
+            "\nfinal map vs. truth: safety {} of claims with the true DP/W below (allowed {}); informativeness {} of seen cells, {} on terrain classes already touched; sharpness {}; most probable class right {}; novel terrain labelled Unknown {}",
+            pct_opt(q.share_true_below),
+            pct(f.quality.allowed_share_below),
+            pct_opt(q.informativeness),
+            pct_opt(q.informativeness_touched_classes),
+            dpw_opt(q.sharpness_dpw),
+            pct_opt(q.most_probable_accuracy),
+            pct_opt(q.share_novel_unknown),
         ));
     } else if let Some(n) = &o.evaluation_note {
         text.push_str(&format!("\n{n}"));
@@ -208,20 +231,69 @@ pub fn summary_brief(s: &RunSummary) -> String {
     text
 }
 
-fn score_row(label: &str, s: &MapScore) -> String {
+/// A DP/W difference to 3 decimals, or "—".
+pub fn dpw_opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".to_string(), |v| format!("{v:.3}"))
+}
+
+/// One row of [`QUALITY_HEADER`].
+pub fn quality_row(label: &str, q: &MapQuality) -> String {
     format!(
-        "| {label} | {} | {} | {} | {} | {} | {} | {} |",
-        s.cells_predicted,
-        s.class.known_cells,
-        pct_opt(s.class.shown_accuracy),
-        pct_opt(s.class.most_probable_accuracy),
-        pct_opt(s.calibration.share_below),
-        pct_opt(s.novelty.share_novel_unknown),
-        pct_opt(s.novelty.share_known_unknown),
+        "| {label} | {} | {} ({}/{}) | {} ({}/{}) | {} ({}/{}) | {} | {} ({}/{}) | {} ({}/{}) |",
+        q.cells,
+        pct_opt(q.share_true_below),
+        q.claimed_true_below,
+        q.claimed,
+        pct_opt(q.informativeness),
+        q.claimed,
+        q.cells,
+        pct_opt(q.informativeness_touched_classes),
+        q.touched_class_claimed,
+        q.touched_class_cells,
+        dpw_opt(q.sharpness_dpw),
+        pct_opt(q.most_probable_accuracy),
+        q.most_probable_correct,
+        q.classed_cells,
+        pct_opt(q.share_novel_unknown),
+        q.novel_unknown,
+        q.novel_cells,
     )
 }
 
-const SCORE_HEADER: &str = "| | cells predicted | known (not U) | class accuracy (shown) | class accuracy (most probable) | true DP/W below conservative | novel terrain labelled U | known terrain labelled U |\n|---|---|---|---|---|---|---|---|\n";
+/// Header of the score table: one row per map.
+pub const QUALITY_HEADER: &str = "| map | seen cells | safety: claims with true DP/W below (≤ 20 %) | informativeness: cells with a claim | informativeness on touched terrain classes | sharpness: mean true − claimed DP/W | most probable class right | novel terrain labelled U |\n|---|---|---|---|---|---|---|---|\n";
+
+/// The learned map's scores beside the three reference maps (markdown).
+pub fn quality_table(s: &MapScore, ours_label: &str, pose_corrected: Option<&MapScore>) -> String {
+    let q = &s.quality;
+    let mut t = String::from(QUALITY_HEADER);
+    for (label, m) in [
+        (ours_label, &q.ours),
+        ("reference: always E", &q.always_e),
+        (
+            "reference: proprioception only (touched cells)",
+            &q.proprio_only,
+        ),
+        (
+            "reference: oracle (true material, its worst true DP/W)",
+            &q.oracle,
+        ),
+    ] {
+        t.push_str(&quality_row(label, m));
+        t.push('\n');
+    }
+    if let Some(pc) = pose_corrected {
+        t.push_str(&quality_row(
+            &format!("{ours_label}, pose-corrected (drift removed)"),
+            &pc.quality.ours,
+        ));
+        t.push('\n');
+    }
+    t
+}
+
+/// What the scores mean (shared with the experiments).
+pub const QUALITY_DEFINITIONS: &str = "Scores (module `terra_run::map_eval`, docs/map-format.md): a seen cell is a map cell with a prediction whose patch has truth; its *claim* is the conservative DP/W of 5.2.2.5 unless it is Unknown or class E (no claim). **Safety**: of the claimed cells, the share whose true DP/W (at 67 % slip) is below the claim — at most 20 % by the 80 % rule, goal 10 %. **Informativeness**: the share of seen cells with a claim, over all and over cells of terrain classes the wheel had already driven on. **Sharpness**: mean (true − claimed) DP/W over claimed cells (smaller is sharper). **Most probable class**: over cells not Unknown, argmax P(A..E) against the Table 5-3 class of the true DP/W. **Novel terrain labelled U**: of the seen cells of materials not yet driven on, the share labelled Unknown. Reference maps on the same cells: *always E*; *proprioception only* (the wheel's measured DP/W lower bound where it touched, Unknown elsewhere); *oracle* (knows each patch's true material and claims the worst true DP/W of that material).";
 
 /// The score series as a markdown table (at most `max_rows` rows, evenly
 /// thinned, always with the last point).
@@ -229,20 +301,24 @@ pub fn series_table(series: &MapScoreSeries, max_rows: usize) -> String {
     let n = series.points.len();
     let step = n.div_ceil(max_rows.max(1)).max(1);
     let mut t = String::from(
-        "| distance (m) | t (s) | cells predicted | class accuracy | true DP/W below conservative | novel classes | novel labelled U | known labelled U |\n|---|---|---|---|---|---|---|---|\n",
+        "| distance (m) | t (s) | seen cells | safety | informativeness | informativeness, touched classes | sharpness | most probable class | novel classes | novel labelled U | known labelled U |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (i, p) in series.points.iter().enumerate() {
         if i % step != 0 && i + 1 != n {
             continue;
         }
         let s = &p.score;
+        let q = &s.quality.ours;
         t.push_str(&format!(
-            "| {:.2} | {:.1} | {} | {} | {} | {} | {} | {} |\n",
+            "| {:.2} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             p.distance_m,
             p.time_s,
-            s.cells_predicted,
-            pct_opt(s.class.shown_accuracy),
-            pct_opt(s.calibration.share_below),
+            q.cells,
+            pct_opt(q.share_true_below),
+            pct_opt(q.informativeness),
+            pct_opt(q.informativeness_touched_classes),
+            dpw_opt(q.sharpness_dpw),
+            pct_opt(q.most_probable_accuracy),
             if s.novelty.novel_classes.is_empty() {
                 "—".to_string()
             } else {
@@ -292,7 +368,7 @@ pub fn learner_markdown(o: &DriveOutcome) -> String {
         t.push_str(&format!("{}.\n\n", v.join(", ")));
     }
     t.push_str(&format!(
-        "What the learner reported: {} poses ({} rejected, {} odometry jumps); {} labels → {} patches labelled, {} disagreed, {} labels for patches the cameras never saw, {} without geometry, {} without a pose, {} across a jump; {} feature sets added to the training buffer; {} retrains ({} failed, {} without geometry); {} world pixels for the novelty detector; {} map observations rejected.\n\n",
+        "What the learner reported: {} poses ({} rejected, {} odometry jumps); {} labels → {} patches labelled, {} disagreed, {} labels for patches the cameras never saw, {} without geometry, {} without a pose, {} across a jump; {} feature sets added to the training buffer; {} retrains ({} failed, {} without geometry); {} memory re-classification passes ({} remembered views classified again into the map); {} world pixels for the novelty detector; {} map observations rejected.\n\n",
         r.poses,
         r.poses_rejected,
         r.odometry_jumps.len(),
@@ -307,6 +383,8 @@ pub fn learner_markdown(o: &DriveOutcome) -> String {
         r.retrains,
         r.retrain_failures,
         r.retrains_without_geometry,
+        r.reclassify_passes,
+        r.patches_reclassified,
         r.world_pixels,
         r.map_rejected,
     ));
@@ -334,8 +412,9 @@ pub fn summary_markdown(s: &RunSummary) -> String {
         t.push_str(&format!("Log folder: `{d}`.\n\n"));
     }
     t.push_str(&format!(
-        "Learner: {}.\n\nStereo frames: {}. Truth: {}.\n\n",
+        "Learner: {}; {}.\n\nStereo frames: {}. Truth: {}.\n\n",
         s.learner,
+        reclassify_description(o.reclassify),
         s.input.frames,
         s.input
             .truth
@@ -381,25 +460,53 @@ pub fn summary_markdown(s: &RunSummary) -> String {
     t.push_str("## How right the map was (against the simulator's truth)\n\n");
     match (&o.final_score, &o.evaluation_note) {
         (Some(f), note) => {
-            t.push_str(
-                "Class accuracy: the class the map shows (its conservative class) against the Table 5-3 class of the true DP/W at 67 % slip, over predicted cells not labelled Unknown. Calibration: share of cells with a conservative DP/W whose true DP/W is below it; by construction (80 % confidence) at most 20 % if the classifier's probabilities are calibrated — this is the measured value. Novelty: of cells whose true material the wheel had not driven over by then, the share labelled Unknown.\n\n",
-            );
-            t.push_str("Final map:\n\n");
-            t.push_str(SCORE_HEADER);
-            t.push_str(&score_row("as mapped (odometry frame)", f));
-            t.push('\n');
-            if let Some(pc) = &o.final_score_pose_corrected {
-                t.push_str(&score_row("pose-corrected (drift removed)", pc));
-                t.push('\n');
-            }
+            t.push_str(QUALITY_DEFINITIONS);
+            t.push_str("\n\nFinal map (cells as mapped, odometry frame), the learned map beside the three reference maps:\n\n");
+            t.push_str(&quality_table(
+                f,
+                "**learned map**",
+                o.final_score_pose_corrected.as_ref(),
+            ));
+            let nb = |pick: fn(&crate::map_eval::QualityScore) -> &MapQuality| {
+                let n = o.series.novel_unknown_before_touch(pick);
+                format!(
+                    "{} pooled over {} scored frames ({} of {} cells), {} at the last of them ({})",
+                    pct_opt(n.pooled_share),
+                    n.frames,
+                    n.unknown,
+                    n.cells,
+                    pct_opt(n.last_frame_share),
+                    n.last_frame_distance_m
+                        .map_or_else(|| "—".to_string(), |d| format!("{d:.2} m")),
+                )
+            };
             t.push_str(&format!(
-                "\nTruth below the conservative DP/W: {} of {} cells with a value ({}; allowed {}). Cells the wheel touched: {} with truth, measured class correct {}.\n\n",
-                f.calibration.true_below_estimate,
-                f.calibration.cells_with_value,
-                pct_opt(f.calibration.share_below),
-                pct(f.calibration.allowed_share_below),
+                "\nNovel terrain labelled Unknown before its first touch (the final map has none left when the wheel has touched every material): learned map {}; proprioception only {}.\n",
+                nb(|q| &q.ours),
+                nb(|q| &q.proprio_only),
+            ));
+            t.push_str("\nThe learned map's safety per claimed value: ");
+            let bins: Vec<String> = f
+                .quality
+                .ours_by_value
+                .iter()
+                .map(|b| {
+                    format!(
+                        "{} ({}): {} of {}",
+                        b.class,
+                        b.dpw,
+                        pct_opt(b.share_below),
+                        b.cells
+                    )
+                })
+                .collect();
+            t.push_str(&bins.join("; "));
+            t.push_str(&format!(
+                ".\n\nCells the wheel touched: {} with truth, measured class correct {}; true DP/W below the measured lower bound in {} of {} with bounds.\n\n",
                 f.touched.cells,
                 pct_opt(f.touched.accuracy),
+                f.touched.true_below_lower,
+                f.touched.with_bounds,
             ));
             t.push_str("Over distance travelled (cells as mapped; every scored frame in summary.json):\n\n");
             t.push_str(&series_table(&o.series, 25));
@@ -422,10 +529,11 @@ pub fn summary_markdown(s: &RunSummary) -> String {
 pub fn timing_brief(t: &crate::session::Timing) -> String {
     let per_frame_ms = |s: f64| 1e3 * s / t.frames.max(1) as f64;
     format!(
-        "wall time: simulate {:.1} s; learner {:.1} s ({:.0} ms per stereo frame, retraining included, sharing the cores with the frames rendered ahead); waiting for frames {:.1} s ({:.0} ms per frame: rendering not hidden behind the learner); scoring vs. truth {:.1} s; map images {:.1} s",
+        "wall time: simulate {:.1} s; learner {:.1} s ({:.0} ms per stereo frame, retraining included, sharing the cores with the frames rendered ahead; re-classifying the memory after retrains {:.1} s of it); waiting for frames {:.1} s ({:.0} ms per frame: rendering not hidden behind the learner); scoring vs. truth {:.1} s; map images {:.1} s",
         t.simulate_s,
         t.learner_s,
         per_frame_ms(t.learner_s),
+        t.reclassify_s,
         t.frame_wait_s,
         per_frame_ms(t.frame_wait_s),
         t.scoring_s,

@@ -16,6 +16,8 @@
 //! * [`map_file`] — the map as data: `.npy` layers + `map.json`
 //!   (format `terralearn-map` v1, docs/map-format.md);
 //! * [`map_eval`] — the map scored against per-patch truth;
+//! * [`seeds`] — `terralearn run --seeds N`: the final map's scores over
+//!   several seeds of several scenarios, mean and 95 % CI;
 //! * [`moments`] — the moments of Figs. 5-12 to 5-14, snapshot frames,
 //!   distance by odometry.
 //!
@@ -56,9 +58,12 @@ pub mod job;
 pub mod map_eval;
 pub mod map_file;
 pub mod moments;
+pub mod seeds;
 pub mod session;
 pub mod source;
 
 pub use error::{Result, RunError};
 pub use job::{RunSummary, run_to_folder, summary_brief, summary_markdown, timing_brief};
 pub use session::{RunInput, RunOptions};
+/// How the learner's map treats patches out of view after a retrain (`RunOptions::reclassify`).
+pub use terra_system::learner::Reclassify;

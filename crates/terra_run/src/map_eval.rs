@@ -6,23 +6,43 @@
 //! class and true DP/W, true poses, true wheel state); the map it scores was
 //! built from sensors only.
 //!
-//! For every map cell with a prediction ([`evaluate_map`]):
-//! * **class accuracy** — the class the map shows (the conservative class of
-//!   5.2.2.5, whose lower end is the cell's DP/W) against the *true class*:
-//!   the Table 5-3 class of the patch's true DP/W at the slip of the
-//!   classification stage (67 %, 5.2.2.2; `PatchTruth::dpw_at_slip`), over
-//!   cells not labelled *Unknown*; also for the most probable known class
-//!   (argmax of P(A..E)), and a confusion matrix;
-//! * **calibration** of the conservative DP/W — the share of cells with a
-//!   finite conservative value whose true DP/W is *below* it. By
-//!   construction (80 % confidence) it should be at most 20 %, if the
-//!   classifier's probabilities are calibrated; we report what it is;
-//! * **novelty** — of the cells whose true material class is *novel* (a
-//!   set the caller gives, e.g. [`novel_classes_at`]: classes the wheel had
-//!   not driven over by then), the share labelled *Unknown*; and of the
-//!   other cells, the share labelled *Unknown* (false alarms);
-//! * where the wheel touched: the measured class against the true class,
-//!   and how often the true DP/W lies outside the measured bounds.
+//! ## Scores
+//! The map is scored on its **seen cells**: cells with a prediction (a
+//! camera saw them) whose aligned patch has truth. A cell's **claim** is a
+//! DP/W value the map promises: the conservative DP/W of 5.2.2.5 (the lower
+//! end of a class A..D: 0.5, 0.25, 0.1, 0). *Unknown* and class E (DP/W
+//! may be negative: no guarantee) are **no claim**. The *true class* of a
+//! cell is the Table 5-3 class of its patch's true DP/W at the slip of the
+//! classification stage (67 %, 5.2.2.2; `PatchTruth::dpw_at_slip`). Per map
+//! ([`MapQuality`], [`evaluate_map`]):
+//! * **safety** — of the claimed cells, the share whose true DP/W is below
+//!   the claimed value. The 80 % rule allows at most 20 %; the goal is
+//!   10 %. Also per claimed value ([`QualityScore::ours_by_value`]);
+//! * **informativeness** — the share of seen cells with a claim, over all
+//!   seen cells and over the cells whose true material the wheel had
+//!   already driven on (the *touched terrain classes*: a learner can only
+//!   know those). An all-*Unknown* map is safe and scores 0 here;
+//! * **sharpness** — the mean of (true DP/W − claimed value) over claimed
+//!   cells: how much traction the map leaves unclaimed (smaller is
+//!   sharper; negative is optimistic on average);
+//! * **most-probable-class accuracy** — over cells not labelled *Unknown*,
+//!   the share whose most probable class (argmax of P(A..E)) is the true
+//!   class;
+//! * **novel terrain labelled Unknown** — of the seen cells whose true
+//!   material is *novel* (a set the caller gives, e.g.
+//!   [`novel_classes_at`]: classes the wheel had not driven over by then),
+//!   the share labelled *Unknown*, i.e. until the material's first touch.
+//!
+//! The same numbers for three **reference maps** on the same cells and
+//! truth ([`QualityScore`]): *always E* (safe, says nothing), *proprioception
+//! only* (the wheel's measured DP/W lower bound on touched cells, *Unknown*
+//! elsewhere) and an *oracle* that knows each patch's true material and
+//! claims the worst true DP/W of that material in the world (safe by
+//! construction; its informativeness and sharpness are what perfect
+//! material recognition would give). Also [`NoveltyScore`] (Unknown on
+//! novel and on known terrain) and, where the wheel touched, the measured
+//! class against the true class and how often the true DP/W lies outside
+//! the measured bounds ([`TouchedScore`]).
 //!
 //! ## Frames: how map cells meet truth
 //! The map is in the frame of the rover's **pose estimate**; truth is in
@@ -137,6 +157,19 @@ impl TruthIndex {
     pub fn classes(&self) -> BTreeSet<TerrainClass> {
         self.cells.values().filter_map(|c| c.class).collect()
     }
+
+    /// The worst (lowest) true DP/W of each material class over the
+    /// world: what the oracle reference map claims.
+    pub fn worst_dpw_by_class(&self) -> BTreeMap<TerrainClass, f64> {
+        let mut worst: BTreeMap<TerrainClass, f64> = BTreeMap::new();
+        for c in self.cells.values() {
+            if let Some(m) = c.class {
+                let w = worst.entry(m).or_insert(f64::INFINITY);
+                *w = w.min(c.dpw);
+            }
+        }
+        worst
+    }
 }
 
 /// How map cells (pose-estimate frame) are matched with true patches.
@@ -175,57 +208,116 @@ impl Default for MapEvalConfig {
     }
 }
 
-/// Predicted classes against true classes.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ClassScore {
-    /// Cells shown with a class A..E (not *Unknown*).
-    pub known_cells: usize,
-    /// Of those, shown class = true class.
-    pub shown_correct: usize,
-    /// `shown_correct / known_cells`.
-    pub shown_accuracy: Option<f64>,
-    /// Of those, most probable of P(A..E) = true class.
+/// One map's claims against truth (see the module docs, "Scores").
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct MapQuality {
+    /// Seen cells scored (cells with a prediction and truth).
+    pub cells: usize,
+    /// Of those, cells with a claim: a DP/W value that is neither
+    /// *Unknown* nor class E.
+    pub claimed: usize,
+    /// `claimed / cells`.
+    pub informativeness: Option<f64>,
+    /// Seen cells whose true material the wheel had already driven on.
+    pub touched_class_cells: usize,
+    /// Of those, cells with a claim.
+    pub touched_class_claimed: usize,
+    /// `touched_class_claimed / touched_class_cells`.
+    pub informativeness_touched_classes: Option<f64>,
+    /// Claimed cells whose true DP/W is below the claimed value.
+    pub claimed_true_below: usize,
+    /// Safety: `claimed_true_below / claimed` (the 80 % rule allows 20 %).
+    pub share_true_below: Option<f64>,
+    /// Sharpness: mean of (true DP/W − claimed value) over claimed cells
+    /// (0 is sharpest; negative means optimistic on average).
+    pub sharpness_dpw: Option<f64>,
+    /// Cells not labelled *Unknown* (they have a most probable class).
+    pub classed_cells: usize,
+    /// Of those, most probable class = Table 5-3 class of the true DP/W.
     pub most_probable_correct: usize,
-    /// `most_probable_correct / known_cells`.
+    /// `most_probable_correct / classed_cells`.
     pub most_probable_accuracy: Option<f64>,
-    /// Of the known cells, shown class no better than the true class (the
-    /// shown class is meant as a lower bound: right or pessimistic).
-    pub not_optimistic: usize,
-    /// `not_optimistic / known_cells`.
-    pub not_optimistic_share: Option<f64>,
-    /// Cells labelled *Unknown*.
-    pub unknown_cells: usize,
-    /// `confusion[true A..E][shown A..E, U]`.
-    pub confusion: Vec<Vec<usize>>,
+    /// Seen cells whose true material is novel (not driven on yet).
+    pub novel_cells: usize,
+    /// Of those, labelled *Unknown*.
+    pub novel_unknown: usize,
+    /// `novel_unknown / novel_cells`.
+    pub share_novel_unknown: Option<f64>,
 }
 
-/// Calibration of the conservative DP/W.
+/// What one map says about one cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Claim {
+    /// Labelled *Unknown*.
+    unknown: bool,
+    /// Most probable class (A = 0 .. E = 4), when not *Unknown*.
+    class: Option<usize>,
+    /// The claimed DP/W (not *Unknown*, not class E).
+    value: Option<f64>,
+}
+
+impl MapQuality {
+    fn add(&mut self, claim: Claim, truth: &TruthCell, is_novel: bool, sums: &mut f64) {
+        self.cells += 1;
+        let claimed = claim.value.is_some() && !claim.unknown;
+        self.claimed += usize::from(claimed);
+        let is_touched_class = truth.class.is_some() && !is_novel;
+        if is_touched_class {
+            self.touched_class_cells += 1;
+            self.touched_class_claimed += usize::from(claimed);
+        }
+        if let (true, Some(v)) = (claimed, claim.value) {
+            self.claimed_true_below += usize::from(truth.dpw < v);
+            *sums += truth.dpw - v;
+        }
+        if !claim.unknown
+            && let Some(c) = claim.class
+        {
+            self.classed_cells += 1;
+            self.most_probable_correct += usize::from(c == truth.traction_class().index());
+        }
+        if is_novel {
+            self.novel_cells += 1;
+            self.novel_unknown += usize::from(claim.unknown);
+        }
+    }
+
+    fn finish(&mut self, sum_margin: f64) {
+        self.informativeness = ratio(self.claimed, self.cells);
+        self.informativeness_touched_classes =
+            ratio(self.touched_class_claimed, self.touched_class_cells);
+        self.share_true_below = ratio(self.claimed_true_below, self.claimed);
+        self.sharpness_dpw = (self.claimed > 0).then(|| sum_margin / self.claimed as f64);
+        self.most_probable_accuracy = ratio(self.most_probable_correct, self.classed_cells);
+        self.share_novel_unknown = ratio(self.novel_unknown, self.novel_cells);
+    }
+}
+
+/// The learned map and the three reference maps on the same cells.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CalibrationScore {
-    /// Fusion confidence.
+pub struct QualityScore {
+    /// Fusion confidence (thesis 0.8).
     pub confidence: f64,
-    /// `1 - confidence`: the share the construction allows.
+    /// `1 - confidence`: the share of claims the 80 % rule lets be optimistic.
     pub allowed_share_below: f64,
-    /// Cells with a finite conservative DP/W.
-    pub cells_with_value: usize,
-    /// Of those, true DP/W below the conservative value.
-    pub true_below_estimate: usize,
-    /// `true_below_estimate / cells_with_value`.
-    pub share_below: Option<f64>,
-    /// Whether `share_below <= allowed_share_below`.
-    pub is_within_allowed: Option<bool>,
-    /// Mean conservative DP/W of those cells.
-    pub mean_conservative_dpw: Option<f64>,
-    /// Mean true DP/W of those cells.
-    pub mean_true_dpw: Option<f64>,
-    /// Cells without a finite value (Unknown or class E: no guarantee).
-    pub cells_without_guarantee: usize,
-    /// The same per conservative value (0.5, 0.25, 0.1, 0 for classes
-    /// A..D), so a failure at one class is not hidden by the others.
-    pub by_value: Vec<CalibrationBin>,
+    /// The learned map's predictions (the cameras' claims; touched cells
+    /// are scored by their prediction too, see [`TouchedScore`] for the
+    /// wheel's own measurements).
+    pub ours: MapQuality,
+    /// Reference: every cell class E (safe, says nothing).
+    pub always_e: MapQuality,
+    /// Reference: the wheel's measured lower bound on touched cells,
+    /// *Unknown* elsewhere.
+    pub proprio_only: MapQuality,
+    /// Reference: an oracle that knows each patch's true material and
+    /// claims the worst true DP/W of that material in the world.
+    pub oracle: MapQuality,
+    /// The learned map's safety per claimed value (0.5, 0.25, 0.1, 0 for
+    /// classes A..D), so a failure at one class is not hidden by the others.
+    pub ours_by_value: Vec<CalibrationBin>,
 }
 
-/// Calibration of the cells whose conservative DP/W is one value.
+/// Safety of the cells whose conservative DP/W is one value.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CalibrationBin {
     /// The class whose lower end the value is.
@@ -291,10 +383,9 @@ pub struct MapScore {
     pub cells_without_truth: usize,
     /// Cells whose pose lookup failed (no pose sample).
     pub cells_without_pose: usize,
-    /// Class accuracy.
-    pub class: ClassScore,
-    /// Conservative DP/W calibration.
-    pub calibration: CalibrationScore,
+    /// Safety, informativeness, sharpness, most-probable class accuracy
+    /// and novelty of the learned map beside the three reference maps.
+    pub quality: QualityScore,
     /// Novel terrain.
     pub novelty: NoveltyScore,
     /// Touched cells.
@@ -377,38 +468,24 @@ pub fn evaluate_map(
         check_sorted("true", truth)?;
     }
     let unknown_code = map.legend().unknown_code();
-    let mut class = ClassScore {
-        known_cells: 0,
-        shown_correct: 0,
-        shown_accuracy: None,
-        most_probable_correct: 0,
-        most_probable_accuracy: None,
-        not_optimistic: 0,
-        not_optimistic_share: None,
-        unknown_cells: 0,
-        confusion: vec![vec![0; 6]; 5],
-    };
-    let mut cal = CalibrationScore {
-        confidence: config.confidence,
-        allowed_share_below: 1.0 - config.confidence,
-        cells_with_value: 0,
-        true_below_estimate: 0,
-        share_below: None,
-        is_within_allowed: None,
-        mean_conservative_dpw: None,
-        mean_true_dpw: None,
-        cells_without_guarantee: 0,
-        by_value: TractionClass::ALL[..4]
-            .iter()
-            .map(|c| CalibrationBin {
-                class: format!("{c:?}"),
-                dpw: c.dpw_lower_bound_range().0,
-                cells: 0,
-                true_below: 0,
-                share_below: None,
-            })
-            .collect(),
-    };
+    let worst = truth.worst_dpw_by_class();
+    let (mut ours, mut always_e, mut proprio_only, mut oracle) = (
+        MapQuality::default(),
+        MapQuality::default(),
+        MapQuality::default(),
+        MapQuality::default(),
+    );
+    let mut margins = [0.0_f64; 4];
+    let mut by_value: Vec<CalibrationBin> = TractionClass::ALL[..4]
+        .iter()
+        .map(|c| CalibrationBin {
+            class: format!("{c:?}"),
+            dpw: c.dpw_lower_bound_range().0,
+            cells: 0,
+            true_below: 0,
+            share_below: None,
+        })
+        .collect();
     let mut nov = NoveltyScore {
         novel_classes: config
             .novel_classes
@@ -432,7 +509,6 @@ pub fn evaluate_map(
         true_above_upper: 0,
     };
     let (mut predicted, mut without_truth, mut without_pose) = (0, 0, 0);
-    let (mut sum_est, mut sum_true) = (0.0, 0.0);
     for (patch, cell) in map.cells() {
         if let Some(pc) = &cell.proprio
             && let Some(tp) = aligned_patch(&alignment, patch, cell, pc.time)
@@ -456,7 +532,8 @@ pub fn evaluate_map(
             continue;
         }
         predicted += 1;
-        let Some(tp) = aligned_patch(&alignment, patch, cell, pred.time) else {
+        // The cell's index came from the pose when its view was seen.
+        let Some(tp) = aligned_patch(&alignment, patch, cell, pred.seen) else {
             without_pose += 1;
             continue;
         };
@@ -464,38 +541,74 @@ pub fn evaluate_map(
             without_truth += 1;
             continue;
         };
-        let true_class = tc.traction_class().index();
-        let shown = pred.fused.code;
-        let is_unknown = shown == unknown_code;
-        class.confusion[true_class][usize::from(shown).min(5)] += 1;
-        if is_unknown {
-            class.unknown_cells += 1;
-        } else {
-            class.known_cells += 1;
-            class.shown_correct += usize::from(usize::from(shown) == true_class);
-            // A = 0 is the best class: a larger index is more pessimistic.
-            class.not_optimistic += usize::from(usize::from(shown) >= true_class);
-            let mut best = 0;
-            for k in 1..5 {
+        let is_novel = tc.class.is_some_and(|m| config.novel_classes.contains(&m));
+        // The learned map.
+        let is_unknown = pred.fused.code == unknown_code;
+        let most_probable = (0..5)
+            .reduce(|best, k| {
                 if pred.probabilities[k] > pred.probabilities[best] {
-                    best = k;
+                    k
+                } else {
+                    best
+                }
+            })
+            .filter(|_| !is_unknown);
+        let value = pred.fused.conservative_dpw();
+        if let Some(v) = value
+            && let Some(bin) = by_value.iter_mut().find(|b| b.dpw == v)
+        {
+            bin.cells += 1;
+            bin.true_below += usize::from(tc.dpw < v);
+        }
+        let claim = Claim {
+            unknown: is_unknown,
+            class: most_probable,
+            value,
+        };
+        ours.add(claim, tc, is_novel, &mut margins[0]);
+        // Always E.
+        let e = Claim {
+            unknown: false,
+            class: Some(TractionClass::E.index()),
+            value: None,
+        };
+        always_e.add(e, tc, is_novel, &mut margins[1]);
+        // Proprioception only.
+        let wheel = match &cell.proprio {
+            Some(pc) => {
+                let v = pc.dpw_bounds.map_or_else(
+                    || {
+                        TractionClass::ALL
+                            .get(usize::from(pc.class_code))
+                            .map(|c| c.dpw_lower_bound_range().0)
+                    },
+                    |b| Some(b.lower),
+                );
+                Claim {
+                    unknown: false,
+                    class: Some(usize::from(pc.class_code)),
+                    value: v
+                        .filter(|&v| TractionClass::from_dpw_lower_bound(v) != TractionClass::E),
                 }
             }
-            class.most_probable_correct += usize::from(best == true_class);
-        }
-        match pred.fused.conservative_dpw() {
-            Some(v) => {
-                cal.cells_with_value += 1;
-                cal.true_below_estimate += usize::from(tc.dpw < v);
-                if let Some(bin) = cal.by_value.iter_mut().find(|b| b.dpw == v) {
-                    bin.cells += 1;
-                    bin.true_below += usize::from(tc.dpw < v);
-                }
-                sum_est += v;
-                sum_true += tc.dpw;
-            }
-            None => cal.cells_without_guarantee += 1,
-        }
+            None => Claim {
+                unknown: true,
+                class: None,
+                value: None,
+            },
+        };
+        proprio_only.add(wheel, tc, is_novel, &mut margins[2]);
+        // The oracle.
+        let w = tc.class.and_then(|m| worst.get(&m).copied());
+        let o = Claim {
+            unknown: false,
+            class: Some(
+                w.map_or(TractionClass::E, TractionClass::from_dpw_lower_bound)
+                    .index(),
+            ),
+            value: w.filter(|&v| TractionClass::from_dpw_lower_bound(v) != TractionClass::E),
+        };
+        oracle.add(o, tc, is_novel, &mut margins[3]);
         if let Some(material) = tc.class {
             if config.novel_classes.contains(&material) {
                 nov.novel_cells += 1;
@@ -506,19 +619,14 @@ pub fn evaluate_map(
             }
         }
     }
-    class.shown_accuracy = ratio(class.shown_correct, class.known_cells);
-    class.most_probable_accuracy = ratio(class.most_probable_correct, class.known_cells);
-    class.not_optimistic_share = ratio(class.not_optimistic, class.known_cells);
-    cal.share_below = ratio(cal.true_below_estimate, cal.cells_with_value);
-    for bin in &mut cal.by_value {
-        bin.share_below = ratio(bin.true_below, bin.cells);
+    for (q, m) in [&mut ours, &mut always_e, &mut proprio_only, &mut oracle]
+        .into_iter()
+        .zip(margins)
+    {
+        q.finish(m);
     }
-    cal.is_within_allowed = cal
-        .share_below
-        .map(|s| s <= cal.allowed_share_below + 1e-12);
-    if cal.cells_with_value > 0 {
-        cal.mean_conservative_dpw = Some(sum_est / cal.cells_with_value as f64);
-        cal.mean_true_dpw = Some(sum_true / cal.cells_with_value as f64);
+    for bin in &mut by_value {
+        bin.share_below = ratio(bin.true_below, bin.cells);
     }
     nov.share_novel_unknown = ratio(nov.novel_labelled_unknown, nov.novel_cells);
     nov.share_known_unknown = ratio(nov.known_labelled_unknown, nov.known_cells);
@@ -532,8 +640,15 @@ pub fn evaluate_map(
         cells_predicted: predicted,
         cells_without_truth: without_truth,
         cells_without_pose: without_pose,
-        class,
-        calibration: cal,
+        quality: QualityScore {
+            confidence: config.confidence,
+            allowed_share_below: 1.0 - config.confidence,
+            ours,
+            always_e,
+            proprio_only,
+            oracle,
+            ours_by_value: by_value,
+        },
         novelty: nov,
         touched,
     })
@@ -578,6 +693,24 @@ pub struct MapScorePoint {
     pub score: MapScore,
 }
 
+/// Novel terrain labelled Unknown before its first touch, over a series
+/// ([`MapScoreSeries::novel_unknown_before_touch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct NovelBeforeTouch {
+    /// Scored frames with novel terrain among the seen cells.
+    pub frames: usize,
+    /// Novel cells summed over those frames.
+    pub cells: usize,
+    /// Of those, labelled Unknown.
+    pub unknown: usize,
+    /// `unknown / cells`.
+    pub pooled_share: Option<f64>,
+    /// The share at the last of those frames.
+    pub last_frame_share: Option<f64>,
+    /// Distance travelled at that frame, m.
+    pub last_frame_distance_m: Option<f64>,
+}
+
 /// Scores over a traverse, for "all over distance travelled".
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct MapScoreSeries {
@@ -595,39 +728,63 @@ impl MapScoreSeries {
         });
     }
 
-    /// The series as `(distance_m, value)` lines: shown-class accuracy,
-    /// share of truth below the conservative DP/W, share of novel terrain
-    /// labelled Unknown, share of known terrain labelled Unknown, share of
-    /// known cells whose shown class is not above the true class.
+    /// Novel terrain labelled Unknown before its first touch, for `pick`'s
+    /// map: the novel cells and those labelled Unknown pooled over every
+    /// scored frame that had novel terrain in view (each frame counts its
+    /// cells once), and the share at the last such frame (just before the
+    /// last novel material was first touched, the hardest moment).
+    pub fn novel_unknown_before_touch(
+        &self,
+        pick: impl Fn(&QualityScore) -> &MapQuality,
+    ) -> NovelBeforeTouch {
+        let mut r = NovelBeforeTouch::default();
+        for p in &self.points {
+            let q = pick(&p.score.quality);
+            if q.novel_cells > 0 {
+                r.frames += 1;
+                r.cells += q.novel_cells;
+                r.unknown += q.novel_unknown;
+                r.last_frame_share = q.share_novel_unknown;
+                r.last_frame_distance_m = Some(p.distance_m);
+            }
+        }
+        r.pooled_share = ratio(r.unknown, r.cells);
+        r
+    }
+
+    /// The series as `(distance_m, value)` lines of the learned map:
+    /// safety (share of claims with the true DP/W below), informativeness
+    /// on terrain classes already touched and over all seen cells, share
+    /// of novel terrain labelled Unknown, most-probable-class accuracy.
     pub fn lines(&self) -> Vec<Series> {
         let line = |name: &str,
                     color: usize,
                     secondary: bool,
-                    f: &dyn Fn(&MapScore) -> Option<f64>| Series {
+                    f: &dyn Fn(&MapQuality) -> Option<f64>| Series {
             name: name.into(),
             color,
             points: self
                 .points
                 .iter()
-                .filter_map(|p| f(&p.score).map(|v| (p.distance_m, v)))
+                .filter_map(|p| f(&p.score.quality.ours).map(|v| (p.distance_m, v)))
                 .collect(),
             is_secondary: secondary,
         };
         vec![
-            line("class accuracy (shown, known cells)", 2, false, &|s| {
-                s.class.shown_accuracy
+            line("safety: claims with true DP/W below", 3, false, &|q| {
+                q.share_true_below
             }),
-            line("share true DP/W < conservative", 3, false, &|s| {
-                s.calibration.share_below
+            line("informativeness, touched classes", 2, false, &|q| {
+                q.informativeness_touched_classes
             }),
-            line("novel terrain labelled U", 1, false, &|s| {
-                s.novelty.share_novel_unknown
+            line("novel terrain labelled U", 1, false, &|q| {
+                q.share_novel_unknown
             }),
-            line("known terrain labelled U", 5, true, &|s| {
-                s.novelty.share_known_unknown
+            line("informativeness, all seen cells", 5, true, &|q| {
+                q.informativeness
             }),
-            line("shown class not above true class", 4, true, &|s| {
-                s.class.not_optimistic_share
+            line("most probable class accuracy", 4, true, &|q| {
+                q.most_probable_accuracy
             }),
         ]
     }
@@ -650,7 +807,7 @@ pub fn plot_series(path: &Path, series: &MapScoreSeries, title: &str) -> Result<
     let allowed = series
         .points
         .first()
-        .map_or(0.2, |p| p.score.calibration.allowed_share_below);
+        .map_or(0.2, |p| p.score.quality.allowed_share_below);
     lines.push(Series {
         name: format!("allowed share below ({:.0} %)", 100.0 * allowed),
         color: 3,

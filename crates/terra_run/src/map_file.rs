@@ -205,7 +205,7 @@ pub fn write_map_data(
         f4,
         "s",
         "NaN",
-        "time of the frame that last classified the cell",
+        "time the cell was last classified (its frame, or the retrain that re-classified its remembered view)",
     );
     write_npy(dir, "height_m.npy", &grid(s, &l.height_m, "height_m")?)?;
     add(

@@ -21,7 +21,7 @@ use terra_log::{PoseSample, SensorLog, StereoFrame};
 use terra_map::TerrainMap;
 use terra_sim::Scenario;
 use terra_system::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource, LogFrames};
-use terra_system::learner::{FrameOutcome, Learner, LearnerConfig, LearnerReport};
+use terra_system::learner::{FrameOutcome, Learner, LearnerConfig, LearnerReport, Reclassify};
 use terra_system::proprio::ProprioOutcome;
 use terra_truth::GroundTruth;
 
@@ -64,6 +64,9 @@ pub struct RunOptions {
     pub eval_every: usize,
     /// Draw a progress bar on stderr.
     pub show_progress: bool,
+    /// Whether the learner re-classifies its memory after each retrain
+    /// (default) or keeps the thesis's latest-frame classification.
+    pub reclassify: Reclassify,
 }
 
 impl Default for RunOptions {
@@ -73,6 +76,7 @@ impl Default for RunOptions {
             moments_s: THESIS_MOMENTS.iter().map(|m| m.time_s).collect(),
             eval_every: 5,
             show_progress: false,
+            reclassify: Reclassify::Memory,
         }
     }
 }
@@ -162,6 +166,8 @@ pub struct Timing {
     pub frame_wait_s: f64,
     /// The learner's own work on events (frames: features, classification, map; retraining), s.
     pub learner_s: f64,
+    /// Of `learner_s`, re-classifying the memory after retrains, s.
+    pub reclassify_s: f64,
     /// Scoring the map against truth, s.
     pub scoring_s: f64,
     /// Snapshot images (and the final map data), s.
@@ -360,6 +366,8 @@ pub struct DriveOutcome {
     pub labels_by_class: BTreeMap<String, usize>,
     /// Cells the wheel touched, by class letter (final map).
     pub touched_by_class: BTreeMap<String, usize>,
+    /// How the map treats patches out of view after a retrain.
+    pub reclassify: Reclassify,
     /// The learner's own report (what it did and skipped).
     pub learner: LearnerReport,
     /// Map snapshots.
@@ -479,7 +487,9 @@ pub fn drive(
     on_snapshot: &mut dyn FnMut(&SnapshotView<'_>) -> Result<Vec<String>>,
 ) -> Result<DriveOutcome> {
     let log = &prepared.log;
-    let config = LearnerConfig::traction().with_seed(prepared.info.seed);
+    let config = LearnerConfig::traction()
+        .with_seed(prepared.info.seed)
+        .with_reclassify(options.reclassify);
     let mut learner = Learner::new(config, &log.manifest)
         .map_err(|e| RunError::learn("building the 5.2 learner for this log", e))?;
     let events = learner
@@ -626,6 +636,7 @@ pub fn drive(
         }
     }
     bar.finish_and_clear();
+    timing.reclassify_s = learner.reclassify_wall_s();
     // End of the traverse: patches still under the wheel are committed.
     learner.flush_labels(last_time);
     let final_view = SnapshotView {
@@ -668,6 +679,7 @@ pub fn drive(
         true_distance_m: true_distance.as_ref().map(OdometryDistance::total_m),
         labels_by_class,
         touched_by_class,
+        reclassify: options.reclassify,
         learner: learner.report().clone(),
         snapshots,
         series,

@@ -119,27 +119,56 @@ fn novel() -> MapEvalConfig {
 fn hand_made_map_scores_as_worked_out() -> TestResult {
     let s = evaluate_map(&hand_map(0)?, &truth_index(), Alignment::AsMapped, &novel())?;
     assert_eq!((s.cells_predicted, s.cells_without_truth), (21, 1));
-    // Shown A..E: 10 B + 6 A (f 5..7) + 2 A (f 9); correct 10 + 4.
-    assert_eq!((s.class.known_cells, s.class.shown_correct), (18, 14));
-    assert_eq!(s.class.shown_accuracy, Some(14.0 / 18.0));
-    assert_eq!(s.class.most_probable_correct, 14);
-    assert_eq!(s.class.unknown_cells, 2);
-    // Not optimistic: the 10 B cells; A shown on true C (f 7) and E (f 9) is optimistic.
-    assert_eq!(s.class.not_optimistic, 14);
-    // True B shown B: 10; true C (f 7) shown A: 2; true E: 2 shown U, 2 shown A.
-    assert_eq!(s.class.confusion[1][1], 10);
-    assert_eq!(s.class.confusion[2][0], 2);
-    assert_eq!(s.class.confusion[4], vec![2, 0, 0, 0, 0, 2]);
-    // Calibration: 18 cells with a value, truth below at f 7 and f 9.
-    assert_eq!(s.calibration.cells_with_value, 18);
-    assert_eq!(s.calibration.true_below_estimate, 4);
-    assert_eq!(s.calibration.share_below, Some(4.0 / 18.0));
-    assert_eq!(s.calibration.is_within_allowed, Some(false));
-    assert_eq!(s.calibration.cells_without_guarantee, 2);
+    let q = &s.quality;
+    let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-12);
+    // The learned map: 20 seen cells with truth; claims on f 0..7 and f 9
+    // (18), Unknown at f 8.
+    let o = &q.ours;
+    assert_eq!((o.cells, o.claimed), (20, 18));
+    assert_eq!(o.informativeness, Some(18.0 / 20.0));
+    // Touched terrain classes (sand, rock: f 0..7) are all claimed.
+    assert_eq!((o.touched_class_cells, o.touched_class_claimed), (16, 16));
+    // Safety: truth below the claim at f 7 (0.2 < 0.5) and f 9 (-0.05 < 0.5).
+    assert_eq!(o.claimed_true_below, 4);
+    assert_eq!(o.share_true_below, Some(4.0 / 18.0));
+    // Sharpness: (10 x 0.05 + 4 x 0.1 - 2 x 0.3 - 2 x 0.55) / 18.
+    assert!(close(o.sharpness_dpw, -0.8 / 18.0), "{:?}", o.sharpness_dpw);
+    // Most probable class right on f 0..6 (14 of the 18 not Unknown).
+    assert_eq!((o.classed_cells, o.most_probable_correct), (18, 14));
+    assert_eq!((o.novel_cells, o.novel_unknown), (4, 2));
+    assert_eq!(o.share_novel_unknown, Some(0.5));
+    // Always E: safe, says nothing, right where the truth is E.
+    let e = &q.always_e;
+    assert_eq!((e.cells, e.claimed, e.touched_class_claimed), (20, 0, 0));
+    assert_eq!((e.share_true_below, e.sharpness_dpw), (None, None));
+    assert_eq!(e.informativeness_touched_classes, Some(0.0));
+    assert_eq!(e.most_probable_accuracy, Some(4.0 / 20.0));
+    assert_eq!(e.share_novel_unknown, Some(0.0));
+    // Proprioception only: the two touched cells, their measured lower bounds.
+    let w = &q.proprio_only;
+    assert_eq!((w.claimed, w.claimed_true_below), (2, 1));
+    assert_eq!(w.informativeness_touched_classes, Some(2.0 / 16.0));
+    assert!(
+        close(w.sharpness_dpw, (0.04 - 0.05) / 2.0),
+        "{:?}",
+        w.sharpness_dpw
+    );
+    assert_eq!(w.most_probable_accuracy, Some(1.0));
+    assert_eq!(w.share_novel_unknown, Some(1.0));
+    // The oracle: sand 0.3, rock 0.2 (its worst patch), drift E (no claim).
+    let or = &q.oracle;
+    assert_eq!((or.claimed, or.claimed_true_below), (16, 0));
+    assert_eq!(or.share_true_below, Some(0.0));
+    assert!(
+        close(or.sharpness_dpw, 1.6 / 16.0),
+        "{:?}",
+        or.sharpness_dpw
+    );
+    assert_eq!(or.most_probable_accuracy, Some(16.0 / 20.0));
+    assert_eq!(or.share_novel_unknown, Some(0.0));
     // Per value: 0.5 on 8 cells (f 5..7, 9), 4 below; 0.25 on 10 cells, none below.
-    let bins: Vec<_> = s
-        .calibration
-        .by_value
+    let bins: Vec<_> = q
+        .ours_by_value
         .iter()
         .map(|b| (b.dpw, b.cells, b.true_below))
         .collect();
@@ -147,7 +176,7 @@ fn hand_made_map_scores_as_worked_out() -> TestResult {
         bins,
         vec![(0.5, 8, 4), (0.25, 10, 0), (0.1, 0, 0), (0.0, 0, 0)]
     );
-    assert_eq!(s.calibration.by_value[0].class, "A");
+    assert_eq!(q.ours_by_value[0].class, "A");
     // Novelty: drift at f 8, 9 = 4 cells, 2 labelled U; none of the 16 others.
     assert_eq!(
         (s.novelty.novel_cells, s.novelty.novel_labelled_unknown),
@@ -170,7 +199,8 @@ fn hand_made_map_scores_as_worked_out() -> TestResult {
     };
     let s = evaluate_map(&hand_map(0)?, &truth_index(), Alignment::AsMapped, &later)?;
     assert_eq!(s.cells_predicted, 0);
-    assert_eq!(s.class.shown_accuracy, None);
+    assert_eq!(s.quality.ours.share_true_below, None);
+    assert_eq!(s.quality.ours.informativeness, None);
     Ok(())
 }
 
@@ -189,7 +219,7 @@ fn pose_corrected_alignment_undoes_known_drift() -> TestResult {
     let drifted = hand_map(5)?;
     let reference = evaluate_map(&hand_map(0)?, &truth_index(), Alignment::AsMapped, &novel())?;
     let as_mapped = evaluate_map(&drifted, &truth_index(), Alignment::AsMapped, &novel())?;
-    assert_ne!(as_mapped.class, reference.class);
+    assert_ne!(as_mapped.quality, reference.quality);
     let corrected = evaluate_map(
         &drifted,
         &truth_index(),
@@ -199,8 +229,7 @@ fn pose_corrected_alignment_undoes_known_drift() -> TestResult {
         },
         &novel(),
     )?;
-    assert_eq!(corrected.class, reference.class);
-    assert_eq!(corrected.calibration, reference.calibration);
+    assert_eq!(corrected.quality, reference.quality);
     assert_eq!(corrected.novelty, reference.novelty);
     assert_eq!(corrected.touched, reference.touched);
     assert_eq!(corrected.alignment, "pose_corrected");

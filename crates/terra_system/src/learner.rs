@@ -22,7 +22,17 @@
 //! 6. update the map (topography, geometry, probabilities; conservative
 //!    DP/W at 80 %, 5.2.2.5);
 //! 7. store the appearances in the remote-training memory (5.1.2.4.2; one
-//!    view per range bin, so a patch trains on how it looked near and far).
+//!    view per range bin, so a patch trains on how it looked near and far);
+//! 8. with [`Reclassify::Memory`] (beyond the thesis; the 5.2 default), if
+//!    the classifiers were retrained in step 4: re-classify the remembered
+//!    view ([`AppearanceMemory::recall`], thinned to
+//!    [`LearnerConfig::reclassify_pixels_per_patch`] pixels) of every
+//!    mapped patch this frame did not see, so cells behind and beside the
+//!    rover get today's knowledge instead of the verdict of the frame that
+//!    last saw them (`TerrainMap::reclassify`; the frame's own view of a
+//!    patch wins over a re-classified older one, whatever the order).
+//!    [`Reclassify::LatestFrame`] is the thesis: a cell keeps the
+//!    classification of the latest frame that saw it.
 //!
 //! A proprioceptive label ([`Learner::on_proprio`]) is mapped to the
 //! patches under the right-front wheel during its interval by the pose
@@ -59,7 +69,8 @@ use terra_learn::visual::{
 use terra_log::{CameraInfo, Manifest, PoseSample, StereoFrame};
 use terra_map::{
     AppearanceMemory, ClassLegend, DpwBounds, FrameObservation, MemoryConfig, PatchLabels,
-    PatchTopography, ProprioCell, TerrainMap, TrainingBuffer, TrainingBufferConfig,
+    PatchTopography, ProprioCell, Reclassification, TerrainMap, TrainingBuffer,
+    TrainingBufferConfig,
 };
 use terra_vision::FrameOptions;
 
@@ -107,6 +118,29 @@ pub enum LearnerKind {
     Traction,
 }
 
+/// What the map shows of patches out of view after a retrain (step 8 of
+/// the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reclassify {
+    /// The thesis: a cell keeps the classification of the latest frame
+    /// that saw it.
+    LatestFrame,
+    /// After every retrain, the remembered view of every mapped patch is
+    /// classified again with the new classifiers.
+    Memory,
+}
+
+impl Reclassify {
+    /// `latest_frame` or `memory`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reclassify::LatestFrame => "latest_frame",
+            Reclassify::Memory => "memory",
+        }
+    }
+}
+
 /// Everything the learner is configured with (hyperparameters only).
 #[derive(Debug, Clone)]
 pub struct LearnerConfig {
@@ -152,6 +186,14 @@ pub struct LearnerConfig {
     pub settle_s: f64,
     /// Poses older than this before the newest are forgotten, s.
     pub pose_history_s: f64,
+    /// Re-classify remembered views after a retrain (5.2 default:
+    /// [`Reclassify::Memory`]; 5.1 and the thesis: [`Reclassify::LatestFrame`]).
+    pub reclassify: Reclassify,
+    /// Pixels (an even, deterministic subsample) of a remembered view
+    /// classified again by [`Reclassify::Memory`]: the known-class
+    /// posterior is a mean over pixels, so a subsample estimates it, and
+    /// the cost stays a fraction of a frame's.
+    pub reclassify_pixels_per_patch: usize,
     /// Seed of every random choice (world sample, buffer, classifiers).
     pub seed: u64,
 }
@@ -184,8 +226,19 @@ impl LearnerConfig {
             max_pose_age_s: 1.0,
             settle_s: 3.0,
             pose_history_s: 120.0,
+            reclassify: match kind {
+                LearnerKind::Traction => Reclassify::Memory,
+                LearnerKind::VibrationSupervised => Reclassify::LatestFrame,
+            },
+            reclassify_pixels_per_patch: 64,
             seed: 0,
         }
+    }
+
+    /// The same configuration with `reclassify`.
+    pub fn with_reclassify(mut self, reclassify: Reclassify) -> Self {
+        self.reclassify = reclassify;
+        self
     }
 
     /// The 5.1 learner: labels from an a-priori trained vibration SVM over
@@ -248,6 +301,9 @@ impl LearnerConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} = {v} must be finite and positive"));
             }
+        }
+        if self.reclassify_pixels_per_patch == 0 {
+            return bad("reclassify_pixels_per_patch must be at least 1".into());
         }
         if self.use_novelty && self.world_pixels < terra_learn::visual::MIN_NOVELTY_ROWS {
             return bad(format!(
@@ -441,6 +497,12 @@ pub struct LearnerReport {
     pub memory_rejected: usize,
     /// World pixels collected for the novelty detector.
     pub world_pixels: usize,
+    /// Passes of [`Reclassify::Memory`] (one per retrain).
+    #[serde(default)]
+    pub reclassify_passes: usize,
+    /// Remembered views re-classified into the map over all passes.
+    #[serde(default)]
+    pub patches_reclassified: usize,
     /// The first [`MAX_NOTES`] details, `"t=12.3 s: ..."`.
     pub notes: Vec<String>,
 }
@@ -497,6 +559,9 @@ pub struct Learner {
     world_rng: ChaCha8Rng,
     map: TerrainMap,
     report: LearnerReport,
+    /// Wall time of re-classification passes, s (not in the report, whose
+    /// bytes must not depend on the machine).
+    reclassify_wall_s: f64,
 }
 
 impl Learner {
@@ -539,6 +604,7 @@ impl Learner {
             world_rng,
             map,
             report: LearnerReport::default(),
+            reclassify_wall_s: 0.0,
             config,
         })
     }
@@ -556,6 +622,12 @@ impl Learner {
     /// Counts and reasons of everything done and skipped so far.
     pub fn report(&self) -> &LearnerReport {
         &self.report
+    }
+
+    /// Wall time spent re-classifying remembered views so far, s
+    /// ([`Reclassify::Memory`]).
+    pub fn reclassify_wall_s(&self) -> f64 {
+        self.reclassify_wall_s
     }
 
     /// The remote-training memory.
@@ -980,9 +1052,15 @@ impl Learner {
         }
         // 7. Remote-training memory.
         let patches = fa.patches.len();
+        let in_frame: std::collections::BTreeSet<PatchIndex> =
+            fa.patches.iter().map(|a| a.patch).collect();
         let stored = self.memory.store_frame(fa.patches);
         self.report.memory_rejected += stored.rejected.len();
         self.report.frames_mapped += 1;
+        // 8. New classifiers: what is remembered is classified again.
+        if retrained && self.config.reclassify == Reclassify::Memory {
+            self.reclassify_memory(time, &in_frame);
+        }
         FrameReport {
             time_s: time.as_secs_f64(),
             outcome: FrameOutcome::Mapped,
@@ -1014,6 +1092,51 @@ impl Learner {
     pub fn retrain_now(&mut self, time: Timestamp) -> bool {
         self.trained_revision = None;
         self.retrain_if_needed(time)
+    }
+
+    /// Step 8: classify the remembered view of every patch in memory but
+    /// `skip` (the patches this frame saw) and put the answers in the map
+    /// at `time`.
+    fn reclassify_memory(
+        &mut self,
+        time: Timestamp,
+        skip: &std::collections::BTreeSet<PatchIndex>,
+    ) {
+        /// Views classified at once (bounds the transient copies).
+        const CHUNK: usize = 512;
+        let t0 = std::time::Instant::now();
+        let cap = self.config.reclassify_pixels_per_patch;
+        let patches: Vec<PatchIndex> = self
+            .memory
+            .patches()
+            .filter(|p| !skip.contains(p))
+            .collect();
+        for chunk in patches.chunks(CHUNK) {
+            let views: Vec<PatchAppearance> = chunk
+                .iter()
+                .filter_map(|&p| self.memory.recall(p))
+                .map(|v| thinned(v, cap))
+                .collect();
+            let probabilities = self.classify(time, &views);
+            let items: Vec<Reclassification> = views
+                .iter()
+                .zip(probabilities)
+                .map(|(v, p)| Reclassification {
+                    patch: v.patch,
+                    seen: v.time,
+                    probabilities: p,
+                })
+                .collect();
+            let update = self.map.reclassify(time, &items);
+            self.report.patches_reclassified += update.applied;
+            self.report.map_rejected += update.rejected.len();
+            for e in update.rejected.iter().take(3) {
+                self.report
+                    .note(time, format!("map rejected a re-classification: {e}"));
+            }
+        }
+        self.report.reclassify_passes += 1;
+        self.reclassify_wall_s += t0.elapsed().as_secs_f64();
     }
 
     /// Uniform reservoir sample (Algorithm R, seeded) of the 17-element
@@ -1214,6 +1337,24 @@ impl Learner {
             self.flush_labels(last.time());
         }
         reports
+    }
+}
+
+/// A copy of `view` with at most `cap` of its pixels, spread evenly over
+/// the stored order (deterministic).
+fn thinned(view: &PatchAppearance, cap: usize) -> PatchAppearance {
+    let n = view.pixels.len();
+    let pixels = if n <= cap {
+        view.pixels.clone()
+    } else {
+        (0..cap).map(|i| view.pixels[i * n / cap]).collect()
+    };
+    PatchAppearance {
+        patch: view.patch,
+        time: view.time,
+        pixels,
+        geometry: view.geometry,
+        mean_range_m: view.mean_range_m,
     }
 }
 

@@ -7,7 +7,7 @@ mod common;
 
 use terra_core::TractionClass;
 use terra_system::events::LogFrames;
-use terra_system::learner::{FrameOutcome, FrameReport, Learner, LearnerConfig};
+use terra_system::learner::{FrameOutcome, FrameReport, Learner, LearnerConfig, Reclassify};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
 
@@ -96,6 +96,52 @@ fn learns_and_maps_a_tiny_mars_traverse() -> TestResult {
             .collect();
         assert!(bins.windows(2).all(|b| b[0] < b[1]), "{bins:?}");
     }
+    Ok(())
+}
+
+/// After the last retrain every remembered patch carries that retrain's
+/// knowledge (`Reclassify::Memory`), while the thesis's latest-frame map
+/// keeps older verdicts for patches out of view.
+#[test]
+fn retrains_reclassify_the_memory_unless_thesis_behaviour() -> TestResult {
+    let (mem, reports) = run(LearnerConfig::traction().with_reclassify(Reclassify::Memory))?;
+    let retrain_times: Vec<f64> = reports
+        .iter()
+        .filter(|f| f.retrained)
+        .map(|f| f.time_s)
+        .collect();
+    let last = *retrain_times.last().ok_or("never retrained")?;
+    let r = mem.report();
+    assert_eq!(r.reclassify_passes, retrain_times.len());
+    assert!(r.patches_reclassified > 0, "{r:?}");
+    let memory_patches: std::collections::BTreeSet<_> = mem.memory().patches().collect();
+    let mut checked = 0;
+    for (p, cell) in mem.map().cells() {
+        if let (true, Some(pred)) = (memory_patches.contains(&p), &cell.prediction) {
+            checked += 1;
+            assert!(
+                pred.time.as_secs_f64() >= last - 1e-9,
+                "{p:?} at {:?}",
+                pred.time
+            );
+            assert!(pred.seen <= pred.time);
+        }
+    }
+    assert!(checked > 0);
+
+    let (thesis, _) = run(LearnerConfig::traction().with_reclassify(Reclassify::LatestFrame))?;
+    assert_eq!(thesis.report().reclassify_passes, 0);
+    assert_eq!(thesis.report().patches_reclassified, 0);
+    let stale = thesis
+        .map()
+        .cells()
+        .filter_map(|(_, c)| c.prediction.as_ref())
+        .filter(|p| p.time.as_secs_f64() < last - 1e-9)
+        .count();
+    assert!(stale > 0, "the thesis map keeps old verdicts out of view");
+    // Same training either way: the map differs, the labels do not.
+    assert_eq!(thesis.report().patches_labelled, r.patches_labelled);
+    assert_eq!(thesis.report().retrains, r.retrains);
     Ok(())
 }
 

@@ -90,7 +90,8 @@ fn run_writes_images_map_data_summary_and_reruns_cleanly() -> TestResult {
             .as_array()
             .is_some_and(|p| !p.is_empty())
     );
-    assert!(o["final_score"]["calibration"]["allowed_share_below"].is_number());
+    assert!(o["final_score"]["quality"]["allowed_share_below"].is_number());
+    assert!(o["final_score"]["quality"]["oracle"]["cells"].is_number());
     let md = std::fs::read_to_string(dir.join("summary.md"))?;
     assert!(
         md.contains("How right the map was") && md.contains("Fig. 5-12"),
@@ -115,6 +116,45 @@ fn run_writes_images_map_data_summary_and_reruns_cleanly() -> TestResult {
     let first: serde_json::Value = serde_json::from_slice(&first)?;
     assert_eq!(first["outcome"]["series"], second["outcome"]["series"]);
     assert_eq!(first["outcome"]["learner"], second["outcome"]["learner"]);
+    Ok(())
+}
+
+#[test]
+fn run_seeds_writes_a_table_with_intervals() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let scenario = tmp.path().join("tiny.toml");
+    std::fs::write(&scenario, tiny_mars_toml())?;
+    let dir = tmp.path().join("seeds");
+    let out = run(
+        &[
+            "run",
+            "--quiet",
+            "--seeds",
+            "2",
+            "--seed",
+            "3",
+            "--scenario",
+        ],
+        &[&scenario, Path::new("--out"), &dir],
+    )?;
+    assert_ok(&out);
+    for f in ["seeds.md", "seeds.json", "seeds.png", "run.json"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(dir.join("seeds.md"))?;
+    assert!(
+        md.contains("| **learned map** |") && md.contains("oracle"),
+        "{md}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("seeds.json"))?)?;
+    assert_eq!(j["seeds"], serde_json::json!([3, 4]));
+    assert_eq!(j["runs"].as_array().map(Vec::len), Some(2));
+    // Two scored seeds give an interval; always E never claims anything.
+    let st = &j["stats"][0];
+    assert_eq!(st["scored_seeds"], 2);
+    assert!(st["ours"]["informativeness"]["mean_ci"].is_array(), "{st}");
+    assert_eq!(st["always_e"]["informativeness"]["mean"], 0.0);
     Ok(())
 }
 
@@ -198,6 +238,28 @@ fn bad_inputs_fail_with_a_message_not_a_panic() -> TestResult {
 
     let out = run(&["run", "--quiet", "--distance-m=-3"], &[])?;
     assert_clean_failure(&out, "--distance-m");
+
+    // Nonsense --seeds, --distance-m, --every: an error before any output.
+    let o3 = tmp.path().join("o3");
+    for (args, needle) in [
+        (&["--seeds", "1"][..], "--seeds"),
+        (&["--seeds", "0"][..], "--seeds"),
+        (&["--seeds", "many"][..], "--seeds"),
+        (&["--seeds", "3", "--distance-m", "0"][..], "--distance-m"),
+        (&["--seeds", "3", "--distance-m", "nan"][..], "--distance-m"),
+        (&["--seeds", "3", "--scenario", "mars,moon"][..], "moon"),
+        (&["--seeds", "3", "--scenario", ","][..], "--scenario"),
+        (&["--every=-2"][..], "--every"),
+        (&["--every", "often"][..], "--every"),
+        (&["--reclassify", "sometimes"][..], "--reclassify"),
+    ] {
+        let mut a = vec!["run", "--quiet"];
+        a.extend_from_slice(args);
+        a.push("--out");
+        let out = run(&a, &[&o3])?;
+        assert_clean_failure(&out, needle);
+        assert!(!o3.exists(), "{args:?}: no output folder for bad input");
+    }
 
     // A non-empty folder that is not a run folder is refused, untouched.
     let foreign = tmp.path().join("foreign");

@@ -206,15 +206,43 @@ pub(super) struct Rendered {
     pub(super) truth: Option<Vec<frame_truth::PatchTruth>>,
 }
 
+/// Which range frames stay out of the remote memory: those within
+/// `config.test_exclusion_s` of a hand-labelled **test** frame (every
+/// labelled frame after the first `train_frames`), so remote classifiers
+/// never train on views from the frames they are tested on or their time
+/// neighbourhood. `None` for every frame with `test_exclusion_s = None`.
+pub(super) fn excluded_near_test(times: &[Timestamp], config: &SelfSupervisedConfig) -> Vec<bool> {
+    let Some(window_s) = config.test_exclusion_s else {
+        return vec![false; times.len()];
+    };
+    let labelled: Vec<usize> = (0..times.len())
+        .filter(|k| k % config.data.label_every == 0)
+        .collect();
+    let n_train = config.train_frames.min(labelled.len().saturating_sub(1));
+    let test: Vec<Timestamp> = labelled[n_train.min(labelled.len())..]
+        .iter()
+        .map(|&k| times[k])
+        .collect();
+    times
+        .iter()
+        .map(|&t| {
+            test.iter()
+                .any(|&q| (t.0 - q.0).unsigned_abs() as f64 * 1e-9 <= window_s)
+        })
+        .collect()
+}
+
 /// Render (in parallel, a chunk at a time) the range frames and the
 /// hand-labelled frames; range frames go into the remote memory in time
-/// order, hand-labelled frames are returned.
+/// order, except those near a test frame ([`excluded_near_test`]);
+/// hand-labelled frames are returned, with the number of range frames
+/// stored and excluded.
 pub(super) fn render_stereo(
     t: &Traverse,
     config: &SelfSupervisedConfig,
     memory: &mut AppearanceMemory,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<Rendered>, usize)> {
+) -> Result<(Vec<Rendered>, usize, usize)> {
     let name = &t.spec.name;
     let cameras = t.sim.cameras.clone().ok_or_else(|| EvalError::Simulation {
         scenario: name.clone(),
@@ -235,8 +263,10 @@ pub(super) fn render_stereo(
         &format!("stereo frames {name}"),
         config.show_progress,
     );
+    let excluded = excluded_near_test(&times[..n], config);
     let mut labelled = Vec::new();
     let mut stored = 0;
+    let mut left_out = 0;
     for chunk in needed.chunks(8) {
         let results: Vec<std::result::Result<Rendered, String>> = chunk
             .par_iter()
@@ -267,7 +297,9 @@ pub(super) fn render_stereo(
                             r.index
                         ));
                     }
-                    if r.index % config.range_every == 0 {
+                    if r.index % config.range_every == 0 && excluded[r.index] {
+                        left_out += 1;
+                    } else if r.index % config.range_every == 0 {
                         stored += 1;
                         let report = memory.store_frame(r.patches.iter().cloned());
                         for e in report.rejected.iter().take(3) {
@@ -283,5 +315,5 @@ pub(super) fn render_stereo(
         }
     }
     progress.finish_and_clear();
-    Ok((labelled, stored))
+    Ok((labelled, stored, left_out))
 }

@@ -26,7 +26,10 @@
 //!   wheel geometry of the log's manifest, never with truth) get the
 //!   segment's label; a colour-only classifier is trained on them.
 //! * **Remote training** (5.1.4.2): every range frame's patch appearances
-//!   go into the remote memory (`terra_map::AppearanceMemory`, nearest view
+//!   — except frames within [`SelfSupervisedConfig::test_exclusion_s`] of a
+//!   hand-labelled test frame, so no classifier trains on views from the
+//!   frames it is tested on (issue 14; `None` restores the leak) — go into
+//!   the remote memory (`terra_map::AppearanceMemory`, nearest view
 //!   per patch, patches registered by the odometry pose estimate); each
 //!   labelled segment is mapped to the patches under the right-front wheel
 //!   by the odometry (`terra_system::proprio::wheel_patches`); a patch
@@ -148,6 +151,14 @@ pub struct SelfSupervisedConfig {
     /// Range for every this many stereo frames (thesis: 5); these frames
     /// fill the remote memory.
     pub range_every: usize,
+    /// Range frames within this many seconds of a hand-labelled test frame
+    /// (the test frame itself included) are kept out of the remote memory,
+    /// s; `None` stores every range frame (before issue 14: remote
+    /// classifiers could train on views from their own test frames).
+    /// Default 4 s: at the thesis's 0.66 Hz and range every 5th frame, the
+    /// test frame itself; with range on every frame, its two neighbours on
+    /// each side too.
+    pub test_exclusion_s: Option<f64>,
     /// Hand-labelled frames that train the manual classifiers (thesis: 2).
     pub train_frames: usize,
     /// At most this many features per sensing mode per class (thesis: 400).
@@ -195,6 +206,7 @@ impl Default for SelfSupervisedConfig {
             first_seed: 301,
             data_sets: 6,
             range_every: 5,
+            test_exclusion_s: Some(4.0),
             train_frames: 2,
             per_class: 400,
             visual_c: 10.0,
@@ -245,6 +257,13 @@ impl SelfSupervisedConfig {
         }
         if self.train_frames == 0 {
             return bad("train_frames must be at least 1".into());
+        }
+        if let Some(w) = self.test_exclusion_s
+            && !(w.is_finite() && w >= 0.0)
+        {
+            return bad(format!(
+                "test_exclusion_s must be a finite number of seconds >= 0, got {w}"
+            ));
         }
         if self.per_class < MIN_ROWS_PER_CLASS {
             return bad(format!(

@@ -31,6 +31,7 @@ pub(super) fn remote_training_set(
     }
     let summary = RemoteSummary {
         frames_stored,
+        frames_excluded_near_test: 0,
         patches_in_memory: memory.len(),
         patches_labelled: patch_labels.observed_patch_count(),
         patches_disagreed: patch_labels.disagreed_patch_count(),

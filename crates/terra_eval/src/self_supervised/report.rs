@@ -49,6 +49,9 @@ pub struct VibrationSummary {
 pub struct RemoteSummary {
     /// Range frames offered to the memory.
     pub frames_stored: usize,
+    /// Range frames kept out of the memory because they lie within
+    /// `test_exclusion_s` of a test frame (the leak of issue 14).
+    pub frames_excluded_near_test: usize,
     /// Patches in memory at the end.
     pub patches_in_memory: usize,
     /// Patches a labelled segment was mapped to.
@@ -303,6 +306,23 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
         c.visual_c,
         c.train_frames,
         100.0 * c.data.pure_patch_fraction
+    );
+    let excluded: usize = r
+        .data_sets
+        .iter()
+        .map(|d| d.remote.frames_excluded_near_test)
+        .sum();
+    let stored: usize = r.data_sets.iter().map(|d| d.remote.frames_stored).sum();
+    let _ = writeln!(
+        s,
+        "Remote memory: {}; {stored} range frames stored, {excluded} kept out over all data sets.\n",
+        match c.test_exclusion_s {
+            Some(w) => format!(
+                "range frames within {w} s of a hand-labelled test frame (the test frame included) are kept out, so no remote classifier trains on views from the frames it is tested on"
+            ),
+            None => "every range frame is stored, test frames included (the leak of issue 14)"
+                .to_string(),
+        }
     );
     let _ = writeln!(
         s,

@@ -259,7 +259,8 @@ pub(super) fn evaluate(
     // Stereo frames: remote memory and hand-labelled frames.
     let mut memory = AppearanceMemory::new(MemoryConfig::default())
         .map_err(|e| EvalError::Config(format!("remote memory: {e}")))?;
-    let (labelled, frames_stored) = render_stereo(t, config, &mut memory, warnings)?;
+    let (labelled, frames_stored, frames_excluded) =
+        render_stereo(t, config, &mut memory, warnings)?;
     let n_train = config.train_frames.min(labelled.len().saturating_sub(1));
     if n_train < config.train_frames {
         warnings.push(format!(
@@ -275,6 +276,7 @@ pub(super) fn evaluate(
     }
     // Remote training.
     let (remote_p, remote_c, mut remote) = remote_training_set(t, &labels, &memory, frames_stored);
+    remote.frames_excluded_near_test = frames_excluded;
     remote.training_label_accuracy = remote_label_accuracy(&t.sim.truth, &remote_p, &remote_c);
     drop(memory);
     // Geometry has one vector per patch: with fewer than

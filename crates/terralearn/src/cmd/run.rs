@@ -19,15 +19,28 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use terra_run::Reclassify;
 use terra_run::{RunInput, RunOptions};
 
 /// Flags of `terralearn run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Built-in scenario name (mars, beach) or a scenario TOML file,
-    /// simulated in memory.
+    /// simulated in memory; with --seeds a comma-separated list
+    /// (`mars,beach`).
     #[arg(long, default_value = "mars", conflicts_with = "log")]
     pub scenario: String,
+    /// Run N seeds (from --seed) of every scenario and report the final
+    /// map's scores with 95 % confidence intervals (seeds.md, seeds.json,
+    /// seeds.png; no map images). Default output folder:
+    /// results/run/seeds-<scenarios>.
+    #[arg(long, conflicts_with = "log")]
+    pub seeds: Option<usize>,
+    /// After every retrain, re-classify the remembered view of every
+    /// mapped patch (`memory`, default) or keep the classification of the
+    /// latest frame that saw a patch (`latest-frame`, the thesis).
+    #[arg(long, value_enum, default_value_t = ReclassifyArg::Memory)]
+    pub reclassify: ReclassifyArg,
     /// Simulation seed: the same scenario and seed give the same results.
     #[arg(long, default_value_t = 1, conflicts_with = "log")]
     pub seed: u64,
@@ -55,9 +68,95 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// `--reclassify`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReclassifyArg {
+    /// Re-classify the memory after every retrain.
+    Memory,
+    /// The thesis: a cell keeps the latest frame's classification.
+    LatestFrame,
+}
+
+impl From<ReclassifyArg> for Reclassify {
+    fn from(a: ReclassifyArg) -> Self {
+        match a {
+            ReclassifyArg::Memory => Reclassify::Memory,
+            ReclassifyArg::LatestFrame => Reclassify::LatestFrame,
+        }
+    }
+}
+
+/// A scenario by name or file, shortened and with cameras on.
+fn load_scenario(name: &str, distance_m: Option<f64>) -> anyhow::Result<terra_sim::Scenario> {
+    let mut scenario =
+        terra_sim::Scenario::load(name).with_context(|| format!("--scenario {name}"))?;
+    if let Some(d) = distance_m {
+        scenario = scenario.shortened(d);
+    }
+    // The learner needs the stereo pair (5.2); the belly camera is
+    // not rendered (5.2 uses the logged sinkage, not belly images).
+    scenario.cameras.enabled = true;
+    scenario
+        .validate(name)
+        .with_context(|| format!("--scenario {name}"))?;
+    Ok(scenario)
+}
+
+fn check_distance(distance_m: Option<f64>) -> anyhow::Result<()> {
+    if let Some(d) = distance_m
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--distance-m {d}: must be a positive number of metres");
+    }
+    Ok(())
+}
+
+/// `--seeds N`.
+fn run_seeds(args: &Args, count: usize, started: Instant) -> anyhow::Result<()> {
+    check_distance(args.distance_m)?;
+    let names: Vec<&str> = args
+        .scenario
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if names.is_empty() {
+        bail!("--scenario {:?}: no scenario named", args.scenario);
+    }
+    let scenarios = names
+        .iter()
+        .map(|n| load_scenario(n, args.distance_m))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let input = terra_run::seeds::SeedsInput::new(scenarios, args.seed, count)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        let tag: Vec<String> = input.scenarios.iter().map(|s| s.name.clone()).collect();
+        PathBuf::from("results")
+            .join("run")
+            .join(format!("seeds-{}", tag.join("-")))
+    });
+    let options = RunOptions {
+        show_progress: !args.quiet,
+        reclassify: args.reclassify.into(),
+        ..RunOptions::default()
+    };
+    let summary = terra_run::seeds::run_seeds(&input, &options, &out)
+        .with_context(|| format!("terralearn run --seeds into {}", out.display()))?;
+    println!("{}", terra_run::seeds::seeds_markdown(&summary));
+    println!(
+        "wrote {} ({} files: seeds.md, seeds.json, seeds.png; {:.1} s wall)",
+        out.display(),
+        summary.files_written,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
+    if let Some(n) = args.seeds {
+        return run_seeds(&args, n, started);
+    }
     let (input, default_name) = match &args.log {
         Some(dir) => {
             if !dir.is_dir() {
@@ -72,20 +171,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (RunInput::Log { dir: dir.clone() }, name)
         }
         None => {
-            let mut scenario = terra_sim::Scenario::load(&args.scenario)
-                .with_context(|| format!("--scenario {}", args.scenario))?;
-            if let Some(d) = args.distance_m {
-                if !(d.is_finite() && d > 0.0) {
-                    bail!("--distance-m {d}: must be a positive number of metres");
-                }
-                scenario = scenario.shortened(d);
-            }
-            // The learner needs the stereo pair (5.2); the belly camera is
-            // not rendered (5.2 uses the logged sinkage, not belly images).
-            scenario.cameras.enabled = true;
-            scenario
-                .validate(&args.scenario)
-                .with_context(|| format!("--scenario {}", args.scenario))?;
+            check_distance(args.distance_m)?;
+            let scenario = load_scenario(&args.scenario, args.distance_m)?;
             let name = format!("{}-{}", scenario.name, args.seed);
             (
                 RunInput::Simulation {
@@ -103,6 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let options = RunOptions {
         every: args.every,
         show_progress: !args.quiet,
+        reclassify: args.reclassify.into(),
         ..RunOptions::default()
     };
     let summary = terra_run::run_to_folder(&input, &options, &out)
