@@ -322,22 +322,26 @@ pub fn seeds_markdown(s: &SeedsSummary) -> String {
     t
 }
 
-/// `seeds.png`: the learned map's shares (safety, informativeness on
-/// touched classes, novel terrain Unknown, most probable class) with 95 %
-/// CIs, one colour per scenario.
+/// `seeds.png`: the learned map's shares (safety, informativeness overall
+/// and on touched classes, novel terrain Unknown before its first touch,
+/// most probable class) with 95 % CIs, one colour per scenario.
 ///
 /// # Errors
 /// [`RunError::Report`].
 pub fn seeds_figure(path: &Path, s: &SeedsSummary) -> Result<()> {
-    type Pick = fn(&QualityStats) -> &MeanStd;
+    type Pick = fn(&ScenarioStats) -> &MeanStd;
     let metrics: [(&str, Pick); 5] = [
-        ("safety: true below claim", |q| &q.share_true_below),
-        ("informativeness", |q| &q.informativeness),
-        ("informative, touched classes", |q| {
-            &q.informativeness_touched_classes
+        ("safety: true below claim", |st| &st.ours.share_true_below),
+        ("informativeness", |st| &st.ours.informativeness),
+        ("informative, touched classes", |st| {
+            &st.ours.informativeness_touched_classes
         }),
-        ("novel U (final map)", |q| &q.share_novel_unknown),
-        ("most probable class right", |q| &q.most_probable_accuracy),
+        ("novel U before first touch", |st| {
+            &st.ours_novel_before_touch
+        }),
+        ("most probable class right", |st| {
+            &st.ours.most_probable_accuracy
+        }),
     ];
     let names: Vec<String> = s.stats.iter().map(|st| st.scenario.clone()).collect();
     let groups: Vec<IntervalGroup> = metrics
@@ -349,7 +353,7 @@ pub fn seeds_figure(path: &Path, s: &SeedsSummary) -> Result<()> {
                 .iter()
                 .enumerate()
                 .filter_map(|(i, st)| {
-                    let m = pick(&st.ours);
+                    let m = pick(st);
                     m.mean.map(|estimate| IntervalPoint {
                         series: i,
                         estimate,
