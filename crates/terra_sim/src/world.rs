@@ -14,6 +14,7 @@
 //!    ripples (washboard sand);
 //! 4. per-20 cm-patch scatter draws for the soil parameters.
 
+use rayon::prelude::*;
 use terra_core::{TerrainClass, grid::PatchIndex};
 use terra_truth::GridGeometry;
 
@@ -54,6 +55,8 @@ struct Feature {
     sin_a: f64,
     /// Boundary modulation: harmonics (k, amplitude, phase) or polygon radii.
     harmonics: Vec<(f64, f64, f64)>,
+    /// `Σ |amplitude|` of the harmonics: the largest relative wobble.
+    wobble_bound: f64,
     polygon: Vec<f64>,
     relief_m: f64,
 }
@@ -67,6 +70,14 @@ impl Feature {
         let v = -dx * self.sin_a + dy * self.cos_a;
         if self.shape == FeatureShape::Bands {
             // A band across the path: half-width along u, modulated along v.
+            // Beyond the widest the wobble can make it the point is outside
+            // whatever the phase: skip the harmonics (most of the world, as
+            // a band's box is the whole terrain). The margin keeps the sign
+            // of the exact expression below under rounding.
+            let widest = self.half_len_m * (1.0 + self.wobble_bound) + 1e-9;
+            if u.abs() > widest {
+                return widest - u.abs();
+            }
             let wobble: f64 = self
                 .harmonics
                 .iter()
@@ -236,29 +247,36 @@ impl World {
             .collect();
         let ripple_phase = ValueNoise::new(&mut hrng, origin, extent, 1.5);
         let mut height = vec![0.0f32; rows * cols];
-        for i in 0..rows {
-            for j in 0..cols {
-                let (x, y) = cell_center(i, j);
-                let code = codes[i * cols + j];
-                let mut h =
-                    t.undulation_m * undulation.at(x, y) + t.roughness_m * roughness.at(x, y);
-                if let Some((_, noise, amp)) = class_noise.iter().find(|(c, _, _)| c.code() == code)
-                {
-                    h += amp * noise.at(x, y);
-                }
-                if let Some(spec) = TerrainClass::from_code(code).and_then(|c| scenario.class(c)) {
-                    let g = &spec.geometry;
-                    if g.ripple_amplitude_m > 0.0 {
-                        let along = x * g.ripple_heading_rad.cos() + y * g.ripple_heading_rad.sin();
-                        let phase = std::f64::consts::TAU * along / g.ripple_wavelength_m
-                            + 1.5 * ripple_phase.at(x, y);
-                        // Asymmetric (wind-blown) ripple profile.
-                        h += g.ripple_amplitude_m * (phase.sin() + 0.25 * (2.0 * phase).sin());
+        height
+            .par_chunks_mut(cols.max(1))
+            .enumerate()
+            .for_each(|(i, row)| {
+                for (j, out) in row.iter_mut().enumerate() {
+                    let (x, y) = cell_center(i, j);
+                    let code = codes[i * cols + j];
+                    let mut h =
+                        t.undulation_m * undulation.at(x, y) + t.roughness_m * roughness.at(x, y);
+                    if let Some((_, noise, amp)) =
+                        class_noise.iter().find(|(c, _, _)| c.code() == code)
+                    {
+                        h += amp * noise.at(x, y);
                     }
+                    if let Some(spec) =
+                        TerrainClass::from_code(code).and_then(|c| scenario.class(c))
+                    {
+                        let g = &spec.geometry;
+                        if g.ripple_amplitude_m > 0.0 {
+                            let along =
+                                x * g.ripple_heading_rad.cos() + y * g.ripple_heading_rad.sin();
+                            let phase = std::f64::consts::TAU * along / g.ripple_wavelength_m
+                                + 1.5 * ripple_phase.at(x, y);
+                            // Asymmetric (wind-blown) ripple profile.
+                            h += g.ripple_amplitude_m * (phase.sin() + 0.25 * (2.0 * phase).sin());
+                        }
+                    }
+                    *out = h as f32;
                 }
-                height[i * cols + j] = h as f32;
-            }
-        }
+            });
         // Feature relief: only where the feature's class is still the top
         // class (a later layer painted over it carries its own relief);
         // overlapping features of one class lift to the higher of the two.
@@ -444,7 +462,7 @@ fn place_feature(
         FeatureShape::Outcrops => (0.0, 0),
         FeatureShape::Bands => (0.12, 3),
     };
-    let harmonics = (2..=kmax)
+    let harmonics: Vec<(f64, f64, f64)> = (2..=kmax)
         .map(|k| {
             let k = f64::from(k);
             let a = if layer.shape == FeatureShape::Bands {
@@ -479,6 +497,7 @@ fn place_feature(
         },
         cos_a: angle.cos(),
         sin_a: angle.sin(),
+        wobble_bound: harmonics.iter().map(|h| h.1.abs()).sum(),
         harmonics,
         polygon,
         relief_m: relief,
@@ -500,15 +519,22 @@ fn paint(codes: &mut [u8], f: &Feature, g: &GridGeometry, cols: usize) {
         ((y0 - g.origin_m[1]) / res).floor().max(0.0) as usize,
         (((y1 - g.origin_m[1]) / res).ceil().max(0.0) as usize).min(g.cols),
     );
-    for i in i0..i1 {
-        for j in j0..j1 {
-            let x = g.origin_m[0] + (i as f64 + 0.5) * res;
-            let y = g.origin_m[1] + (j as f64 + 0.5) * res;
-            if f.depth_m(x, y) > 0.0 {
-                codes[i * cols + j] = f.class.code();
-            }
-        }
+    if i0 >= i1 {
+        return;
     }
+    // Rows in parallel (each cell depends on its position only).
+    codes[i0 * cols..i1 * cols]
+        .par_chunks_mut(cols)
+        .enumerate()
+        .for_each(|(k, row)| {
+            let x = g.origin_m[0] + ((i0 + k) as f64 + 0.5) * res;
+            for (j, code) in row.iter_mut().enumerate().take(j1).skip(j0) {
+                let y = g.origin_m[1] + (j as f64 + 0.5) * res;
+                if f.depth_m(x, y) > 0.0 {
+                    *code = f.class.code();
+                }
+            }
+        });
 }
 
 #[cfg(test)]

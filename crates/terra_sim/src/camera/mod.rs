@@ -303,6 +303,10 @@ fn render_view(
         [q.x, q.y, q.z]
     };
     let sun_in_rover = dir_to_rover(light.to_sun);
+    let sun_slab = render::SlabDir::new(sun_in_rover);
+    // Most shadow rays pass nowhere near the rover: one test against the
+    // box around all of it first.
+    let body_union = BodyBox::union(bodies);
     let half_diag = ((w * w + h * h) as f64).sqrt() / 2.0;
     let salt = terrain.salt();
     let (seed, name, index) = noise_stream;
@@ -370,9 +374,12 @@ fn render_view(
                             ];
                             let blocked_by_terrain = terrain.occluded(start, s, 0.0, 20.0);
                             let start_r = to_rover(start);
-                            let blocked_by_rover = bodies
-                                .iter()
-                                .any(|b| render::ray_box(start_r, sun_in_rover, b).is_some())
+                            let near_rover =
+                                render::ray_box(start_r, &sun_slab, &body_union).is_some();
+                            let blocked_by_rover = (near_rover
+                                && bodies
+                                    .iter()
+                                    .any(|b| render::ray_box(start_r, &sun_slab, b).is_some()))
                                 || wheel.is_some_and(|wh| {
                                     wh.intersect(start_r, sun_in_rover).is_some()
                                 });
@@ -398,7 +405,8 @@ fn render_view(
                 gray.push((0.299 * clean[0] + 0.587 * clean[1] + 0.114 * clean[2]) as f32);
                 for v in clean {
                     let noisy = v + response.noise_dn * normal(&mut rng);
-                    rgb.push(noisy.round().clamp(0.0, 255.0) as u8);
+                    // Round half up, clamped (`round` is a libm call on x86-64's baseline).
+                    rgb.push((noisy.clamp(0.0, 255.0) + 0.5) as u8);
                 }
                 if t.is_finite() && code != SKY_CODE {
                     points.push(ray_c.map(|x| (x * t) as f32));

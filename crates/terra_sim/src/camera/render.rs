@@ -56,6 +56,11 @@ pub(crate) struct Terrain<'a> {
     origin_m: [f64; 2],
     /// Acceleration levels, finest first.
     levels: Vec<Level>,
+    /// Per cell, the central-difference height gradient `[dh/dx, dh/dy]`
+    /// over one cell either side (mirrored at the edges), m/m: its bilinear
+    /// interpolation is the one-cell normal of [`Terrain::normal`] with one
+    /// lookup instead of four height samples.
+    gradient: Vec<[f32; 2]>,
     /// Global maximum height, m (up).
     max_height_m: f64,
     /// Appearance noise salt (from the seed).
@@ -80,6 +85,33 @@ fn mirror(i: i64, n: usize) -> usize {
         let p = i.rem_euclid(2 * n);
         (if p < n { p } else { 2 * n - 1 - p }) as usize
     }
+}
+
+/// `mirror(i, n)` and the sign a gradient along that axis takes there:
+/// +1 in a direct copy of the terrain, -1 in a reflected one.
+#[inline]
+fn mirror_signed(i: i64, n: usize) -> (usize, f64) {
+    let m = mirror(i, n);
+    // Copies alternate direct / reflected every n cells, starting direct at 0.
+    let copy = i.div_euclid(n as i64);
+    (m, if copy.rem_euclid(2) == 0 { 1.0 } else { -1.0 })
+}
+
+/// Per cell, `[dh/dx, dh/dy]` by central differences one cell either side,
+/// the neighbours beyond an edge being the mirrored cells.
+fn cell_gradients(height_m: &[f32], rows: usize, cols: usize, res_m: f64) -> Vec<[f32; 2]> {
+    let h = |i: i64, j: i64| f64::from(height_m[mirror(i, rows) * cols + mirror(j, cols)]);
+    let per_2e = 0.5 / res_m;
+    let mut out = Vec::with_capacity(rows * cols);
+    for i in 0..rows as i64 {
+        for j in 0..cols as i64 {
+            out.push([
+                ((h(i + 1, j) - h(i - 1, j)) * per_2e) as f32,
+                ((h(i, j + 1) - h(i, j - 1)) * per_2e) as f32,
+            ]);
+        }
+    }
+    out
 }
 
 /// `(mirror(i, n), mirror(i + 1, n))`, without the reflections when both
@@ -123,6 +155,7 @@ impl<'a> Terrain<'a> {
             }
             levels.push(Level::new(&world.height_m, rows, cols, cells));
         }
+        let gradient = cell_gradients(&world.height_m, rows, cols, g.resolution_m);
         let max_height_m = f64::from(
             world
                 .height_m
@@ -138,6 +171,7 @@ impl<'a> Terrain<'a> {
             per_res: 1.0 / g.resolution_m,
             origin_m: g.origin_m,
             levels,
+            gradient,
             max_height_m,
             salt: seed,
             color_overlap: 0.0,
@@ -181,9 +215,44 @@ impl<'a> Terrain<'a> {
     }
 
     /// Upward surface normal at `(x, y)` in world coordinates (z down, so the
-    /// returned normal has a negative z).
+    /// returned normal has a negative z): [`normal_over`](Self::normal_over)
+    /// one cell either side, from the cell gradients. Central differences of
+    /// the bilinear surface one cell apart are the bilinear interpolation of
+    /// the cells' central differences (the fractions are the same at `x - e`
+    /// and `x + e`), so this is the same normal up to rounding; in a
+    /// mirrored copy a gradient changes sign along each reflected axis.
     pub(crate) fn normal(&self, x_m: f64, y_m: f64) -> [f64; 3] {
-        self.normal_over(x_m, y_m, self.res_m)
+        let fx = (x_m - self.origin_m[0]) * self.per_res - 0.5;
+        let fy = (y_m - self.origin_m[1]) * self.per_res - 0.5;
+        let (i0, j0) = (floor_i64(fx), floor_i64(fy));
+        let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
+        let ((ia, sa), (ib, sb)) = (
+            mirror_signed(i0, self.rows),
+            mirror_signed(i0 + 1, self.rows),
+        );
+        let ((ja, ta), (jb, tb)) = (
+            mirror_signed(j0, self.cols),
+            mirror_signed(j0 + 1, self.cols),
+        );
+        let g = |i: usize, j: usize| self.gradient[i * self.cols + j];
+        let (g00, g01, g10, g11) = (g(ia, ja), g(ia, jb), g(ib, ja), g(ib, jb));
+        let lerp2 = |a: f64, b: f64, c: f64, d: f64| {
+            (a * (1.0 - ty) + b * ty) * (1.0 - tx) + (c * (1.0 - ty) + d * ty) * tx
+        };
+        let dhdx = lerp2(
+            sa * f64::from(g00[0]),
+            sa * f64::from(g01[0]),
+            sb * f64::from(g10[0]),
+            sb * f64::from(g11[0]),
+        );
+        let dhdy = lerp2(
+            ta * f64::from(g00[1]),
+            tb * f64::from(g01[1]),
+            ta * f64::from(g10[1]),
+            tb * f64::from(g11[1]),
+        );
+        let n = (dhdx * dhdx + dhdy * dhdy + 1.0).sqrt();
+        [dhdx / n, dhdy / n, -1.0 / n]
     }
 
     /// The normal of the surface smoothed over a pixel footprint: central
@@ -225,8 +294,8 @@ impl<'a> Terrain<'a> {
         t_min: f64,
         t_max: f64,
     ) -> Option<Hit> {
-        let (lo, hi, gap_hi) = self.bracket(origin, dir, t_min, t_max)?;
-        let t_hit = self.refine(origin, dir, lo, hi, gap_hi);
+        let (lo, hi, gap_lo, gap_hi) = self.bracket(origin, dir, t_min, t_max)?;
+        let t_hit = self.refine(origin, dir, (lo, gap_lo), hi, gap_hi);
         if t_hit >= t_max {
             return None;
         }
@@ -237,13 +306,21 @@ impl<'a> Terrain<'a> {
     }
 
     /// The crossing inside a bracket `(lo, hi)` of [`bracket`](Self::bracket)
-    /// (`gap_hi` the gap at `hi`): three Illinois (modified regula falsi)
+    /// (`gap_hi` the gap at `hi`, the gap at `lo` when the march knew it): three Illinois (modified regula falsi)
     /// steps and a final secant. The gap is nearly linear over a bracket
     /// (at most a few cm), so this lands within micrometres of the crossing
     /// with four height samples, where bisection needed nine for 0.1 mm.
-    fn refine(&self, origin: [f64; 3], dir: [f64; 3], lo: f64, hi: f64, gap_hi: f64) -> f64 {
+    fn refine(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        (lo, gap_lo): (f64, Option<f64>),
+        hi: f64,
+        gap_hi: f64,
+    ) -> f64 {
         let (mut a, mut b) = (lo, hi);
-        let (mut ga, mut gb) = (self.gap_m(origin, dir, lo).0.max(0.0), gap_hi);
+        let gap_lo = gap_lo.unwrap_or_else(|| self.gap_m(origin, dir, lo).0);
+        let (mut ga, mut gb) = (gap_lo.max(0.0), gap_hi);
         let secant = |a: f64, b: f64, ga: f64, gb: f64| {
             let c = (a * gb - b * ga) / (gb - ga);
             // ga >= 0 > gb keeps c in [a, b]; guard rounding anyway.
@@ -284,7 +361,7 @@ impl<'a> Terrain<'a> {
         match self.bracket(origin, dir, t_min, t_max) {
             None => false,
             // The crossing lies before `hi`, which is before `t_max`.
-            Some((_, hi, _)) if hi < t_max => true,
+            Some((_, hi, _, _)) if hi < t_max => true,
             // The bracket straddles `t_max` (rare): refine as `intersect` does.
             Some(_) => self.intersect(origin, dir, t_min, t_max).is_some(),
         }
@@ -301,8 +378,9 @@ impl<'a> Terrain<'a> {
         (-p[2] - self.height_m(p[0], p[1]), p)
     }
 
-    /// March the ray to its first surface crossing: `(lo, hi, gap at hi)`
-    /// with the ray above the surface at `lo` and below it at `hi`, or `None` when it
+    /// March the ray to its first surface crossing: `(lo, hi, gap at lo if
+    /// sampled, gap at hi)` with the ray above the surface at `lo` and below
+    /// it at `hi`, or `None` when it
     /// leaves `(t_min, t_max)` (or starts below the surface). Far above the
     /// surface it skips empty space through the acceleration levels (it
     /// climbs one level after a skip and descends when a level's bound is
@@ -314,8 +392,18 @@ impl<'a> Terrain<'a> {
         dir: [f64; 3],
         t_min: f64,
         t_max: f64,
-    ) -> Option<(f64, f64, f64)> {
+    ) -> Option<(f64, f64, Option<f64>, f64)> {
         let horizontal = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+        // Per level, the ray distance that advances `cells - 2` cells
+        // horizontally (no division inside the march).
+        let mut level_step = [f64::INFINITY; MAX_LEVELS];
+        if horizontal > 1e-9 {
+            let per_horizontal = self.res_m / horizontal;
+            for (step, lv) in level_step.iter_mut().zip(&self.levels) {
+                *step = (lv.cells as f64 - 2.0) * per_horizontal;
+            }
+        }
+        let per_dz = if dir[2] > 0.0 { 1.0 / dir[2] } else { 0.0 };
         let fine_m = 0.5 * self.res_m;
         let mut t = t_min;
         // Starts below the surface (e.g. a shadow ray from a grazing hit)?
@@ -328,6 +416,8 @@ impl<'a> Terrain<'a> {
         }
         // The level to try first (climbs after a skip, descends on failure).
         let mut level = 0usize;
+        // The gap at `t` when a fine step sampled it (refinement reuses it).
+        let mut gap_t = None;
         'march: while t < t_max {
             let z_up = -(origin[2] + t * dir[2]);
             // Above everything and level or rising (z is down): no hit.
@@ -338,17 +428,14 @@ impl<'a> Terrain<'a> {
             for l in (0..=level).rev() {
                 let lv = &self.levels[l];
                 let gap = z_up - f64::from(lv.dilated_max(i, j)) - 1e-4;
-                let mut step = if horizontal > 1e-9 {
-                    (lv.cells as f64 - 2.0) * self.res_m / horizontal
-                } else {
-                    f64::INFINITY
-                };
+                let mut step = level_step[l];
                 if dir[2] > 0.0 {
-                    step = step.min(gap / dir[2]);
+                    step = step.min(gap * per_dz);
                 }
                 if gap > 0.0 && step > fine_m {
                     t += step;
                     level = (l + 1).min(self.levels.len() - 1);
+                    gap_t = None;
                     continue 'march;
                 }
             }
@@ -358,9 +445,10 @@ impl<'a> Terrain<'a> {
             let t_next = t + fine_m.max(FINE_STEP_PER_M * t);
             let gap_next = self.gap_m(origin, dir, t_next).0;
             if gap_next < 0.0 {
-                return Some((t, t_next, gap_next));
+                return Some((t, t_next, gap_t, gap_next));
             }
             t = t_next;
+            gap_t = Some(gap_next);
         }
         None
     }
@@ -446,10 +534,9 @@ fn hash2(ix: i64, iy: i64, salt: u64) -> f64 {
 /// Smooth value noise in `[-1, 1]` with feature size `scale_m`.
 fn vnoise(x_m: f64, y_m: f64, scale_m: f64, salt: u64) -> f64 {
     let (fx, fy) = (x_m / scale_m, y_m / scale_m);
-    let (i, j) = (fx.floor(), fy.floor());
-    let (tx, ty) = (fx - i, fy - j);
+    let (i, j) = (floor_i64(fx), floor_i64(fy));
+    let (tx, ty) = (fx - i as f64, fy - j as f64);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
-    let (i, j) = (i as i64, j as i64);
     let a = hash2(i, j, salt);
     let b = hash2(i + 1, j, salt);
     let c = hash2(i, j + 1, salt);
@@ -578,17 +665,48 @@ pub(crate) struct BodyBox {
     pub max: [f64; 3],
 }
 
+impl BodyBox {
+    /// The smallest box holding all of `boxes` (an empty box for none).
+    pub(crate) fn union(boxes: &[BodyBox]) -> BodyBox {
+        boxes.iter().fold(
+            BodyBox {
+                min: [f64::INFINITY; 3],
+                max: [f64::NEG_INFINITY; 3],
+            },
+            |u, b| BodyBox {
+                min: [0, 1, 2].map(|k| u.min[k].min(b.min[k])),
+                max: [0, 1, 2].map(|k| u.max[k].max(b.max[k])),
+            },
+        )
+    }
+}
+
+/// A ray direction prepared for many slab tests: per axis its inverse, or
+/// `None` along an axis it (nearly) does not move on. Shadow rays share
+/// the sun's direction, so the divisions happen once per frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SlabDir {
+    inv: [Option<f64>; 3],
+}
+
+impl SlabDir {
+    pub(crate) fn new(dir: [f64; 3]) -> Self {
+        SlabDir {
+            inv: dir.map(|d| (d.abs() >= 1e-12).then(|| 1.0 / d)),
+        }
+    }
+}
+
 /// Slab test: entry distance of a ray (in the box's frame) into the box.
-pub(crate) fn ray_box(origin: [f64; 3], dir: [f64; 3], b: &BodyBox) -> Option<f64> {
+pub(crate) fn ray_box(origin: [f64; 3], dir: &SlabDir, b: &BodyBox) -> Option<f64> {
     let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
     for k in 0..3 {
-        if dir[k].abs() < 1e-12 {
+        let Some(inv) = dir.inv[k] else {
             if origin[k] < b.min[k] || origin[k] > b.max[k] {
                 return None;
             }
             continue;
-        }
-        let inv = 1.0 / dir[k];
+        };
         let (a, c) = ((b.min[k] - origin[k]) * inv, (b.max[k] - origin[k]) * inv);
         t0 = t0.max(a.min(c));
         t1 = t1.min(a.max(c));
@@ -666,6 +784,73 @@ impl Response {
         } else {
             v
         };
-        255.0 * v.powf(1.0 / self.gamma)
+        // Single precision is plenty for a value quantized to 8 bits (its
+        // relative error, 1e-7, is 3e-5 gray levels) and its `powf` costs
+        // a third of the double one.
+        255.0 * f64::from((v as f32).powf((1.0 / self.gamma) as f32))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// The one-cell normal from the cell gradients is the central-difference
+    /// normal of the bilinear surface, inside the terrain and in its mirrored
+    /// copies (where the gradient changes sign).
+    #[test]
+    fn cell_gradient_normal_matches_central_differences() -> crate::Result<()> {
+        let world = World::generate(&Scenario::builtin("beach")?, 3);
+        let terrain = Terrain::new(&world, 3);
+        let g = &world.geometry;
+        let (len_x, len_y) = (
+            g.rows as f64 * g.resolution_m,
+            g.cols as f64 * g.resolution_m,
+        );
+        let mut worst = 0.0f64;
+        for k in 0..4000u64 {
+            // Spread over three copies along each axis: -1, 0 (the terrain), +1.
+            let u = (hash2(k as i64, 1, 9) + 1.0) / 2.0;
+            let v = (hash2(k as i64, 2, 9) + 1.0) / 2.0;
+            let x = g.origin_m[0] - len_x + 3.0 * len_x * u;
+            let y = g.origin_m[1] - len_y + 3.0 * len_y * v;
+            let a = terrain.normal(x, y);
+            let b = terrain.normal_over(x, y, g.resolution_m);
+            for q in 0..3 {
+                worst = worst.max((a[q] - b[q]).abs());
+            }
+        }
+        assert!(worst < 1e-5, "largest normal component difference {worst}");
+        Ok(())
+    }
+
+    #[test]
+    fn mirrored_gradient_signs_alternate_per_copy() {
+        assert_eq!(mirror_signed(3, 10), (3, 1.0));
+        assert_eq!(mirror_signed(-1, 10), (0, -1.0));
+        assert_eq!(mirror_signed(12, 10), (7, -1.0));
+        assert_eq!(mirror_signed(21, 10), (1, 1.0));
+        assert_eq!(mirror_signed(-11, 10), (9, 1.0));
+    }
+
+    #[test]
+    fn slab_test_with_a_prepared_direction() {
+        let b = BodyBox {
+            min: [-1.0, -1.0, -1.0],
+            max: [1.0, 1.0, 1.0],
+        };
+        let toward = SlabDir::new([1.0, 0.0, 0.0]);
+        assert_eq!(ray_box([-3.0, 0.0, 0.0], &toward, &b), Some(2.0));
+        assert_eq!(ray_box([-3.0, 2.0, 0.0], &toward, &b), None);
+        assert_eq!(ray_box([3.0, 0.0, 0.0], &toward, &b), None);
+        let u = BodyBox::union(&[
+            b,
+            BodyBox {
+                min: [2.0; 3],
+                max: [3.0; 3],
+            },
+        ]);
+        assert_eq!((u.min, u.max), ([-1.0; 3], [3.0; 3]));
     }
 }
