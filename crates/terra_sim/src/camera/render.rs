@@ -700,8 +700,8 @@ impl SlabDir {
 /// Slab test: entry distance of a ray (in the box's frame) into the box.
 pub(crate) fn ray_box(origin: [f64; 3], dir: &SlabDir, b: &BodyBox) -> Option<f64> {
     let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-    for k in 0..3 {
-        let Some(inv) = dir.inv[k] else {
+    for (k, &inv) in dir.inv.iter().enumerate() {
+        let Some(inv) = inv else {
             if origin[k] < b.min[k] || origin[k] > b.max[k] {
                 return None;
             }
