@@ -105,11 +105,20 @@ impl Feature {
     }
 
     fn bbox(&self) -> [f64; 4] {
-        let r = if self.shape == FeatureShape::Bands {
-            f64::INFINITY
-        } else {
-            1.6 * self.half_len_m.max(self.half_wid_m)
-        };
+        if self.shape == FeatureShape::Bands {
+            // A band crosses the whole terrain (|y - centre| <= half_wid_m)
+            // within its widest extent along u: bound x over that strip.
+            let widest = self.half_len_m * (1.0 + self.wobble_bound) + 1e-9;
+            let rx = (widest + self.half_wid_m * self.sin_a.abs()) / self.cos_a.abs().max(1e-3);
+            let rx = rx.min(1e3) + 1e-6;
+            return [
+                self.center_m[0] - rx,
+                self.center_m[0] + rx,
+                self.center_m[1] - 1e3,
+                self.center_m[1] + 1e3,
+            ];
+        }
+        let r = 1.6 * self.half_len_m.max(self.half_wid_m);
         [
             self.center_m[0] - r.min(1e3),
             self.center_m[0] + r.min(1e3),

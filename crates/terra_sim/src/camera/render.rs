@@ -92,9 +92,17 @@ fn mirror(i: i64, n: usize) -> usize {
 #[inline]
 fn mirror_signed(i: i64, n: usize) -> (usize, f64) {
     let m = mirror(i, n);
-    // Copies alternate direct / reflected every n cells, starting direct at 0.
-    let copy = i.div_euclid(n as i64);
-    (m, if copy.rem_euclid(2) == 0 { 1.0 } else { -1.0 })
+    // Copies alternate direct / reflected every n cells, starting direct at
+    // 0 (the terrain and its two neighbours without a division).
+    let n_i = n as i64;
+    let direct = if (0..n_i).contains(&i) {
+        true
+    } else if (-n_i..0).contains(&i) || (n_i..2 * n_i).contains(&i) {
+        false
+    } else {
+        i.div_euclid(n_i).rem_euclid(2) == 0
+    };
+    (m, if direct { 1.0 } else { -1.0 })
 }
 
 /// Per cell, `[dh/dx, dh/dy]` by central differences one cell either side,
@@ -294,7 +302,9 @@ impl<'a> Terrain<'a> {
         t_min: f64,
         t_max: f64,
     ) -> Option<Hit> {
-        let (lo, hi, gap_lo, gap_hi) = self.bracket(origin, dir, t_min, t_max)?;
+        // Camera rays start in open air: try the coarsest level first.
+        let (lo, hi, gap_lo, gap_hi) =
+            self.bracket(origin, dir, t_min, t_max, self.levels.len() - 1)?;
         let t_hit = self.refine(origin, dir, (lo, gap_lo), hi, gap_hi);
         if t_hit >= t_max {
             return None;
@@ -358,7 +368,8 @@ impl<'a> Terrain<'a> {
     /// same answer as `intersect(..).is_some()`, without refining the hit
     /// (shadow rays only need the yes or no).
     pub(crate) fn occluded(&self, origin: [f64; 3], dir: [f64; 3], t_min: f64, t_max: f64) -> bool {
-        match self.bracket(origin, dir, t_min, t_max) {
+        // Shadow rays start on the surface: the finest level first.
+        match self.bracket(origin, dir, t_min, t_max, 0) {
             None => false,
             // The crossing lies before `hi`, which is before `t_max`.
             Some((_, hi, _, _)) if hi < t_max => true,
@@ -392,6 +403,7 @@ impl<'a> Terrain<'a> {
         dir: [f64; 3],
         t_min: f64,
         t_max: f64,
+        start_level: usize,
     ) -> Option<(f64, f64, Option<f64>, f64)> {
         let horizontal = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
         // Per level, the ray distance that advances `cells - 2` cells
@@ -415,7 +427,7 @@ impl<'a> Terrain<'a> {
             return None;
         }
         // The level to try first (climbs after a skip, descends on failure).
-        let mut level = 0usize;
+        let mut level = start_level.min(self.levels.len() - 1);
         // The gap at `t` when a fine step sampled it (refinement reuses it).
         let mut gap_t = None;
         'march: while t < t_max {
