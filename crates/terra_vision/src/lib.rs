@@ -54,6 +54,7 @@ pub mod frame;
 pub mod geometry;
 pub mod image;
 pub mod patches;
+pub mod stereo;
 pub mod texture;
 
 pub use error::{Result, VisionError};

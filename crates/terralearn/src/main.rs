@@ -51,6 +51,9 @@ enum Command {
     Mech(cmd::mech::MechCommand),
     /// Show one stereo frame of a log: image, valid-range mask, 20 cm patch grid.
     View(cmd::view::Args),
+    /// Match a rectified stereo pair (semi-global matching): disparity,
+    /// optional range and preview PNG.
+    Stereo(cmd::stereo::Args),
 }
 
 /// Exit quietly (status 141, as a shell reports SIGPIPE) when whoever reads
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         Command::Experiment(command) => cmd::experiment::run(command),
         Command::Mech(command) => cmd::mech::run(command),
         Command::View(args) => cmd::view::run(args),
+        Command::Stereo(args) => cmd::stereo::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

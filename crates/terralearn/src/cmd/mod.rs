@@ -7,5 +7,6 @@ pub mod log;
 pub mod mech;
 pub mod run;
 pub mod simulate;
+pub mod stereo;
 pub mod svm;
 pub mod view;
