@@ -9,33 +9,98 @@ use super::params::CensusWindow;
 /// Census signature of every pixel: bit `k` says whether the `k`-th window
 /// pixel (row-major, the centre skipped) is darker than the centre.
 /// Pixels outside the image repeat the nearest edge pixel.
-pub(crate) fn census(image: &GrayImage, window: CensusWindow) -> Vec<u64> {
+/// `out` holds `width * height` signatures.
+pub(crate) fn census_into(image: &GrayImage, window: CensusWindow, out: &mut [u64]) {
     let (w, h) = (image.width(), image.height());
     let (rx, ry) = window.radii();
     let px = image.pixels();
-    let mut out = vec![0u64; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, sig)| {
-        let centre = &px[y * w..(y + 1) * w];
-        let mut padded = vec![0u8; w + 2 * rx];
-        for dy in -(ry as isize)..=(ry as isize) {
-            let sy = (y as isize + dy).clamp(0, h as isize - 1) as usize;
-            let row = &px[sy * w..(sy + 1) * w];
-            padded[rx..rx + w].copy_from_slice(row);
-            let (first, last) = (row[0], row[w - 1]);
-            padded[..rx].iter_mut().for_each(|v| *v = first);
-            padded[rx + w..].iter_mut().for_each(|v| *v = last);
-            for dx in 0..=2 * rx {
-                if dy == 0 && dx == rx {
-                    continue;
-                }
-                let src = &padded[dx..dx + w];
-                for ((s, &q), &c) in sig.iter_mut().zip(src).zip(centre) {
-                    *s = (*s << 1) | u64::from(q < c);
-                }
+    out.par_chunks_mut(w).enumerate().for_each_init(
+        || vec![0u8; w + 2 * rx],
+        |padded, (y, sig)| census_row_dispatch(px, w, h, y, rx, ry, padded, sig),
+    );
+}
+
+#[cfg(test)]
+fn census(image: &GrayImage, window: CensusWindow) -> Vec<u64> {
+    let mut out = vec![0u64; image.width() * image.height()];
+    census_into(image, window, &mut out);
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn census_row_dispatch(
+    px: &[u8],
+    w: usize,
+    h: usize,
+    y: usize,
+    rx: usize,
+    ry: usize,
+    padded: &mut [u8],
+    sig: &mut [u64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above), the only
+            // requirement of `census_row_avx2`; the function is safe code.
+            #[allow(unsafe_code)]
+            unsafe {
+                census_row_avx2(px, w, h, y, rx, ry, padded, sig);
+            }
+            return;
+        }
+    }
+    census_row(px, w, h, y, rx, ry, padded, sig);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn census_row_avx2(
+    px: &[u8],
+    w: usize,
+    h: usize,
+    y: usize,
+    rx: usize,
+    ry: usize,
+    padded: &mut [u8],
+    sig: &mut [u64],
+) {
+    census_row(px, w, h, y, rx, ry, padded, sig);
+}
+
+/// Census signatures of row `y`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn census_row(
+    px: &[u8],
+    w: usize,
+    h: usize,
+    y: usize,
+    rx: usize,
+    ry: usize,
+    padded: &mut [u8],
+    sig: &mut [u64],
+) {
+    let centre = &px[y * w..(y + 1) * w];
+    sig.iter_mut().for_each(|s| *s = 0);
+    for dy in -(ry as isize)..=(ry as isize) {
+        let sy = (y as isize + dy).clamp(0, h as isize - 1) as usize;
+        let row = &px[sy * w..(sy + 1) * w];
+        padded[rx..rx + w].copy_from_slice(row);
+        let (first, last) = (row[0], row[w - 1]);
+        padded[..rx].iter_mut().for_each(|v| *v = first);
+        padded[rx + w..].iter_mut().for_each(|v| *v = last);
+        for dx in 0..=2 * rx {
+            if dy == 0 && dx == rx {
+                continue;
+            }
+            let src = &padded[dx..dx + w];
+            for ((s, &q), &c) in sig.iter_mut().zip(src).zip(centre) {
+                *s = (*s << 1) | u64::from(q < c);
             }
         }
-    });
-    out
+    }
 }
 
 /// Cost volume `C[(y * w + x) * D + d] = popcount(left[x] ^ right[x - d])`;
@@ -54,16 +119,46 @@ pub(crate) fn cost_volume(
         .zip(left.par_chunks(width))
         .zip(right.par_chunks(width))
         .for_each(|((vol_row, l_row), r_row)| {
-            for (x, (cost, &l)) in vol_row.chunks_exact_mut(dn).zip(l_row).enumerate() {
-                // d = 0..=x uses right[x], right[x-1], ..., right[x-d].
-                let seen = (x + 1).min(dn);
-                let window = &r_row[x + 1 - seen..=x];
-                for (c, &r) in cost[..seen].iter_mut().zip(window.iter().rev()) {
-                    *c = (l ^ r).count_ones() as u8;
-                }
-                cost[seen..].iter_mut().for_each(|c| *c = out_cost);
-            }
+            cost_row_dispatch(l_row, r_row, dn, out_cost, vol_row);
         });
+}
+
+fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("popcnt")
+        {
+            // SAFETY: the CPU supports AVX2 and POPCNT (checked just above),
+            // the only requirement of `cost_row_avx2`; the function is safe code.
+            #[allow(unsafe_code)]
+            unsafe {
+                cost_row_avx2(l_row, r_row, dn, out_cost, vol_row);
+            }
+            return;
+        }
+    }
+    cost_row(l_row, r_row, dn, out_cost, vol_row);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+fn cost_row_avx2(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
+    cost_row(l_row, r_row, dn, out_cost, vol_row);
+}
+
+/// One row of the cost volume.
+#[inline(always)]
+fn cost_row(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
+    for (x, (cost, &l)) in vol_row.chunks_exact_mut(dn).zip(l_row).enumerate() {
+        // d = 0..=x uses right[x], right[x-1], ..., right[x-d].
+        let seen = (x + 1).min(dn);
+        let window = &r_row[x + 1 - seen..=x];
+        for (c, &r) in cost[..seen].iter_mut().zip(window.iter().rev()) {
+            *c = (l ^ r).count_ones() as u8;
+        }
+        cost[seen..].iter_mut().for_each(|c| *c = out_cost);
+    }
 }
 
 #[cfg(test)]

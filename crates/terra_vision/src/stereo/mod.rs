@@ -199,7 +199,8 @@ impl DisparityMap {
 }
 
 /// Match a rectified pair (left image the reference) with the semi-global
-/// matcher of the module docs.
+/// matcher of the module docs. [`StereoMatcher`] does the same and keeps
+/// its buffers for the next pair.
 ///
 /// # Errors
 /// [`VisionError::InvalidOption`] for bad `params` (see
@@ -210,65 +211,120 @@ pub fn match_pair(
     right: &GrayImage,
     params: &StereoParams,
 ) -> Result<DisparityMap> {
-    params.validate()?;
-    if (left.width, left.height) != (right.width, right.height) {
-        return Err(VisionError::FrameSizeMismatch {
-            what: "stereo pair (left vs right image)",
-            width_a: left.width,
-            height_a: left.height,
-            width_b: right.width,
-            height_b: right.height,
-        });
-    }
-    let (w, h, dn) = (left.width, left.height, params.max_disparity);
-    if dn >= w {
-        return Err(VisionError::InvalidOption {
-            name: "max_disparity",
-            value: format!("{dn} (image width {w})"),
-            expected: "less than the image width",
-        });
-    }
-    let cells = w
-        .checked_mul(h)
-        .and_then(|n| n.checked_mul(dn))
-        .ok_or_else(|| VisionError::InvalidOption {
-            name: "max_disparity",
-            value: format!("{dn} for a {w}x{h} image"),
-            expected: "a cost volume that fits in memory",
-        })?;
-    let census_l = cost::census(left, params.census);
-    let census_r = cost::census(right, params.census);
-    let mut volume = vec![0u8; cells];
-    let out_cost = params.census.bits() as u8;
-    cost::cost_volume(&census_l, &census_r, w, dn, out_cost, &mut volume);
-    drop((census_l, census_r));
+    StereoMatcher::new(params.clone())?.match_pair(left, right)
+}
 
-    let penalties = aggregate::Penalties::new(params.p1, params.p2, params.p2_edge_gray);
-    let sweep = aggregate::Sweep {
-        cost: &volume,
-        gray: left.pixels(),
-        width: w,
-        height: h,
-        max_disparity: dn,
-        paths: params.paths,
-        penalties: &penalties,
-    };
-    let mut down = vec![0u16; cells];
-    let mut up = vec![0u16; cells];
-    aggregate::aggregate(&sweep, &mut down, &mut up);
-    drop(volume);
+/// The matcher with its working memory (census signatures, the cost volume
+/// and the two aggregated sums, 5 bytes per pixel and disparity), kept from
+/// one pair to the next while the image size stays the same (a camera's
+/// frames): no allocation or page faults after the first pair.
+#[derive(Debug, Clone)]
+pub struct StereoMatcher {
+    params: StereoParams,
+    census_left: Vec<u64>,
+    census_right: Vec<u64>,
+    volume: Vec<u8>,
+    down: Vec<u16>,
+    up: Vec<u16>,
+}
 
-    let mut values = vec![f32::NAN; w * h];
-    post::disparity_rows(&post::RowRule::new(w, params), &down, &up, &mut values);
-    drop((down, up));
-    post::remove_speckles(
-        &mut values,
-        w,
-        h,
-        params.speckle_window_px,
-        params.speckle_range_px,
-    );
-    DisparityMap::new(w, h, values)
+/// `buffer` with exactly `len` elements, reallocated when the size changed.
+fn sized<T: Copy>(buffer: &mut Vec<T>, len: usize, fill: T) -> &mut [T] {
+    if buffer.len() != len {
+        *buffer = Vec::new();
+        *buffer = vec![fill; len];
+    }
+    buffer
+}
+
+impl StereoMatcher {
+    /// A matcher with validated parameters.
+    ///
+    /// # Errors
+    /// [`StereoParams::validate`]'s.
+    pub fn new(params: StereoParams) -> Result<Self> {
+        params.validate()?;
+        Ok(StereoMatcher {
+            params,
+            census_left: Vec::new(),
+            census_right: Vec::new(),
+            volume: Vec::new(),
+            down: Vec::new(),
+            up: Vec::new(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &StereoParams {
+        &self.params
+    }
+
+    /// Match a rectified pair (left image the reference).
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidOption`] for a `max_disparity` not below the
+    /// image width; [`VisionError::FrameSizeMismatch`] when the images
+    /// differ in size.
+    pub fn match_pair(&mut self, left: &GrayImage, right: &GrayImage) -> Result<DisparityMap> {
+        let params = &self.params;
+        if (left.width, left.height) != (right.width, right.height) {
+            return Err(VisionError::FrameSizeMismatch {
+                what: "stereo pair (left vs right image)",
+                width_a: left.width,
+                height_a: left.height,
+                width_b: right.width,
+                height_b: right.height,
+            });
+        }
+        let (w, h, dn) = (left.width, left.height, params.max_disparity);
+        if dn >= w {
+            return Err(VisionError::InvalidOption {
+                name: "max_disparity",
+                value: format!("{dn} (image width {w})"),
+                expected: "less than the image width",
+            });
+        }
+        let cells = w
+            .checked_mul(h)
+            .and_then(|n| n.checked_mul(dn))
+            .ok_or_else(|| VisionError::InvalidOption {
+                name: "max_disparity",
+                value: format!("{dn} for a {w}x{h} image"),
+                expected: "a cost volume that fits in memory",
+            })?;
+        let census_l = sized(&mut self.census_left, w * h, 0);
+        cost::census_into(left, params.census, census_l);
+        let census_r = sized(&mut self.census_right, w * h, 0);
+        cost::census_into(right, params.census, census_r);
+        let volume = sized(&mut self.volume, cells, 0);
+        let out_cost = params.census.bits() as u8;
+        cost::cost_volume(&self.census_left, &self.census_right, w, dn, out_cost, volume);
+
+        let penalties = aggregate::Penalties::new(params.p1, params.p2, params.p2_edge_gray);
+        let sweep = aggregate::Sweep {
+            cost: &self.volume,
+            gray: left.pixels(),
+            width: w,
+            height: h,
+            max_disparity: dn,
+            paths: params.paths,
+            penalties: &penalties,
+        };
+        let down = sized(&mut self.down, cells, 0);
+        let up = sized(&mut self.up, cells, 0);
+        aggregate::aggregate(&sweep, down, up);
+
+        let mut values = vec![f32::NAN; w * h];
+        post::disparity_rows(&post::RowRule::new(w, params), down, up, &mut values);
+        post::remove_speckles(
+            &mut values,
+            w,
+            h,
+            params.speckle_window_px,
+            params.speckle_range_px,
+        );
+        DisparityMap::new(w, h, values)
+    }
 }
 
 /// A rectified pair's calibration: the left camera's intrinsics (pixels)

@@ -97,12 +97,14 @@ fn row_impl(
     for ((s, &a), &b) in sum.iter_mut().zip(down).zip(up) {
         *s = a.wrapping_add(b);
     }
-    // Right image: D_R(xr) = argmin_d S(xr + d, d).
+    // Right image: D_R(xr) = argmin_d S(xr + d, d), kept mirrored
+    // (`right[w - 1 - xr]`) so that the disparities of one left pixel
+    // update consecutive entries in increasing order (vectorizes).
     right.iter_mut().for_each(|r| *r = u32::MAX);
     for (x, costs) in sum.chunks_exact(dn).enumerate() {
         let seen = (x + 1).min(dn);
-        let targets = &mut right[x + 1 - seen..=x];
-        for (d, (r, &c)) in targets.iter_mut().rev().zip(&costs[..seen]).enumerate() {
+        let targets = &mut right[w - 1 - x..w - 1 - x + seen];
+        for (d, (r, &c)) in targets.iter_mut().zip(&costs[..seen]).enumerate() {
             *r = (*r).min(key(c, d));
         }
     }
@@ -130,7 +132,7 @@ fn row_impl(
             continue;
         }
         if let Some(max_diff) = rule.lr_max_diff {
-            let dr = (right[x - best] & 0xFFFF) as usize;
+            let dr = (right[w - 1 - (x - best)] & 0xFFFF) as usize;
             if dr.abs_diff(best) > usize::from(max_diff) {
                 continue;
             }

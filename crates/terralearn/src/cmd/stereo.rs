@@ -16,7 +16,7 @@ use ndarray::{Array2, Array3};
 use ndarray_npy::{read_npy, write_npy};
 use terra_vision::stereo::eval::DisparityScores;
 use terra_vision::stereo::{
-    GrayImage, PathCount, StereoCalibration, StereoParams, match_pair, points_from_disparity,
+    GrayImage, PathCount, StereoCalibration, StereoMatcher, StereoParams, points_from_disparity,
 };
 
 /// Arguments of `terralearn stereo`.
@@ -109,11 +109,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         (Some(_), _, _) => bail!("--range needs --fx and --baseline-m"),
     };
+    let mut matcher = StereoMatcher::new(params.clone()).context("stereo parameters")?;
     let mut times_ms = Vec::new();
     let mut disparity = None;
     for _ in 0..args.repeat.max(1) {
         let t0 = Instant::now();
-        let d = match_pair(&left, &right, &params).with_context(|| {
+        let d = matcher.match_pair(&left, &right).with_context(|| {
             format!(
                 "matching {} with {}",
                 args.left.display(),
