@@ -103,14 +103,15 @@ fn census_row(
     }
 }
 
-/// Cost volume `C[(y * w + x) * D + d] = popcount(left[x] ^ right[x - d])`;
-/// disparities with `x - d < 0` (no right pixel) cost `out_cost`.
+/// Cost volume `C[(y * w + x) * D + d] = popcount(left[x] ^ right[max(x - d, 0)])`:
+/// past its left edge the right image repeats its first column (as the
+/// census does at the borders), so the unmatched disparities neither
+/// attract nor repel the paths; the winner-take-all never picks them.
 pub(crate) fn cost_volume(
     left: &[u64],
     right: &[u64],
     width: usize,
     max_disparity: usize,
-    out_cost: u8,
     volume: &mut [u8],
 ) {
     let dn = max_disparity;
@@ -119,11 +120,11 @@ pub(crate) fn cost_volume(
         .zip(left.par_chunks(width))
         .zip(right.par_chunks(width))
         .for_each(|((vol_row, l_row), r_row)| {
-            cost_row_dispatch(l_row, r_row, dn, out_cost, vol_row);
+            cost_row_dispatch(l_row, r_row, dn, vol_row);
         });
 }
 
-fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
+fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2")
@@ -133,23 +134,23 @@ fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_
             // the only requirement of `cost_row_avx2`; the function is safe code.
             #[allow(unsafe_code)]
             unsafe {
-                cost_row_avx2(l_row, r_row, dn, out_cost, vol_row);
+                cost_row_avx2(l_row, r_row, dn, vol_row);
             }
             return;
         }
     }
-    cost_row(l_row, r_row, dn, out_cost, vol_row);
+    cost_row(l_row, r_row, dn, vol_row);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,popcnt")]
-fn cost_row_avx2(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
-    cost_row(l_row, r_row, dn, out_cost, vol_row);
+fn cost_row_avx2(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) {
+    cost_row(l_row, r_row, dn, vol_row);
 }
 
 /// One row of the cost volume.
 #[inline(always)]
-fn cost_row(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut [u8]) {
+fn cost_row(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) {
     for (x, (cost, &l)) in vol_row.chunks_exact_mut(dn).zip(l_row).enumerate() {
         // d = 0..=x uses right[x], right[x-1], ..., right[x-d].
         let seen = (x + 1).min(dn);
@@ -157,7 +158,9 @@ fn cost_row(l_row: &[u64], r_row: &[u64], dn: usize, out_cost: u8, vol_row: &mut
         for (c, &r) in cost[..seen].iter_mut().zip(window.iter().rev()) {
             *c = (l ^ r).count_ones() as u8;
         }
-        cost[seen..].iter_mut().for_each(|c| *c = out_cost);
+        // Past the image edge the right image repeats its first pixel.
+        let edge = (l ^ r_row[0]).count_ones() as u8;
+        cost[seen..].iter_mut().for_each(|c| *c = edge);
     }
 }
 
@@ -183,10 +186,10 @@ mod tests {
         let left = [0b1011u64, 0b0001, 0b1111];
         let right = [0b1010u64, 0b0000, 0b1111];
         let mut vol = vec![0u8; 3 * 16];
-        cost_volume(&left, &right, 3, 16, 99, &mut vol);
+        cost_volume(&left, &right, 3, 16, &mut vol);
         // x = 2: d = 0 -> right[2], d = 1 -> right[1], d = 2 -> right[0].
-        assert_eq!(&vol[32..36], &[0, 4, 2, 99]);
+        assert_eq!(&vol[32..36], &[0, 4, 2, 2]);
         assert_eq!(vol[0], 1);
-        assert!(vol[1..16].iter().all(|&c| c == 99));
+        assert!(vol[1..16].iter().all(|&c| c == 1));
     }
 }

@@ -72,7 +72,13 @@ impl DisparityScores {
             over1 += usize::from(e > 1.0);
             over2 += usize::from(e > 2.0);
         }
-        let share = |n: usize, of: usize| if of == 0 { f64::NAN } else { n as f64 / of as f64 };
+        let share = |n: usize, of: usize| {
+            if of == 0 {
+                f64::NAN
+            } else {
+                n as f64 / of as f64
+            }
+        };
         let missing = known - known_predicted;
         Ok(DisparityScores {
             pixels: truth.len(),

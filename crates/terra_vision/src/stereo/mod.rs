@@ -297,8 +297,7 @@ impl StereoMatcher {
         let census_r = sized(&mut self.census_right, w * h, 0);
         cost::census_into(right, params.census, census_r);
         let volume = sized(&mut self.volume, cells, 0);
-        let out_cost = params.census.bits() as u8;
-        cost::cost_volume(&self.census_left, &self.census_right, w, dn, out_cost, volume);
+        cost::cost_volume(&self.census_left, &self.census_right, w, dn, volume);
 
         let penalties = aggregate::Penalties::new(params.p1, params.p2, params.p2_edge_gray);
         let sweep = aggregate::Sweep {
@@ -361,11 +360,7 @@ impl StereoCalibration {
                 return Err(VisionError::InvalidOption {
                     name,
                     value: v.to_string(),
-                    expected: if positive {
-                        "finite and > 0"
-                    } else {
-                        "finite"
-                    },
+                    expected: if positive { "finite and > 0" } else { "finite" },
                 });
             }
         }

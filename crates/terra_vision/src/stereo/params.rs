@@ -151,7 +151,11 @@ impl StereoParams {
             return bad("p1", self.p1.to_string(), "at least 1");
         }
         if self.p2 <= self.p1 || self.p2 > MAX_P2 {
-            return bad("p2", self.p2.to_string(), "greater than p1 and at most 4000");
+            return bad(
+                "p2",
+                self.p2.to_string(),
+                "greater than p1 and at most 4000",
+            );
         }
         if !(self.p2_edge_gray.is_finite() && self.p2_edge_gray >= 0.0) {
             return bad(
