@@ -1,14 +1,15 @@
 //! Time the stereo renderer over a traverse and fingerprint its images, to
 //! compare renderer versions (speed and "same images").
 //!
-//! `cargo run --release -p terra_sim --example render_timing -- [SCENARIO] [EVERY] [OUT_DIR] [DISTANCE_M]`
+//! `cargo run --release -p terra_sim --example render_timing -- [SCENARIO] [EVERY] [OUT_DIR] [DISTANCE_M] [RANGE]`
 //! renders every EVERY-th stereo frame (default mars, 20) of seed 1 (over
 //! the first DISTANCE_M of the traverse when given: a short simulation, so
 //! an instruction count under `valgrind --tool=callgrind` is mostly
 //! rendering), prints
 //! the mean wall time per frame and, per frame, the mean RGB and range
 //! validity; with OUT_DIR it also writes the frames as `.npy` (RGB) so two
-//! versions can be compared pixel by pixel.
+//! versions can be compared pixel by pixel (and the right image and range
+//! when RANGE is `matched`, the scenario's `cameras.range` otherwise).
 
 use std::time::Instant;
 
@@ -21,8 +22,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .filter(|s| s.as_str() != "-")
         .map(std::path::PathBuf::from);
     let mut scenario = terra_sim::Scenario::builtin(name)?;
-    if let Some(d) = args.get(4) {
+    if let Some(d) = args.get(4).filter(|s| s.as_str() != "-") {
         scenario = scenario.shortened(d.parse()?);
+    }
+    match args.get(5).map(String::as_str) {
+        Some("matched") => scenario.cameras.range = terra_sim::RangeSource::Matched,
+        Some("model") => scenario.cameras.range = terra_sim::RangeSource::Model,
+        Some(other) => return Err(format!("RANGE must be matched or model, not {other}").into()),
+        None => {}
     }
     scenario.cameras.enabled = true;
     let sim = terra_sim::simulate(&scenario, 1)?;
@@ -53,6 +60,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(dir) = &out {
             std::fs::create_dir_all(dir)?;
             ndarray_npy::write_npy(dir.join(format!("{k:06}_rgb.npy")), rgb)?;
+            ndarray_npy::write_npy(
+                dir.join(format!("{k:06}_range.npy")),
+                &r.frame.points_in_camera_m,
+            )?;
+            ndarray_npy::write_npy(
+                dir.join(format!("{k:06}_true_points.npy")),
+                &r.true_points_in_camera_m,
+            )?;
+            if let Some(right) = &r.right_rgb {
+                ndarray_npy::write_npy(dir.join(format!("{k:06}_right_rgb.npy")), right)?;
+            }
         }
     }
     println!(

@@ -58,7 +58,7 @@ mod traverse;
 pub mod vibration;
 pub mod world;
 
-pub use camera::{CameraRig, CameraSpec, LightingSpec, StereoRender};
+pub use camera::{CameraRig, CameraSpec, LightingSpec, RangeSource, StereoRender};
 pub use error::{Result, SimError};
 pub use output::{CameraFrames, Simulation, Summary};
 pub use scenario::{BUILTINS, Scenario, ScenarioKind, builtin_names};

@@ -103,3 +103,96 @@ fn written_log_has_frames_and_truth_class_images() -> Result<(), Box<dyn std::er
     }
     Ok(())
 }
+
+/// `cameras.range = "matched"`: the right image is rendered and matched, and
+/// the matched range lies on the true surface where it exists (median
+/// relative depth error of a few per cent at this small size), with fewer
+/// points than the true geometry has (matching drops pixels).
+#[test]
+fn matched_range_comes_from_the_rendered_pair() -> Result<(), Box<dyn std::error::Error>> {
+    let mut s = Scenario::builtin("mars")?;
+    s.drive.distance_m = 0.2;
+    s.cameras.enabled = true;
+    s.cameras.stereo_width_px = 240;
+    s.cameras.stereo_height_px = 180;
+    s.cameras.range = terra_sim::RangeSource::Matched;
+    // 240 px wide: the nearest ground at 0.85 m is ~33 px of disparity.
+    s.cameras.matcher.max_disparity = 48;
+    let sim = simulate(&s, 2)?;
+    let r = sim
+        .cameras
+        .as_ref()
+        .ok_or("cameras are on")?
+        .render_stereo(0);
+    let right = r
+        .right_rgb
+        .as_ref()
+        .ok_or("a matched frame carries its right image")?;
+    assert_eq!(right.shape(), r.frame.left_rgb.shape());
+    assert_ne!(
+        right, &r.frame.left_rgb,
+        "the right camera sees from elsewhere"
+    );
+    let (mut matched, mut truth_in_range, mut rel_err) = (0usize, 0usize, Vec::new());
+    for (m, t) in r
+        .frame
+        .points_in_camera_m
+        .outer_iter()
+        .flat_map(|row| row.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>())
+        .zip(
+            r.true_points_in_camera_m
+                .outer_iter()
+                .flat_map(|row| row.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>()),
+        )
+    {
+        let true_range = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        if t[2].is_finite() && true_range <= s.cameras.max_range_m as f32 {
+            truth_in_range += 1;
+        }
+        if m[2].is_finite() {
+            matched += 1;
+            let range = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+            assert!(
+                range <= s.cameras.max_range_m as f32 + 1e-3,
+                "range {range}"
+            );
+            if t[2].is_finite() {
+                rel_err.push(f64::from((m[2] - t[2]).abs() / t[2]));
+            }
+        }
+    }
+    assert!(
+        matched > truth_in_range / 5,
+        "{matched} matched of {truth_in_range}"
+    );
+    assert!(
+        matched < truth_in_range,
+        "{matched} matched of {truth_in_range}"
+    );
+    rel_err.sort_by(f64::total_cmp);
+    let median = rel_err[rel_err.len() / 2];
+    assert!(median < 0.05, "median relative depth error {median}");
+    Ok(())
+}
+
+#[test]
+fn matched_range_needs_a_disparity_range_narrower_than_the_image()
+-> Result<(), Box<dyn std::error::Error>> {
+    let text = terra_sim::BUILTINS
+        .iter()
+        .find(|(name, _)| *name == "mars")
+        .map(|(_, text)| *text)
+        .ok_or("no built-in mars")?;
+    let text = text.replace(
+        "[cameras]",
+        "[cameras]\nrange = \"matched\"\nstereo_width_px = 80",
+    );
+    let err = Scenario::from_toml_str(&text, "narrow matched mars")
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("cameras.matcher.max_disparity"), "{err}");
+    let bad = text.replace("range = \"matched\"", "range = \"lidar\"");
+    assert!(Scenario::from_toml_str(&bad, "lidar mars").is_err());
+    Ok(())
+}

@@ -17,8 +17,12 @@
 //! own colour calibration (warmer white balance, different gamma, more
 //! noise, vignetting). The rover body and wheels cast shadows.
 //!
-//! Rendering is ray casting of the height field (`render`); range is
-//! synthesized from the true geometry with the error model of `stereo`.
+//! Rendering is ray casting of the height field (`render`). Range comes
+//! from `cameras.range`: `"model"` synthesizes it from the true geometry
+//! with the error model of `stereo`; `"matched"` renders the right image
+//! too (the left camera moved one baseline along its x axis, same light,
+//! its own noise stream) and matches the noisy pair with
+//! `terra_vision::stereo`, as the rover's computer would.
 //! Every random draw comes from a stream named by camera, frame and row, so
 //! frames are deterministic whatever the thread count.
 
@@ -26,14 +30,17 @@ mod belly;
 pub(crate) mod render;
 pub(crate) mod stereo;
 
+use std::sync::{Arc, Mutex};
+
 use ndarray::{Array2, Array3};
 use rayon::prelude::*;
 use terra_core::Timestamp;
 use terra_core::frames::{Isometry, Pose};
 use terra_log::{CameraInfo, RigidTransform, StereoFrame};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
+use terra_vision::stereo::{GrayImage, StereoCalibration, StereoMatcher, points_from_disparity};
 
-pub use crate::scenario::{AppearanceSpec, CameraSpec, LightingSpec};
+pub use crate::scenario::{AppearanceSpec, CameraSpec, LightingSpec, RangeSource};
 
 use crate::error::{Result, SimError};
 use crate::random::{normal, stream};
@@ -51,6 +58,9 @@ pub struct StereoRender {
     pub true_class: Array2<u8>,
     /// True points in the left camera frame, `(h, w, 3)`, NaN = sky (truth).
     pub true_points_in_camera_m: Array3<f32>,
+    /// The right image when the range was matched (`cameras.range =
+    /// "matched"`), `(h, w, 3)` (sensor).
+    pub right_rgb: Option<Array3<u8>>,
 }
 
 /// The cameras of a scenario: models, mounting, lighting and response.
@@ -60,6 +70,9 @@ pub struct CameraRig {
     pub spec: CameraSpec,
     /// Left camera of the stereo pair (the range reference).
     pub stereo_left: CameraModel,
+    /// Right camera of the stereo pair: the left one moved `baseline_m`
+    /// along the camera's x axis (a rectified pair).
+    pub stereo_right: CameraModel,
     /// Belly camera.
     pub belly: CameraModel,
     light: Light,
@@ -68,6 +81,8 @@ pub struct CameraRig {
     bodies: Vec<BodyBox>,
     geometry: RoverGeometry,
     seed: u64,
+    /// Matchers with their working memory, one per frame being matched.
+    matchers: Arc<Mutex<Vec<StereoMatcher>>>,
 }
 
 impl CameraRig {
@@ -89,14 +104,18 @@ impl CameraRig {
         .map_err(bad)?;
         // Body origin is at axle height, i.e. one wheel radius above flat terrain.
         let mast_z = -(spec.mast_height_m - geometry.wheel_radius_m);
-        let stereo_left = CameraModel::new(
-            k,
-            CameraModel::rover_from_camera_mount(
-                [spec.mast_forward_m, -spec.baseline_m / 2.0, mast_z],
-                spec.stereo_pitch_down_deg.to_radians(),
-                0.0,
-            ),
-        );
+        let stereo_mount = |right_m: f64| {
+            CameraModel::new(
+                k,
+                CameraModel::rover_from_camera_mount(
+                    [spec.mast_forward_m, right_m, mast_z],
+                    spec.stereo_pitch_down_deg.to_radians(),
+                    0.0,
+                ),
+            )
+        };
+        let stereo_left = stereo_mount(-spec.baseline_m / 2.0);
+        let stereo_right = stereo_mount(spec.baseline_m / 2.0);
         let kb = PinholeIntrinsics::from_horizontal_fov(
             spec.belly_width_px,
             spec.belly_height_px,
@@ -129,6 +148,8 @@ impl CameraRig {
         let light = Light::from_spec(&spec.lighting);
         Ok(CameraRig {
             stereo_left,
+            stereo_right,
+            matchers: Arc::new(Mutex::new(Vec::new())),
             belly,
             light,
             stereo_response,
@@ -171,12 +192,26 @@ impl CameraRig {
                 terra_log::camera::STEREO_DIR,
                 s.stereo_rate_hz,
                 &self.stereo_left,
-                format!(
-                    "Videre dual DCAM left camera, baseline {} m; range from SVS-like stereo: \
-                     disparity noise {} px (sigma_z = z^2 sigma_d / (f B)), dropouts where the 7x7 mean \
-                     gradient < {} gray levels/px, at occlusions and depth discontinuities, beyond {} m",
-                    s.baseline_m, s.disparity_noise_px, s.texture_threshold, s.max_range_m
-                ),
+                match s.range {
+                    RangeSource::Model => format!(
+                        "Videre dual DCAM left camera, baseline {} m; range from SVS-like stereo: \
+                         disparity noise {} px (sigma_z = z^2 sigma_d / (f B)), dropouts where the 7x7 mean \
+                         gradient < {} gray levels/px, at occlusions and depth discontinuities, beyond {} m",
+                        s.baseline_m, s.disparity_noise_px, s.texture_threshold, s.max_range_m
+                    ),
+                    RangeSource::Matched => format!(
+                        "Videre dual DCAM left camera, baseline {} m; range matched from the rendered \
+                         pair by terralearn's semi-global matcher ({} disparities, census {:?}, {:?} paths, \
+                         left-right check, uniqueness {} %, speckles < {} px removed), beyond {} m dropped",
+                        s.baseline_m,
+                        s.matcher.max_disparity,
+                        s.matcher.census,
+                        s.matcher.paths,
+                        s.matcher.uniqueness_percent,
+                        s.matcher.speckle_window_px,
+                        s.max_range_m
+                    ),
+                },
             ));
         }
         if s.belly_rate_hz > 0.0 {
@@ -206,18 +241,39 @@ impl CameraRig {
             (self.seed, "camera.stereo.pixels", k as u64),
         );
         let (w, h) = (view.width, view.height);
-        let points = stereo::synthesize_range(&stereo::RangeInput {
-            true_points: &view.points,
-            gray: &view.gray,
-            width: w,
-            height: h,
-            f_times_baseline: self.f_times_baseline(),
-            disparity_noise_px: self.spec.disparity_noise_px,
-            texture_threshold: self.spec.texture_threshold,
-            max_range_m: self.spec.max_range_m,
-            seed: self.seed,
-            frame: k as u64,
-        });
+        let (points, right_rgb) = match self.spec.range {
+            RangeSource::Model => (
+                stereo::synthesize_range(&stereo::RangeInput {
+                    true_points: &view.points,
+                    gray: &view.gray,
+                    width: w,
+                    height: h,
+                    f_times_baseline: self.f_times_baseline(),
+                    disparity_noise_px: self.spec.disparity_noise_px,
+                    texture_threshold: self.spec.texture_threshold,
+                    max_range_m: self.spec.max_range_m,
+                    seed: self.seed,
+                    frame: k as u64,
+                }),
+                None,
+            ),
+            RangeSource::Matched => {
+                let right = render_view(
+                    &terrain,
+                    &self.stereo_right,
+                    pose,
+                    &self.light,
+                    &self.stereo_response,
+                    &self.bodies,
+                    None,
+                    (self.seed, "camera.stereo.right.pixels", k as u64),
+                );
+                (
+                    self.matched_range(&view.rgb, &right.rgb, w, h),
+                    Some(right.rgb),
+                )
+            }
+        };
         let true_points: Vec<f32> = view.points.iter().flatten().copied().collect();
         // Invariants: render_view returns w * h pixels of 3 channels.
         StereoRender {
@@ -228,7 +284,53 @@ impl CameraRig {
             true_class: Array2::from_shape_vec((h, w), view.class).expect("h * w codes"),
             true_points_in_camera_m: Array3::from_shape_vec((h, w, 3), true_points)
                 .expect("h * w * 3 values"),
+            right_rgb: right_rgb
+                .map(|rgb| Array3::from_shape_vec((h, w, 3), rgb).expect("h * w * 3 bytes")),
         }
+    }
+
+    /// Range from matching the rendered pair as a rig's computer would: the
+    /// noisy 8-bit images to gray, [`StereoMatcher`] with `cameras.matcher`,
+    /// disparity to camera-frame points, nothing beyond `max_range_m`.
+    /// `(h, w, 3)`, NaN where the matcher found nothing.
+    fn matched_range(&self, left_rgb: &[u8], right_rgb: &[u8], w: usize, h: usize) -> Array3<f32> {
+        let k = self.stereo_left.intrinsics;
+        let calibration = StereoCalibration {
+            fx_px: k.fx_px,
+            fy_px: k.fy_px,
+            cx_px: k.cx_px,
+            cy_px: k.cy_px,
+            baseline_m: self.spec.baseline_m,
+        };
+        let matched = (|| -> terra_vision::Result<Vec<[f32; 3]>> {
+            let left = GrayImage::from_rgb8(w, h, left_rgb)?;
+            let right = GrayImage::from_rgb8(w, h, right_rgb)?;
+            // Reuse a matcher's buffers (a poisoned pool only loses its buffers).
+            let pooled = self.matchers.lock().ok().and_then(|mut pool| pool.pop());
+            let mut matcher = match pooled {
+                Some(m) if m.params() == &self.spec.matcher => m,
+                _ => StereoMatcher::new(self.spec.matcher.clone())?,
+            };
+            let disparity = matcher.match_pair(&left, &right);
+            if let Ok(mut pool) = self.matchers.lock() {
+                pool.push(matcher);
+            }
+            let range = points_from_disparity(&disparity?, &calibration)?;
+            Ok(range.points_in_camera_m().to_vec())
+        })();
+        // Invariant: the scenario check validated the matcher and the
+        // calibration, and both images have w x h pixels; were matching
+        // still to fail, the frame has no range (as a failed match would).
+        let points = matched.unwrap_or_else(|_| vec![[f32::NAN; 3]; w * h]);
+        let max_r2 = (self.spec.max_range_m * self.spec.max_range_m) as f32;
+        let flat: Vec<f32> = points
+            .iter()
+            .flat_map(|p| {
+                let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+                if r2 <= max_r2 { *p } else { [f32::NAN; 3] }
+            })
+            .collect();
+        Array3::from_shape_vec((h, w, 3), flat).expect("h * w * 3 values")
     }
 
     /// Render belly frame `k` at the true pose with the right-front wheel at

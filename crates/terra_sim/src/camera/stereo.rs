@@ -1,8 +1,9 @@
-//! Stereo range synthesized from the true geometry with SVS-like errors.
+//! Stereo range synthesized from the true geometry with SVS-like errors
+//! (`cameras.range = "model"`; `"matched"` matches a rendered pair instead).
 //!
-//! We do not run a stereo matcher on a rendered right image: the errors
-//! that matter to the learner (3.1.2, App. A) are modelled directly, each
-//! for its physical reason:
+//! This model runs no matcher: the errors that matter to the learner
+//! (3.1.2, App. A) are modelled directly, each for its physical reason
+//! (kinder than a real matcher's: no streaks, no wrong matches):
 //!
 //! * **Depth noise ∝ distance².** A matcher's disparity error is a roughly
 //!   constant fraction of a pixel, `σ_d` (`disparity_noise_px`). Depth is

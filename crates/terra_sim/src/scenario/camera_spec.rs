@@ -39,10 +39,21 @@ pub struct CameraSpec {
     /// Stereo range beyond this distance (along the ray) is dropped, m
     /// (thesis App. A: 20 cm cells are resolvable to 8 m).
     pub max_range_m: f64,
-    /// Standard deviation of the stereo disparity error, px.
+    /// Where the logged range comes from: `"matched"` renders the right
+    /// image too (same light, its own sensor noise) and runs terralearn's
+    /// semi-global matcher on the pair, so dropouts, streaks and wrong
+    /// matches come out of the images; `"model"` synthesizes range from the
+    /// true geometry with the error model of `disparity_noise_px` and
+    /// `texture_threshold` (cheaper: one image per frame).
+    pub range: RangeSource,
+    /// The matcher's parameters when `range = "matched"`
+    /// (`[cameras.matcher]`, terra_vision's `StereoParams`).
+    pub matcher: terra_vision::stereo::StereoParams,
+    /// Standard deviation of the stereo disparity error, px (`range = "model"`).
     pub disparity_noise_px: f64,
     /// Range drops out where the mean absolute image gradient over a 7x7
-    /// window of the left image is below this, gray levels per pixel.
+    /// window of the left image is below this, gray levels per pixel
+    /// (`range = "model"`).
     pub texture_threshold: f64,
     /// Image sensor noise, standard deviation in gray levels (0-255).
     pub pixel_noise_dn: f64,
@@ -71,6 +82,8 @@ impl Default for CameraSpec {
             belly_height_px: 240,
             belly_hfov_deg: 70.0,
             max_range_m: 8.0,
+            range: RangeSource::Model,
+            matcher: terra_vision::stereo::StereoParams::default(),
             disparity_noise_px: 0.25,
             texture_threshold: 0.45,
             pixel_noise_dn: 1.5,
@@ -79,6 +92,16 @@ impl Default for CameraSpec {
             appearance: AppearanceSpec::default(),
         }
     }
+}
+
+/// Where a stereo frame's range comes from (`cameras.range`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RangeSource {
+    /// Match the rendered left and right images.
+    Matched,
+    /// The error model over the true geometry.
+    Model,
 }
 
 /// Class appearance difficulty (`[cameras.appearance]`).
@@ -215,6 +238,25 @@ impl CameraSpec {
         )?;
         for (k, &g) in l.white_balance.iter().enumerate() {
             range(&format!("lighting.white_balance[{k}]"), g, 0.1, 10.0)?;
+        }
+        if self.range == RangeSource::Matched {
+            self.matcher.validate().map_err(|e| {
+                (
+                    "cameras.matcher".to_owned(),
+                    format!("{:?}", self.matcher),
+                    e.to_string(),
+                )
+            })?;
+            if self.matcher.max_disparity >= self.stereo_width_px as usize {
+                return Err((
+                    "cameras.matcher.max_disparity".to_owned(),
+                    self.matcher.max_disparity.to_string(),
+                    format!(
+                        "less than cameras.stereo_width_px ({})",
+                        self.stereo_width_px
+                    ),
+                ));
+            }
         }
         Ok(())
     }

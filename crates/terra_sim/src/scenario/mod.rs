@@ -12,7 +12,7 @@
 
 mod camera_spec;
 
-pub use camera_spec::{AppearanceSpec, CameraSpec, LightingSpec};
+pub use camera_spec::{AppearanceSpec, CameraSpec, LightingSpec, RangeSource};
 
 use serde::{Deserialize, Serialize};
 use terra_core::TerrainClass;
