@@ -16,6 +16,9 @@ use terra_truth::SoilParameters;
 use crate::error::{Result, SimError};
 use crate::scenario::{ClassSpec, ContactKind};
 
+#[cfg(test)]
+mod published;
+
 /// Number of independent scatter draws per patch.
 pub(crate) const SCATTER_DIMS: usize = 6;
 
@@ -334,16 +337,22 @@ mod tests {
         for c in [
             TerrainClass::BeachGrass,
             TerrainClass::Drift,
-            TerrainClass::Bentonite,
             TerrainClass::ModelingClay,
-            TerrainClass::OrangeSand,
         ] {
             assert!(
                 outside.contains(&c),
                 "{c} should be outside the box: {outside:?}"
             );
         }
-        assert!(!outside.contains(&TerrainClass::Sand));
+        // Bentonite and orange sand took Wong's dry-sand pressure-sinkage
+        // (issue 13): inside the box now, like the beach sand.
+        for c in [
+            TerrainClass::Sand,
+            TerrainClass::Bentonite,
+            TerrainClass::OrangeSand,
+        ] {
+            assert!(!outside.contains(&c), "{c} should be inside the box");
+        }
         Ok(())
     }
 
@@ -391,6 +400,178 @@ mod tests {
         let interp = table.at(29.4, 0.5);
         assert!((direct.torque_nm - interp.torque_nm).abs() < 0.05 * direct.torque_nm.abs() + 0.01);
         assert!(table.at(29.4, 0.67).drawbar_pull_n > table.at(29.4, 0.05).drawbar_pull_n);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod sinkage_against_published_values {
+    //! Issue 13, item 7: every built-in testbed soil's static and slip
+    //! sinkage at its testbed loads against published values
+    //! ([`super::published`]).
+    use super::published::{
+        CLAYS, DRY_LOAMS, DRY_SANDS, MEASURED_LOOSE_GRANULAR_LOAD_N, MEASURED_LOOSE_GRANULAR_MM,
+        WET_LOAMS, WongSet, lyasko_ratio,
+    };
+    use super::*;
+    use crate::Scenario;
+    use terra_mech::BekkerModel;
+
+    /// Slips of the check: the testbed's high slips run 0.2-0.5 (4.3.1).
+    const SLIPS: [f64; 2] = [0.3, 0.5];
+    /// Round-off allowance at a family's edges (the same solver computes both).
+    const EDGE: f64 = 1.02;
+
+    fn family(class: TerrainClass) -> &'static [WongSet] {
+        match class {
+            TerrainClass::OrangeSand | TerrainClass::Bentonite => &DRY_SANDS,
+            TerrainClass::DryTopsoil => &DRY_LOAMS,
+            TerrainClass::WetTopsoil => &WET_LOAMS,
+            TerrainClass::ModelingClay => &CLAYS,
+            other => panic!("no published family for testbed soil {other}"),
+        }
+    }
+
+    /// Static sinkage range (m) of a family's Wong sets under `wheel` at
+    /// `load_n` and the set that sinks deepest, with the soil's own c1, c2 and K (which barely move the
+    /// static sinkage); sets that cannot carry the load are skipped.
+    fn published_static_range(
+        sets: &[WongSet],
+        own: &BekkerParams,
+        wheel: &WheelGeometry,
+        load_n: f64,
+    ) -> (f64, f64, &'static str) {
+        let (mut lo, mut hi, mut deepest) = (f64::INFINITY, 0.0f64, "");
+        for w in sets {
+            let p = BekkerParams {
+                k_pa_per_m_n: (w.kc_kn / wheel.width_m + w.kphi_kn) * 1e3,
+                n: w.n,
+                cohesion_pa: w.cohesion_kpa * 1e3,
+                friction_angle_rad: w.phi_deg.to_radians(),
+                ..*own
+            };
+            if let Ok(s) = BekkerModel::new(p).wheel_state(wheel, load_n, 0.0) {
+                lo = lo.min(s.sinkage_m);
+                if s.sinkage_m > hi {
+                    hi = s.sinkage_m;
+                    deepest = w.name;
+                }
+            }
+        }
+        (lo, hi, deepest)
+    }
+
+    /// Sinkage of the truth model itself (no load fallback), m.
+    fn sinkage(soil: &TrueSoil, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<f64> {
+        soil.model
+            .wheel_state(wheel, load_n, slip)
+            .map(|s| s.sinkage_m)
+            .map_err(|e| SimError::WheelModel {
+                class: soil.class.to_string(),
+                message: e.to_string(),
+            })
+    }
+
+    /// One line per testbed combination: the soil's sinkage beside the
+    /// published range, and every violation.
+    fn check(scenario: &Scenario) -> Result<(Vec<String>, Vec<String>)> {
+        let tb = scenario
+            .testbed
+            .as_ref()
+            .ok_or(SimError::Log("no testbed".into()))?;
+        let wheel = WheelGeometry {
+            radius_m: tb.wheel_diameter_m / 2.0,
+            width_m: tb.wheel_width_m,
+            grouser_count: 0,
+            grouser_height_m: 0.0,
+        };
+        let (mut lines, mut bad) = (Vec::new(), Vec::new());
+        for c in &tb.combos {
+            let spec = scenario
+                .class(c.class)
+                .ok_or(SimError::Log(format!("no {}", c.class)))?;
+            let soil = true_soil(spec, &[0.0; SCATTER_DIMS], wheel.width_m);
+            let TruthWheelModel::Soil(contact) = soil.model else {
+                continue;
+            };
+            let label = format!("{} {:.1} N", c.class, c.load_n);
+            let (lo, hi, deepest) =
+                published_static_range(family(c.class), &contact.bekker, &wheel, c.load_n);
+            let z0 = match sinkage(&soil, &wheel, c.load_n, 0.0) {
+                Ok(z) => z,
+                Err(e) => {
+                    bad.push(format!("{label}: static: {e}"));
+                    continue;
+                }
+            };
+            let mut line = format!(
+                "{label}: static {:.1} mm (published {:.1}-{:.1} mm, deepest {deepest})",
+                z0 * 1e3,
+                lo * 1e3,
+                hi * 1e3
+            );
+            if z0 < lo / EDGE || z0 > hi * EDGE {
+                bad.push(format!(
+                    "{label}: static sinkage {:.1} mm outside {:.1}-{:.1} mm",
+                    z0 * 1e3,
+                    lo * 1e3,
+                    hi * 1e3
+                ));
+            }
+            for slip in SLIPS {
+                let zi = match sinkage(&soil, &wheel, c.load_n, slip) {
+                    Ok(z) => z,
+                    Err(e) => {
+                        bad.push(format!("{label}: i = {slip}: {e}"));
+                        continue;
+                    }
+                };
+                let ratio = zi / z0;
+                let max = hi * lyasko_ratio(slip);
+                line.push_str(&format!(
+                    "; i = {slip}: {:.1} mm (x{ratio:.2}, Lyasko x{:.2}, max {:.1} mm)",
+                    zi * 1e3,
+                    lyasko_ratio(slip),
+                    max * 1e3
+                ));
+                if ratio < 1.0 || ratio > lyasko_ratio(slip) * EDGE {
+                    bad.push(format!("{label}: slip-sinkage ratio {ratio:.2} at i = {slip} outside [1, {:.2}] (Lyasko 2010)", lyasko_ratio(slip)));
+                }
+                if zi > max * EDGE {
+                    bad.push(format!(
+                        "{label}: sinkage {:.1} mm at i = {slip} above {:.1} mm",
+                        zi * 1e3,
+                        max * 1e3
+                    ));
+                }
+                let (l_lo, l_hi) = MEASURED_LOOSE_GRANULAR_LOAD_N;
+                let granular =
+                    matches!(c.class, TerrainClass::OrangeSand | TerrainClass::Bentonite);
+                if granular && (l_lo..=l_hi).contains(&c.load_n) {
+                    // Only the upper end: the measuring wheel (r = 58 mm) is
+                    // smaller than the testbed's, so it sinks deeper.
+                    let (_, m_hi) = MEASURED_LOOSE_GRANULAR_MM;
+                    if zi * 1e3 > m_hi {
+                        bad.push(format!(
+                            "{label}: sinkage {:.1} mm at i = {slip} above the measured {m_hi} mm",
+                            zi * 1e3
+                        ));
+                    }
+                }
+            }
+            lines.push(line);
+        }
+        Ok((lines, bad))
+    }
+
+    #[test]
+    fn testbed_soils_sink_within_published_ranges() -> Result<()> {
+        let (lines, bad) = check(&Scenario::builtin("testbed")?)?;
+        for l in &lines {
+            println!("{l}");
+        }
+        assert!(lines.len() >= 12, "every testbed combination is checked");
+        assert!(bad.is_empty(), "{}", bad.join("\n"));
         Ok(())
     }
 }
