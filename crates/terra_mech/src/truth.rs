@@ -2,8 +2,9 @@
 //! estimator's Bekker model (DESIGN.md "The simulator is our field site").
 //!
 //! * [`SoilContact`] — Bekker/Wong-Reece stresses (eqs. 4-5 to 4-9) plus
-//!   **slip-sinkage** (Lyasko 2010: at equal load a slipping wheel digs in
-//!   deeper, z_i = z_0 (1 + i) / (1 - 0.5 i)) and **grousers** (the soil
+//!   **slip-sinkage** (after Lyasko 2010: at equal load a slipping wheel
+//!   digs in deeper, z_i = z_0 (1 + i) / (1 - 0.5 i); here through an
+//!   effective sinkage modulus, a little below Lyasko's ratio) and **grousers** (the soil
 //!   shears on the circle through the grouser tips, radius r + eta h, so
 //!   thrust and torque grow). Neither exists in Ch. 4's model, so bounds
 //!   computed from truth data can honestly miss, as in 4.4.1.
@@ -48,10 +49,14 @@ pub struct SoilContact {
     /// Rear contact angle rule (theta2 as a function of theta1).
     #[serde(default)]
     pub rear_angle: RearAngleRule,
-    /// Strength `a >= 0` of slip-sinkage: the static sinkage is multiplied
-    /// by `1 + a * 1.5 |i| / (1 - 0.5 |i|)`; `a = 1` is Lyasko's
-    /// `(1 + i) / (1 - 0.5 i)`, `a = 0` switches it off. Implemented as an
-    /// effective sinkage modulus `k / m(i)^n`.
+    /// Strength `a >= 0` of slip-sinkage, implemented as an effective
+    /// sinkage modulus `k / m(i)^n` with `m(i) = 1 + a * 1.5 |i| / (1 - 0.5 |i|)`
+    /// ([`SoilContact::sinkage_multiplier`]); `a = 0` switches it off.
+    /// `m(i)` at `a = 1` is Lyasko's (2010) ratio `(1 + i) / (1 - 0.5 i)`,
+    /// but the sinkage itself grows less: by `m^(2n/(2n+1))` in Bekker's
+    /// static approximation (about 1.4x at i = 0.3 and 1.8x at i = 0.5 for
+    /// n = 1.1, against Lyasko's 1.53x and 2.0x). Values above 1 have no
+    /// published support; terra_sim's built-in soils stay at or below 1.
     pub slip_sinkage_coefficient: f64,
     /// Fraction `eta` in [0, 1] of the grouser height by which the soil's
     /// shearing surface lies outside the rim (r_shear = r + eta h). 1 when

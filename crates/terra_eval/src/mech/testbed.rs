@@ -483,8 +483,10 @@ pub fn markdown(r: &MechTestbedReport) -> String {
          bound, over the cases that have bounds (thesis footnote 22). Medians of torque and \
          sinkage per terrain/load/slip as in 4.3.1; z_rel = z(high slip) - z(low slip). \
          The simulator's wheel-terrain physics is richer than the estimators' Bekker model \
-         (slip-sinkage, per-run scatter) and several testbed terrains lie outside the \
-         Table 4-2 box, so bounds can miss, as in the thesis.\n",
+         (slip-sinkage, per-run scatter) and some testbed terrains lie outside the \
+         Table 4-2 box (modeling clay always; a run's scatter can push a terrain's K or n \
+         past the box's edge), so bounds can miss, as in the thesis. The testbed soils \
+         sink as published soils do (Wong 2008 Table 2.3; docs/chapter4.md).\n",
     );
     s
 }

@@ -173,8 +173,11 @@ pub struct SoilSpec {
     /// Shear deformation modulus K, m.
     #[serde(default = "default_k")]
     pub shear_modulus_m: f64,
-    /// Slip-sinkage (excavation) coefficient: extra sinkage grows as
-    /// `z (1 + slip_sinkage * i)`, dimensionless >= 0 (truth model only).
+    /// Slip-sinkage strength `a >= 0` of the truth model
+    /// ([`terra_mech::SoilContact::slip_sinkage_coefficient`]): the sinkage
+    /// modulus is divided by `m(i)^n`, `m(i) = 1 + 1.5 a i / (1 - 0.5 i)`;
+    /// `a = 1` stands for Lyasko (2010), and no published soil supports
+    /// more (docs/chapter4.md).
     #[serde(default)]
     pub slip_sinkage: f64,
     /// Deformable contact: fraction of the grouser height by which the
