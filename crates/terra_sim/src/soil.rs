@@ -433,8 +433,9 @@ mod sinkage_against_published_values {
     }
 
     /// Static sinkage range (m) of a family's Wong sets under `wheel` at
-    /// `load_n` and the set that sinks deepest, with the soil's own c1, c2 and K (which barely move the
-    /// static sinkage); sets that cannot carry the load are skipped.
+    /// `load_n`, and the set that sinks deepest. Each set keeps the soil's
+    /// own c1, c2 and K (which barely move the static sinkage); sets that
+    /// cannot carry the load are skipped.
     fn published_static_range(
         sets: &[WongSet],
         own: &BekkerParams,
