@@ -11,6 +11,15 @@
 //! ([`terra_mech::BekkerModel`]); slip-sinkage is bounded by Lyasko's
 //! (2010) `z(i) / z(0) = (1 + i) / (1 - 0.5 i)`.
 //!
+//! The values were transcribed from Wong's table and compared with an
+//! independent public transcription (a Bekker soil list in a Project
+//! Chrono-style script, "from Theory of Ground Vehicles, Wong et al., 2008").
+//! Two entries disagree there: Hanamoto's 32 % sandy loam cohesion
+//! (5.86 here, 5.17 there) and WES lean clay 32 % n (0.5 here, 0.15 there).
+//! Neither changes the check's outcome: cohesion barely moves the static
+//! sinkage, and with n = 0.15 the clay family's deepest set would be the
+//! 55 % clayey soil, still far above modeling clay's 1 mm.
+//!
 //! Test-only data: nothing here reaches the simulator or the estimators.
 
 /// One row of Wong (2008), Table 2.3.
