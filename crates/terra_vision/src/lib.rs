@@ -22,6 +22,12 @@
 //!   seen patch (color + texture per pixel, geometry per patch), with the
 //!   frame's accounting ([`FrameAppearances`]: valid pixels, patches without
 //!   geometry, pixels past the range limit or the per-patch cap).
+//! * [`stereo`] — semi-global stereo matching of a rectified gray pair
+//!   ([`stereo::match_pair`], [`stereo::StereoMatcher`], [`stereo::StereoParams`]):
+//!   census cost, 8 or 4 aggregation paths, left–right check, uniqueness and
+//!   speckle removal → disparity (NaN = none) →
+//!   [`stereo::points_from_disparity`] camera-frame range; [`stereo::eval`]
+//!   scores it against ground truth.
 //!
 //! Features are f32 (image data), geometry is f64. No file I/O; nothing printed.
 //!
@@ -74,5 +80,8 @@ mod tests {
         check::<crate::geometry::GeometryFeatures>();
         check::<crate::VisionError>();
         check::<crate::FrameAppearances>();
+        check::<crate::stereo::StereoMatcher>();
+        check::<crate::stereo::DisparityMap>();
+        check::<crate::stereo::GrayImage>();
     }
 }

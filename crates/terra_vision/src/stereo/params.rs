@@ -215,7 +215,7 @@ pub fn max_disparity_for_depth(fx_px: f64, baseline_m: f64, min_depth_m: f64) ->
         }
     }
     let d = (fx_px * baseline_m / min_depth_m).ceil();
-    if !(d <= 1024.0) {
+    if d.is_nan() || d > 1024.0 {
         return Err(VisionError::InvalidOption {
             name: "min_depth_m",
             value: min_depth_m.to_string(),

@@ -35,6 +35,18 @@ pub struct Args {
     /// Aggregation paths: 4 or 8.
     #[arg(long, default_value_t = 8)]
     pub paths: u8,
+    /// Penalty for a 1 px disparity change along a path [census bits] (default 10).
+    #[arg(long)]
+    pub p1: Option<u16>,
+    /// Penalty for larger changes [census bits] (default 120).
+    #[arg(long)]
+    pub p2: Option<u16>,
+    /// Lower P2 across intensity edges: P2' = max(P1 + 1, P2 g / (g + |dI|)) [gray levels]; 0 = off (default).
+    #[arg(long)]
+    pub p2_edge_gray: Option<f32>,
+    /// Uniqueness margin [%] (default 10).
+    #[arg(long)]
+    pub uniqueness: Option<u8>,
     /// Output disparity, float32 (H, W) .npy, NaN = none.
     #[arg(long)]
     pub out: PathBuf,
@@ -93,6 +105,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if let Some(n) = args.max_disparity {
         params.max_disparity = n;
+    }
+    if let Some(v) = args.p1 {
+        params.p1 = v;
+    }
+    if let Some(v) = args.p2 {
+        params.p2 = v;
+    }
+    if let Some(v) = args.p2_edge_gray {
+        params.p2_edge_gray = v;
+    }
+    if let Some(v) = args.uniqueness {
+        params.uniqueness_percent = v;
     }
     let calibration = match (&args.range, args.fx, args.baseline_m) {
         (None, _, _) => None,
