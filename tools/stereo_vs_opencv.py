@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -72,32 +73,50 @@ def run_opencv(gray_l, gray_r, mode, runs):
     matcher = opencv_sgbm(gray_l, gray_r, mode)
     times = []
     raw = None
+    cpu0 = time.process_time()
     for _ in range(runs):
         t0 = time.perf_counter()
         raw = matcher.compute(gray_l, gray_r)
         times.append((time.perf_counter() - t0) * 1e3)
+    cpu = (time.process_time() - cpu0) * 1e3 / runs
     disp = raw.astype(np.float32) / 16.0
     disp[raw < 0] = np.nan  # invalid = (minDisparity - 1) * 16
-    return disp, statistics.median(times)
+    return disp, statistics.median(times), cpu
 
 
-def run_ours(binary, left, right, truth, paths, runs, workdir):
+def child_cpu_ms():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (r.ru_utime + r.ru_stime) * 1e3
+
+
+def run_ours(binary, left, right, truth, paths, runs, workdir, extra=()):
+    """(disparity, median match ms, CPU ms per match, scores the binary printed).
+
+    CPU per match: the CPU time of a run with `--repeat runs + 1` minus that of
+    `--repeat 1` (PNG decoding, writing), divided by `runs`."""
+    cpu = []
+    for repeat in (1, runs + 1):
+        c0 = child_cpu_ms()
+        disp, ms, reported = run_ours_once(binary, left, right, truth, paths, repeat, workdir, extra)
+        cpu.append(child_cpu_ms() - c0)
+    return disp, ms, (cpu[1] - cpu[0]) / runs, reported
+
+
+def run_ours_once(binary, left, right, truth, paths, runs, workdir, extra):
     out = Path(workdir) / f"ours_{paths}.npy"
     cmd = [
         str(binary), "stereo", "--left", str(left), "--right", str(right),
         "--max-disparity", "64", "--paths", str(paths), "--out", str(out),
-        "--repeat", str(runs),
+        "--repeat", str(runs), *extra,
     ]
     if truth is not None:
         cmd += ["--truth", str(truth)]
-    t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
-    wall = (time.perf_counter() - t0) * 1e3
     if proc.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed:\n{proc.stderr}")
     match_ms = float(proc.stderr.split("match_ms ")[1].split()[0])
     reported = json.loads(proc.stdout) if truth is not None else None
-    return np.load(out), match_ms, wall, reported
+    return np.load(out), match_ms, reported
 
 
 def main():
@@ -123,17 +142,19 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name, mode in [("OpenCV StereoSGBM, MODE_SGBM (5 paths)", cv2.STEREO_SGBM_MODE_SGBM),
                            ("OpenCV StereoSGBM, MODE_HH (8 paths)", cv2.STEREO_SGBM_MODE_HH)]:
-            disp, ms = run_opencv(gray_l, gray_r, mode, args.runs)
-            rows.append((name, scores(disp, truth), ms, None))
-        for paths in (8, 4):
-            disp, ms, wall, reported = run_ours(args.bin, args.data / "left.png",
+            disp, ms, cpu = run_opencv(gray_l, gray_r, mode, args.runs)
+            rows.append((name, scores(disp, truth), ms, cpu))
+        for paths, extra, note in [(8, (), ""), (4, (), ""),
+                                   (8, ("--p2-edge-gray", "16"), ", P2 edge-adapted (g = 16, not the default)")]:
+            disp, ms, cpu, reported = run_ours(args.bin, args.data / "left.png",
                                                 args.data / "right.png",
-                                                args.data / "disparity.npy", paths, args.runs, tmp)
+                                                args.data / "disparity.npy", paths, args.runs, tmp,
+                                                extra)
             s = scores(disp, truth)
             # Our own scores (Rust) must agree with this script's.
             for k in ("bad1", "bad2", "mae_px", "density"):
                 assert abs(s[k] - reported[k]) < 1e-6, (k, s[k], reported[k])
-            rows.append((f"terralearn stereo, {paths} paths", s, ms, wall))
+            rows.append((f"terralearn stereo, {paths} paths{note}", s, ms, cpu))
 
         # Timing at the rover's 640x480.
         small_l = cv2.resize(gray_l, (640, 480), interpolation=cv2.INTER_AREA)
@@ -144,28 +165,29 @@ def main():
         t640 = []
         for name, mode in [("OpenCV MODE_SGBM", cv2.STEREO_SGBM_MODE_SGBM),
                            ("OpenCV MODE_HH", cv2.STEREO_SGBM_MODE_HH)]:
-            t640.append((name, run_opencv(small_l, small_r, mode, args.runs)[1]))
+            t640.append((name, *run_opencv(small_l, small_r, mode, args.runs)[1:]))
         for paths in (8, 4):
-            t640.append((f"ours, {paths} paths", run_ours(args.bin, pl, pr, None, paths, args.runs, tmp)[1]))
+            t640.append((f"ours, {paths} paths", *run_ours(args.bin, pl, pr, None, paths, args.runs, tmp)[1:3]))
 
     print(f"Middlebury 2014 Motorcycle (scikit-image copy), {w}x{h} px, "
           f"{np.isfinite(truth).mean():.1%} of pixels with known disparity; 64 disparities; "
           f"gray input; {os.cpu_count()} CPUs, OpenCV {cv2.__version__} with 2 threads; "
           f"times are medians of {args.runs} runs; load average before: "
           f"{os.getloadavg()[0]:.2f}.\n")
-    print("| matcher | bad-1 | bad-2 | bad-1 (valid only) | bad-2 (valid only) | MAE px | density | match ms | process ms |")
+    print("| matcher | bad-1 | bad-2 | bad-1 (valid only) | bad-2 (valid only) | MAE px | density | match ms | CPU ms |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, s, ms, wall in rows:
-        wall_s = f"{wall:.0f}" if wall is not None else ""
+    for name, s, ms, cpu in rows:
         print(f"| {name} | {s['bad1']:.1%} | {s['bad2']:.1%} | {s['bad1_valid']:.1%} | "
-              f"{s['bad2_valid']:.1%} | {s['mae_px']:.2f} | {s['density']:.1%} | {ms:.0f} | {wall_s} |")
-    print("\nbad-1 / bad-2 count pixels without a disparity as bad. 'process ms' is one whole "
-          "`terralearn stereo` run (PNG decoding, matching repeated, writing .npy), for reference.\n")
+              f"{s['bad2_valid']:.1%} | {s['mae_px']:.2f} | {s['density']:.1%} | {ms:.0f} | {cpu:.0f} |")
+    print("\nbad-1 / bad-2 count pixels without a disparity as bad. 'match ms' is the matching "
+          "alone (OpenCV: `compute`; ours: `match_pair` as `terralearn stereo --repeat` reports it, "
+          "buffers kept between runs), no PNG decoding, median wall time; 'CPU ms' the CPU time "
+          "per match over both threads (less sensitive to other jobs on the machine).\n")
     print("Same pair resized to 640x480 (INTER_AREA), 64 disparities, match time only:\n")
-    print("| matcher | ms per pair |")
-    print("|---|---|")
-    for name, ms in t640:
-        print(f"| {name} | {ms:.0f} |")
+    print("| matcher | ms per pair (median wall) | CPU ms per pair |")
+    print("|---|---|---|")
+    for name, ms, cpu in t640:
+        print(f"| {name} | {ms:.0f} | {cpu:.0f} |")
     print(f"\n{platform.platform()}")
 
 
