@@ -70,6 +70,12 @@ pub fn stereo_range_path(dir: &Path, k: usize) -> PathBuf {
     dir.join(STEREO_DIR).join(format!("{k:06}_range.npy"))
 }
 
+/// Path of stereo right image `k` (format v3, a camera with
+/// `stereo_baseline_m`).
+pub fn stereo_right_path(dir: &Path, k: usize) -> PathBuf {
+    dir.join(STEREO_DIR).join(format!("{k:06}_right.png"))
+}
+
 /// Path of belly image `k`.
 pub fn belly_path(dir: &Path, k: usize) -> PathBuf {
     dir.join(BELLY_DIR).join(format!("{k:06}.png"))
@@ -239,6 +245,80 @@ pub fn read_stereo_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<St
     })
 }
 
+/// One stereo frame as a stereo rig logs it (format v3): the left image,
+/// the right image when the camera has a baseline and the file exists, and
+/// the range when its file exists (a rig may log only the pair and leave
+/// matching to the reader; at least one of the two is present).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoPairFrame {
+    /// Left image, `(height, width, 3)`.
+    pub left_rgb: Array3<u8>,
+    /// Right image of the rectified pair, `(height, width, 3)`.
+    pub right_rgb: Option<Array3<u8>>,
+    /// Range in the left camera frame, `(height, width, 3)`, NaN = none.
+    pub points_in_camera_m: Option<Array3<f32>>,
+}
+
+/// Write the right image of stereo frame `k` (format v3).
+///
+/// # Errors
+/// [`LogError::Invalid`] when the stereo camera has no `stereo_baseline_m`
+/// (the log could not say where the right camera is), [`LogError::Shape`]
+/// for an image of the wrong size, [`LogError::Io`].
+pub fn write_stereo_right(
+    dir: &Path,
+    manifest: &Manifest,
+    k: usize,
+    rgb: &Array3<u8>,
+) -> Result<()> {
+    let info = camera(dir, manifest, STEREO_CAMERA)?;
+    let path = stereo_right_path(dir, k);
+    if info.stereo_baseline_m.is_none() {
+        return Err(LogError::invalid(
+            &path,
+            format!(
+                "the {STEREO_CAMERA:?} camera has no stereo_baseline_m: a right image needs one"
+            ),
+        ));
+    }
+    check_size(&path, rgb.shape(), info)?;
+    write_png(&path, rgb)
+}
+
+/// Read stereo frame `k` with whatever of the pair and range it has.
+///
+/// # Errors
+/// [`LogError`] naming the file: the left image missing or bad, a right
+/// image or range file that is there but bad, or neither a range nor
+/// (for a camera with a baseline) a right image.
+pub fn read_stereo_pair(dir: &Path, manifest: &Manifest, k: usize) -> Result<StereoPairFrame> {
+    let info = camera(dir, manifest, STEREO_CAMERA)?;
+    let (h, w) = (info.height_px as usize, info.width_px as usize);
+    let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
+    let rpath = stereo_right_path(dir, k);
+    let right_rgb = if info.stereo_baseline_m.is_some() && rpath.exists() {
+        Some(read_png_rgb(&rpath, Some((h, w)))?)
+    } else {
+        None
+    };
+    let range_path = stereo_range_path(dir, k);
+    let points_in_camera_m = if range_path.exists() || right_rgb.is_none() {
+        // Without a right image the range is required: reading it names
+        // the missing file.
+        Some(read_array_nd::<f32, ndarray::Ix3>(
+            &range_path,
+            &[Some(h), Some(w), Some(3)],
+        )?)
+    } else {
+        None
+    };
+    Ok(StereoPairFrame {
+        left_rgb,
+        right_rgb,
+        points_in_camera_m,
+    })
+}
+
 /// Write belly frame `k` (RGB PNG).
 ///
 /// # Errors
@@ -335,6 +415,16 @@ pub(crate) fn validate_cameras(dir: &Path, log: &crate::SensorLog) -> Result<()>
         }
         if !(c.rate_hz.is_finite() && c.rate_hz > 0.0) {
             return bad(format!("rate_hz = {} must be > 0", c.rate_hz));
+        }
+        if let Some(b) = c.stereo_baseline_m {
+            if c.name != STEREO_CAMERA {
+                return bad(format!(
+                    "stereo_baseline_m belongs to the {STEREO_CAMERA:?} camera only"
+                ));
+            }
+            if !(b.is_finite() && b > 0.0) {
+                return bad(format!("stereo_baseline_m = {b} must be finite and > 0"));
+            }
         }
         let q = c.body_from_camera.rotation_wxyz;
         let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();

@@ -60,8 +60,8 @@ mod vibration;
 mod write;
 
 pub use camera::{
-    BELLY_CAMERA, STEREO_CAMERA, StereoFrame, read_belly_frame, read_stereo_frame,
-    write_belly_frame, write_stereo_frame,
+    BELLY_CAMERA, STEREO_CAMERA, StereoFrame, StereoPairFrame, read_belly_frame, read_stereo_frame,
+    read_stereo_pair, write_belly_frame, write_stereo_frame, write_stereo_right,
 };
 pub use channels::{Channel, ChannelStream, TerrainAnnotation, annotation_covering};
 pub use error::{LogError, Result};

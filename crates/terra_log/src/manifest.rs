@@ -16,7 +16,7 @@ pub const FORMAT_NAME: &str = "terralearn-log";
 /// The newest sensor-log format version this crate reads. Writers write the
 /// oldest version that can hold the log ([`StreamKind::min_version`]): a log
 /// with only the thesis's streams stays version 1, byte for byte.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Wheel order used by every per-wheel array: front-left, front-right,
 /// rear-left, rear-right.
@@ -488,6 +488,24 @@ pub struct CameraInfo {
     /// Free-form description (sensor, colour calibration, range error model).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
+    /// Stereo camera only (format v3): the rectified pair's baseline, m —
+    /// the right camera sits this far along the left camera's x axis, with
+    /// the same intrinsics. Present when frames may carry a right image
+    /// (`stereo/NNNNNN_right.png`), from which a reader can match range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stereo_baseline_m: Option<f64>,
+}
+
+impl CameraInfo {
+    /// The first format version that can hold this camera: 3 with a
+    /// stereo baseline (stereo pairs), 1 otherwise.
+    pub fn min_version(&self) -> u32 {
+        if self.stereo_baseline_m.is_some() {
+            3
+        } else {
+            1
+        }
+    }
 }
 
 /// A rigid transform `b_from_a` stored as translation and unit quaternion.

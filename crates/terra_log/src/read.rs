@@ -185,7 +185,7 @@ pub fn read_sensor_log_with(dir: &Path, options: &ReadOptions) -> Result<SensorL
         return Err(LogError::invalid(
             dir.join(MANIFEST_FILE),
             format!(
-                "format version {} cannot hold its streams (they need version {needed})",
+                "format version {} cannot hold its streams and cameras (they need format version {needed})",
                 log.manifest.version
             ),
         ));

@@ -331,14 +331,19 @@ impl SensorLog {
     }
 
     /// The oldest format version that can hold this log: 1 unless a
-    /// stream of a later version is present.
+    /// stream (or a camera, [`crate::CameraInfo::min_version`]) of a later
+    /// version is present.
     pub fn required_format_version(&self) -> u32 {
-        StreamKind::ALL
+        let streams = StreamKind::ALL
             .iter()
             .filter(|k| self.has_stream(**k))
-            .map(|k| k.min_version())
-            .max()
-            .unwrap_or(1)
+            .map(|k| k.min_version());
+        let cameras = self
+            .manifest
+            .cameras
+            .iter()
+            .map(crate::CameraInfo::min_version);
+        streams.chain(cameras).max().unwrap_or(1)
     }
 
     /// Whether the stream `kind` is present.

@@ -20,6 +20,7 @@ fn camera_info(name: &str, folder: &str, w: u32, h: u32) -> CameraInfo {
             rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
         },
         description: String::new(),
+        stereo_baseline_m: None,
     }
 }
 

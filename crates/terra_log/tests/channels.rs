@@ -84,9 +84,11 @@ fn bad_v2_manifests_are_named_errors() -> TestResult {
 
     edit_manifest(dir.path(), |v| v["version"] = 1.into())?;
     let e = err_of(dir.path());
-    assert!(e.to_string().contains("need version 2"), "{e}");
+    assert!(e.to_string().contains("need format version 2"), "{e}");
 
-    edit_manifest(dir.path(), |v| v["version"] = 3.into())?;
+    edit_manifest(dir.path(), |v| {
+        v["version"] = (terra_log::FORMAT_VERSION + 1).into();
+    })?;
     let e = err_of(dir.path());
     assert!(e.to_string().contains("upgrade terralearn"), "{e}");
 

@@ -85,6 +85,9 @@ impl CameraFrames {
         (0..self.stereo.len()).into_par_iter().try_for_each(|k| {
             let r = self.render_stereo(k);
             terra_log::write_stereo_frame(dir, manifest, k, &r.frame).map_err(log_err)?;
+            if let Some(right) = &r.right_rgb {
+                terra_log::write_stereo_right(dir, manifest, k, right).map_err(log_err)?;
+            }
             if k % every == 0 {
                 terra_truth::write_true_class_image(dir, k, &r.true_class).map_err(log_err)?;
             }

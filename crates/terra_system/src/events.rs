@@ -10,10 +10,14 @@
 //!
 //! **Invariant:** everything here reads the sensor part of a log only.
 
+use ndarray::Array3;
 use std::path::{Path, PathBuf};
 
 use terra_core::Timestamp;
 use terra_log::{LogError, Manifest, PoseSample, SensorLog, StereoFrame};
+use terra_vision::stereo::{
+    GrayImage, StereoCalibration, StereoMatcher, StereoParams, points_from_disparity,
+};
 
 use crate::proprio::{ProprioError, ProprioLabeler, ProprioOutcome};
 
@@ -122,26 +126,108 @@ pub trait FrameSource {
     fn frame(&mut self, index: usize) -> Result<StereoFrame, FrameFetchError>;
 }
 
-/// Stereo frames read from a log folder with `terra_log::read_stereo_frame`.
+/// Stereo frames read from a log folder (`terra_log::read_stereo_pair`).
+/// A frame logged as a pair without range (format v3, what a real stereo
+/// rig records) gets its range by matching the pair with
+/// `terra_vision::stereo` (`StereoParams` defaults, the disparity range
+/// narrowed below the image width when needed), from the stereo camera's
+/// intrinsics and `stereo_baseline_m`.
 #[derive(Debug, Clone)]
 pub struct LogFrames {
     dir: PathBuf,
     manifest: Manifest,
+    params: StereoParams,
+    matcher: Option<StereoMatcher>,
+    matched: usize,
 }
 
 impl LogFrames {
     /// Frames of the log in `dir`, whose manifest is `manifest`.
     pub fn new(dir: &Path, manifest: &Manifest) -> Self {
+        let width = manifest
+            .cameras
+            .iter()
+            .find(|c| c.name == terra_log::STEREO_CAMERA)
+            .map_or(0, |c| c.width_px as usize);
+        let mut params = StereoParams::default();
+        // The largest multiple of 16 below the width, if the default is not.
+        if params.max_disparity >= width && width > 16 {
+            params.max_disparity = (width - 1) / 16 * 16;
+        }
         LogFrames {
             dir: dir.to_owned(),
             manifest: manifest.clone(),
+            params,
+            matcher: None,
+            matched: 0,
         }
+    }
+
+    /// The same with these matcher parameters for pairs without range.
+    pub fn with_matcher(mut self, params: StereoParams) -> Self {
+        self.params = params;
+        self.matcher = None;
+        self
+    }
+
+    /// Frames whose range came from matching their pair so far.
+    pub fn matched_frames(&self) -> usize {
+        self.matched
+    }
+
+    /// Range of a pair without one, `(h, w, 3)` in the left camera frame.
+    fn match_range(
+        &mut self,
+        left_rgb: &Array3<u8>,
+        right_rgb: &Array3<u8>,
+    ) -> Result<Array3<f32>, String> {
+        let info = self
+            .manifest
+            .cameras
+            .iter()
+            .find(|c| c.name == terra_log::STEREO_CAMERA)
+            .ok_or("the manifest has no stereo camera")?;
+        let baseline_m = info
+            .stereo_baseline_m
+            .ok_or("a right image but no stereo_baseline_m in the manifest")?;
+        let calibration = StereoCalibration {
+            fx_px: info.fx_px,
+            fy_px: info.fy_px,
+            cx_px: info.cx_px,
+            cy_px: info.cy_px,
+            baseline_m,
+        };
+        let (h, w, _) = left_rgb.dim();
+        let gray = |rgb: &Array3<u8>| {
+            let pixels: Vec<u8> = rgb.iter().copied().collect();
+            GrayImage::from_rgb8(w, h, &pixels)
+        };
+        let matcher = match self.matcher.take() {
+            Some(m) => m,
+            None => StereoMatcher::new(self.params.clone()).map_err(|e| format!("matcher: {e}"))?,
+        };
+        let matcher = self.matcher.insert(matcher);
+        let disparity = matcher
+            .match_pair(
+                &gray(left_rgb).map_err(|e| format!("left image: {e}"))?,
+                &gray(right_rgb).map_err(|e| format!("right image: {e}"))?,
+            )
+            .map_err(|e| format!("matching the pair: {e}"))?;
+        let range = points_from_disparity(&disparity, &calibration)
+            .map_err(|e| format!("stereo calibration: {e}"))?;
+        let flat: Vec<f32> = range
+            .points_in_camera_m()
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
+        Array3::from_shape_vec((h, w, 3), flat).map_err(|e| format!("range shape: {e}"))
     }
 }
 
 impl FrameSource for LogFrames {
     fn frame(&mut self, index: usize) -> Result<StereoFrame, FrameFetchError> {
-        terra_log::read_stereo_frame(&self.dir, &self.manifest, index).map_err(|e| {
+        let pair = terra_log::read_stereo_pair(&self.dir, &self.manifest, index).map_err(|e| {
             let kind = match e {
                 LogError::Missing { .. } => FrameFetchErrorKind::Missing,
                 _ => FrameFetchErrorKind::Invalid,
@@ -151,6 +237,35 @@ impl FrameSource for LogFrames {
                 kind,
                 message: e.to_string(),
             }
+        })?;
+        let points_in_camera_m = match (pair.points_in_camera_m, &pair.right_rgb) {
+            (Some(points), _) => points,
+            (None, Some(right)) => {
+                let points =
+                    self.match_range(&pair.left_rgb, right)
+                        .map_err(|message| FrameFetchError {
+                            index,
+                            kind: FrameFetchErrorKind::Invalid,
+                            message: format!(
+                                "{}: {message}",
+                                terra_log::camera::stereo_right_path(&self.dir, index).display()
+                            ),
+                        })?;
+                self.matched += 1;
+                points
+            }
+            // read_stereo_pair returns a range whenever there is no right image.
+            (None, None) => {
+                return Err(FrameFetchError {
+                    index,
+                    kind: FrameFetchErrorKind::Missing,
+                    message: "neither range nor a right image".to_owned(),
+                });
+            }
+        };
+        Ok(StereoFrame {
+            left_rgb: pair.left_rgb,
+            points_in_camera_m,
         })
     }
 }

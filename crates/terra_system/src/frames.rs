@@ -180,7 +180,7 @@ pub fn vision_frame(frame: &StereoFrame, info: &CameraInfo) -> Result<VisionFram
 ///     name: "stereo_left".into(), folder: "stereo".into(), rate_hz: 0.66,
 ///     width_px: 4, height_px: 2, fx_px: 40.0, fy_px: 40.0, cx_px: 1.5, cy_px: 0.5,
 ///     body_from_camera: RigidTransform::from_isometry(&Isometry::identity()),
-///     description: String::new(),
+///     description: String::new(), stereo_baseline_m: None,
 /// };
 /// let frame = StereoFrame {
 ///     left_rgb: Array3::from_elem((2, 4, 3), 128),
@@ -235,6 +235,7 @@ mod tests {
                 0.0,
             )),
             description: String::new(),
+            stereo_baseline_m: None,
         }
     }
 

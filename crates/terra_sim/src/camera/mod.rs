@@ -182,12 +182,13 @@ impl CameraRig {
                 cy_px: k.cy_px,
                 body_from_camera: RigidTransform::from_isometry(&cam.rover_from_camera),
                 description,
+                stereo_baseline_m: None,
             }
         };
         let s = &self.spec;
         let mut out = Vec::new();
         if s.stereo_rate_hz > 0.0 {
-            out.push(info(
+            let mut stereo = info(
                 terra_log::STEREO_CAMERA,
                 terra_log::camera::STEREO_DIR,
                 s.stereo_rate_hz,
@@ -212,7 +213,12 @@ impl CameraRig {
                         s.max_range_m
                     ),
                 },
-            ));
+            );
+            // A matched frame logs its right image too (format v3).
+            if s.range == RangeSource::Matched {
+                stereo.stereo_baseline_m = Some(s.baseline_m);
+            }
+            out.push(stereo);
         }
         if s.belly_rate_hz > 0.0 {
             out.push(info(
