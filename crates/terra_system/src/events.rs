@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use terra_core::Timestamp;
 use terra_log::{LogError, Manifest, PoseSample, SensorLog, StereoFrame};
 use terra_vision::stereo::{
-    GrayImage, StereoCalibration, StereoMatcher, StereoParams, points_from_disparity,
+    StereoCalibration, StereoMatcher, StereoParams, default_params_for_width, range_from_rgb_pair,
 };
 
 use crate::proprio::{ProprioError, ProprioLabeler, ProprioOutcome};
@@ -149,15 +149,10 @@ impl LogFrames {
             .iter()
             .find(|c| c.name == terra_log::STEREO_CAMERA)
             .map_or(0, |c| c.width_px as usize);
-        let mut params = StereoParams::default();
-        // The largest multiple of 16 below the width, if the default is not.
-        if params.max_disparity >= width && width > 16 {
-            params.max_disparity = (width - 1) / 16 * 16;
-        }
         LogFrames {
             dir: dir.to_owned(),
             manifest: manifest.clone(),
-            params,
+            params: default_params_for_width(width),
             matcher: None,
             matched: 0,
         }
@@ -198,29 +193,23 @@ impl LogFrames {
             baseline_m,
         };
         let (h, w, _) = left_rgb.dim();
-        let gray = |rgb: &Array3<u8>| {
-            let pixels: Vec<u8> = rgb.iter().copied().collect();
-            GrayImage::from_rgb8(w, h, &pixels)
-        };
         let matcher = match self.matcher.take() {
             Some(m) => m,
             None => StereoMatcher::new(self.params.clone()).map_err(|e| format!("matcher: {e}"))?,
         };
         let matcher = self.matcher.insert(matcher);
-        let disparity = matcher
-            .match_pair(
-                &gray(left_rgb).map_err(|e| format!("left image: {e}"))?,
-                &gray(right_rgb).map_err(|e| format!("right image: {e}"))?,
-            )
-            .map_err(|e| format!("matching the pair: {e}"))?;
-        let range = points_from_disparity(&disparity, &calibration)
-            .map_err(|e| format!("stereo calibration: {e}"))?;
-        let flat: Vec<f32> = range
-            .points_in_camera_m()
-            .iter()
-            .flatten()
-            .copied()
-            .collect();
+        let bytes = |rgb: &Array3<u8>| rgb.iter().copied().collect::<Vec<u8>>();
+        let points = range_from_rgb_pair(
+            matcher,
+            &bytes(left_rgb),
+            &bytes(right_rgb),
+            w,
+            h,
+            &calibration,
+            f64::INFINITY,
+        )
+        .map_err(|e| format!("matching the pair: {e}"))?;
+        let flat: Vec<f32> = points.iter().flatten().copied().collect();
         Array3::from_shape_vec((h, w, 3), flat).map_err(|e| format!("range shape: {e}"))
     }
 }

@@ -38,7 +38,7 @@ use terra_core::Timestamp;
 use terra_core::frames::{Isometry, Pose};
 use terra_log::{CameraInfo, RigidTransform, StereoFrame};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
-use terra_vision::stereo::{GrayImage, StereoCalibration, StereoMatcher, points_from_disparity};
+use terra_vision::stereo::{StereoCalibration, StereoMatcher, range_from_rgb_pair};
 
 pub use crate::scenario::{AppearanceSpec, CameraSpec, LightingSpec, RangeSource};
 
@@ -308,34 +308,32 @@ impl CameraRig {
             cy_px: k.cy_px,
             baseline_m: self.spec.baseline_m,
         };
-        let matched = (|| -> terra_vision::Result<Vec<[f32; 3]>> {
-            let left = GrayImage::from_rgb8(w, h, left_rgb)?;
-            let right = GrayImage::from_rgb8(w, h, right_rgb)?;
-            // Reuse a matcher's buffers (a poisoned pool only loses its buffers).
-            let pooled = self.matchers.lock().ok().and_then(|mut pool| pool.pop());
-            let mut matcher = match pooled {
-                Some(m) if m.params() == &self.spec.matcher => m,
-                _ => StereoMatcher::new(self.spec.matcher.clone())?,
-            };
-            let disparity = matcher.match_pair(&left, &right);
+        // Reuse a matcher's buffers (a poisoned pool only loses its buffers).
+        let pooled = self.matchers.lock().ok().and_then(|mut pool| pool.pop());
+        let matched = match pooled {
+            Some(m) if m.params() == &self.spec.matcher => Ok(m),
+            _ => StereoMatcher::new(self.spec.matcher.clone()),
+        }
+        .and_then(|mut matcher| {
+            let range = range_from_rgb_pair(
+                &mut matcher,
+                left_rgb,
+                right_rgb,
+                w,
+                h,
+                &calibration,
+                self.spec.max_range_m,
+            );
             if let Ok(mut pool) = self.matchers.lock() {
                 pool.push(matcher);
             }
-            let range = points_from_disparity(&disparity?, &calibration)?;
-            Ok(range.points_in_camera_m().to_vec())
-        })();
+            range
+        });
         // Invariant: the scenario check validated the matcher and the
         // calibration, and both images have w x h pixels; were matching
         // still to fail, the frame has no range (as a failed match would).
         let points = matched.unwrap_or_else(|_| vec![[f32::NAN; 3]; w * h]);
-        let max_r2 = (self.spec.max_range_m * self.spec.max_range_m) as f32;
-        let flat: Vec<f32> = points
-            .iter()
-            .flat_map(|p| {
-                let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-                if r2 <= max_r2 { *p } else { [f32::NAN; 3] }
-            })
-            .collect();
+        let flat: Vec<f32> = points.iter().flatten().copied().collect();
         Array3::from_shape_vec((h, w, 3), flat).expect("h * w * 3 values")
     }
 

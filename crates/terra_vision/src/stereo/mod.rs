@@ -54,8 +54,10 @@ mod cost;
 pub mod eval;
 mod params;
 mod post;
+mod rgb_pair;
 
 pub use params::{CensusWindow, PathCount, StereoParams, max_disparity_for_depth};
+pub use rgb_pair::{default_params_for_width, range_from_rgb_pair};
 
 use crate::error::{Result, VisionError};
 use crate::patches::RangeImage;

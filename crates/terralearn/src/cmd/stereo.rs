@@ -220,7 +220,12 @@ fn read_gray(path: &Path) -> anyhow::Result<GrayImage> {
 }
 
 /// Disparity 0..max as blue → cyan → green → yellow → red; NaN black.
-fn colour_map(values: &[f32], w: usize, h: usize, max: usize) -> anyhow::Result<Array3<u8>> {
+pub(crate) fn colour_map(
+    values: &[f32],
+    w: usize,
+    h: usize,
+    max: usize,
+) -> anyhow::Result<Array3<u8>> {
     const STOPS: [[f32; 3]; 5] = [
         [0.0, 0.0, 160.0],
         [0.0, 200.0, 255.0],

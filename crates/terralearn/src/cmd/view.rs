@@ -9,7 +9,12 @@
 //!    the flat ground plane under the rover (out to the frame's farthest
 //!    range point, 8 m when it has none);
 //! 2. the valid-range mask: pixels with range keep their colour, pixels
-//!    without range are dark blue-gray, with the same grid.
+//!    without range are dark blue-gray, with the same grid;
+//! 3. for a logged stereo pair (format v3, a camera with
+//!    `stereo_baseline_m`), the disparity `fx · b / z` of the frame's range
+//!    (blue near 0 to red at the largest), black where there is none. A
+//!    pair logged without range is matched here (`terra_vision::stereo`
+//!    defaults), as `terralearn run --log` does.
 //!
 //! Patches are placed with the log's **odometry** pose at the frame time
 //! (the rover's own estimate, what the learner would use), the camera's
@@ -99,12 +104,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
     .context("the manifest's stereo_left intrinsics")?;
     let camera = CameraModel::new(k, info.body_from_camera.to_isometry());
-    let frame = terra_log::read_stereo_frame(&args.log_dir, &log.manifest, args.frame)
+    let pair = terra_log::read_stereo_pair(&args.log_dir, &log.manifest, args.frame)
         .with_context(|| format!("reading stereo frame {}", args.frame))?;
+    let (h, w, _) = pair.left_rgb.dim();
+    let points_in_camera_m = match (pair.points_in_camera_m, &pair.right_rgb) {
+        (Some(points), _) => points,
+        (None, Some(right)) => match_pair_range(info, &pair.left_rgb, right)
+            .with_context(|| format!("matching the pair of stereo frame {}", args.frame))?,
+        (None, None) => bail!(
+            "stereo frame {} has neither range nor a right image",
+            args.frame
+        ),
+    };
+    let frame = terra_log::StereoFrame {
+        left_rgb: pair.left_rgb,
+        points_in_camera_m,
+    };
+    // The disparity panel of a pair.
+    let disparity_panel = match (info.stereo_baseline_m, &pair.right_rgb) {
+        (Some(b), Some(_)) => {
+            let fb = (info.fx_px * b) as f32;
+            let d: Vec<f32> = frame
+                .points_in_camera_m
+                .outer_iter()
+                .flat_map(|row| row.outer_iter().map(|p| fb / p[2]).collect::<Vec<_>>())
+                .map(|d| {
+                    if d.is_finite() && d > 0.0 {
+                        d
+                    } else {
+                        f32::NAN
+                    }
+                })
+                .collect();
+            let max = d
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(1.0f32, f32::max);
+            Some(super::stereo::colour_map(&d, w, h, max.ceil() as usize)?)
+        }
+        _ => None,
+    };
     let (pose, pose_source) = pose_at(log.odometry.as_deref(), t);
     let wheel_radius_m = log.manifest.rover.wheel_radius_m;
 
-    let (h, w, _) = frame.left_rgb.dim();
     // Patch of every pixel: from range where valid, else from the flat ground plane.
     let mut patch: Vec<Option<(PatchIndex, bool)>> = vec![None; w * h];
     let mut valid = 0usize;
@@ -153,7 +196,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
         }
     }
-    let mut out = Array3::<u8>::zeros((h, 2 * w, 3));
+    let panels = if disparity_panel.is_some() { 3 } else { 2 };
+    let mut out = Array3::<u8>::zeros((h, panels * w, 3));
+    if let Some(d) = &disparity_panel {
+        out.slice_mut(ndarray::s![.., 2 * w.., ..]).assign(d);
+    }
     for r in 0..h {
         for c in 0..w {
             let here = patch[r * w + c];
@@ -227,6 +274,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         pose_source
     );
     Ok(())
+}
+
+/// Range of a logged pair without range: the matcher's defaults, the
+/// disparity range narrowed below the image width when needed.
+fn match_pair_range(
+    info: &terra_log::CameraInfo,
+    left: &Array3<u8>,
+    right: &Array3<u8>,
+) -> anyhow::Result<Array3<f32>> {
+    let baseline_m = info
+        .stereo_baseline_m
+        .context("the stereo camera has a right image but no stereo_baseline_m")?;
+    let (h, w, _) = left.dim();
+    let params = terra_vision::stereo::default_params_for_width(w);
+    let mut matcher = terra_vision::stereo::StereoMatcher::new(params)?;
+    let calibration = terra_vision::stereo::StereoCalibration {
+        fx_px: info.fx_px,
+        fy_px: info.fy_px,
+        cx_px: info.cx_px,
+        cy_px: info.cy_px,
+        baseline_m,
+    };
+    let bytes = |rgb: &Array3<u8>| rgb.iter().copied().collect::<Vec<u8>>();
+    let points = terra_vision::stereo::range_from_rgb_pair(
+        &mut matcher,
+        &bytes(left),
+        &bytes(right),
+        w,
+        h,
+        &calibration,
+        f64::INFINITY,
+    )?;
+    let flat: Vec<f32> = points.iter().flatten().copied().collect();
+    Ok(Array3::from_shape_vec((h, w, 3), flat)?)
 }
 
 fn blend(a: [u8; 3], b: [u8; 3]) -> [u8; 3] {
