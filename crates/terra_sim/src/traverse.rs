@@ -42,8 +42,6 @@ const DIG_RECOVERY_M: f64 = 0.05;
 const DRIVE_DPW: f64 = 0.06;
 /// Ground speed at which the full torque fluctuation of a class is met, m/s.
 const ROLLING_FLUCTUATION_SPEED_M_PER_S: f64 = 0.015;
-/// Share of the torque fluctuation left when the wheel spins in place.
-const SPIN_FLUCTUATION_SHARE: f64 = 0.3;
 /// Travel over which the RF axle-path slope is smoothed, m.
 const CLIMB_SMOOTHING_M: f64 = 0.02;
 /// Damping ratio of the compliant-contact (grass) torque response.
@@ -291,7 +289,7 @@ pub(crate) fn run(
         // spin, 2.2.4).
         let rolling = (v / ROLLING_FLUCTUATION_SPEED_M_PER_S).min(1.0);
         let fl = fluct.step(&mut rng, dt, tspec.fluctuation_time_s)
-            * (SPIN_FLUCTUATION_SHARE + (1.0 - SPIN_FLUCTUATION_SHARE) * rolling);
+            * (tspec.spin_fluctuation_share + (1.0 - tspec.spin_fluctuation_share) * rolling);
         grouser_pos += rim_speed * dt / (std::f64::consts::TAU * r) * f64::from(geom.grouser_count);
         let grouser_phase = grouser_pos.fract();
         let torque_true;

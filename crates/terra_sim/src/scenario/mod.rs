@@ -269,6 +269,12 @@ pub struct TorqueClassSpec {
     pub fluctuation: f64,
     /// Correlation time of that fluctuation, s.
     pub fluctuation_time_s: f64,
+    /// Share of that fluctuation a wheel spinning in place still meets, in
+    /// [0, 1] (it is met in full by rolling onto new ground at 1.5 cm/s or
+    /// more, linearly in between): the smaller, the steadier the torque of
+    /// an induced-slip spin and the harder the class is to tell from its
+    /// mean torque alone.
+    pub spin_fluctuation_share: f64,
     /// Elastic wind-up of a compliant contact (grass mats twist before they
     /// slide): natural period / 2 pi of an under-damped second-order
     /// response of the torque, s (0 = none).
@@ -284,6 +290,7 @@ impl Default for TorqueClassSpec {
             grouser_ripple: 0.05,
             fluctuation: 0.05,
             fluctuation_time_s: 0.5,
+            spin_fluctuation_share: 0.3,
             compliance_s: 0.0,
             spin_dig_rate: 0.0,
         }
@@ -963,6 +970,12 @@ impl Scenario {
             v.range(&k("torque.grouser_ripple"), t.grouser_ripple, 0.0, 1.0)?;
             v.range(&k("torque.fluctuation"), t.fluctuation, 0.0, 1.0)?;
             v.positive(&k("torque.fluctuation_time_s"), t.fluctuation_time_s)?;
+            v.range(
+                &k("torque.spin_fluctuation_share"),
+                t.spin_fluctuation_share,
+                0.0,
+                1.0,
+            )?;
             v.range(&k("torque.compliance_s"), t.compliance_s, 0.0, 10.0)?;
             v.range(&k("torque.spin_dig_rate"), t.spin_dig_rate, 0.0, 1.0)?;
         }
