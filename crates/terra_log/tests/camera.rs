@@ -217,3 +217,54 @@ fn bad_range_files_are_errors_naming_the_file() -> Result<(), Box<dyn std::error
     assert!((0..6).all(|r| (0..8).all(|c| !back.has_range(r, c))));
     Ok(())
 }
+
+#[test]
+fn stereo_pairs_need_a_baseline_and_round_trip_as_version_3()
+-> Result<(), Box<dyn std::error::Error>> {
+    let log = log_with_cameras();
+    let dir = tempfile::tempdir()?;
+    write_sensor_log(dir.path(), &log)?;
+    let right = Array3::from_shape_fn((6, 8, 3), |(r, c, k)| (r * 40 + c * 3 + k) as u8);
+    // Without a baseline the log cannot say where the right camera is.
+    let err = write_stereo_right(dir.path(), &log.manifest, 0, &right)
+        .err()
+        .ok_or("a right image without a baseline")?;
+    assert!(err.to_string().contains("stereo_baseline_m"), "{err}");
+
+    let mut log = log_with_cameras();
+    log.manifest.cameras[0].stereo_baseline_m = Some(0.19);
+    let dir = tempfile::tempdir()?;
+    write_sensor_log(dir.path(), &log)?;
+    let back = read_sensor_log(dir.path())?;
+    assert_eq!(back.manifest.version, 3);
+    assert_eq!(back.manifest.cameras[0].stereo_baseline_m, Some(0.19));
+    // A pair without range.
+    let left = stereo_frame(0).left_rgb;
+    write_stereo_frame(dir.path(), &back.manifest, 0, &stereo_frame(0))?;
+    std::fs::remove_file(terra_log::camera::stereo_range_path(dir.path(), 0))?;
+    write_stereo_right(dir.path(), &back.manifest, 0, &right)?;
+    let pair = read_stereo_pair(dir.path(), &back.manifest, 0)?;
+    assert_eq!(pair.left_rgb, left);
+    assert_eq!(pair.right_rgb.as_ref(), Some(&right));
+    assert!(pair.points_in_camera_m.is_none());
+    // The range-only reader says the range is missing.
+    assert!(read_stereo_frame(dir.path(), &back.manifest, 0).is_err());
+    // A wrong-size right image is an error naming it.
+    write_stereo_right(dir.path(), &back.manifest, 1, &right)?;
+    let path = terra_log::camera::stereo_right_path(dir.path(), 1);
+    std::fs::write(
+        &path,
+        terra_log::camera::encode_png_rgb(&path, &Array3::zeros((5, 5, 3)))?,
+    )?;
+    write_stereo_frame(dir.path(), &back.manifest, 1, &stereo_frame(1))?;
+    let err = read_stereo_pair(dir.path(), &back.manifest, 1)
+        .err()
+        .ok_or("a 5x5 right image")?;
+    assert!(err.to_string().contains("000001_right.png"), "{err}");
+    // A baseline must be positive.
+    let mut bad = log_with_cameras();
+    bad.manifest.cameras[0].stereo_baseline_m = Some(-1.0);
+    let dir = tempfile::tempdir()?;
+    assert!(write_sensor_log(dir.path(), &bad).is_err());
+    Ok(())
+}
