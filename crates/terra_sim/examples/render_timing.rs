@@ -2,7 +2,8 @@
 //! compare renderer versions (speed and "same images").
 //!
 //! `cargo run --release -p terra_sim --example render_timing -- [SCENARIO] [EVERY] [OUT_DIR] [DISTANCE_M] [RANGE]`
-//! renders every EVERY-th stereo frame (default mars, 20) of seed 1 (over
+//! renders every EVERY-th stereo frame (default mars, 20; SCENARIO a built-in
+//! name or a TOML file) of seed 1 (over
 //! the first DISTANCE_M of the traverse when given: a short simulation, so
 //! an instruction count under `valgrind --tool=callgrind` is mostly
 //! rendering), prints
@@ -21,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .get(3)
         .filter(|s| s.as_str() != "-")
         .map(std::path::PathBuf::from);
-    let mut scenario = terra_sim::Scenario::builtin(name)?;
+    let mut scenario = terra_sim::Scenario::load(name)?;
     if let Some(d) = args.get(4).filter(|s| s.as_str() != "-") {
         scenario = scenario.shortened(d.parse()?);
     }

@@ -196,3 +196,64 @@ fn matched_range_needs_a_disparity_range_narrower_than_the_image()
     assert!(Scenario::from_toml_str(&bad, "lidar mars").is_err());
     Ok(())
 }
+
+/// A class's look comes from `[class.appearance]`: repainting rippled sand
+/// blue in the scenario alone turns its pixels blue; bad values are errors
+/// naming the key.
+#[test]
+fn class_appearance_comes_from_the_scenario() -> Result<(), Box<dyn std::error::Error>> {
+    let text = terra_sim::BUILTINS
+        .iter()
+        .find(|(name, _)| *name == "mars")
+        .map(|(_, text)| *text)
+        .ok_or("no built-in mars")?;
+    let small = |text: &str| -> Result<terra_sim::StereoRender, Box<dyn std::error::Error>> {
+        let mut s = Scenario::from_toml_str(text, "mars look")?;
+        s.drive.distance_m = 0.1;
+        s.cameras.enabled = true;
+        s.cameras.stereo_width_px = 96;
+        s.cameras.stereo_height_px = 72;
+        let sim = simulate(&s, 4)?;
+        Ok(sim.cameras.as_ref().ok_or("cameras on")?.render_stereo(0))
+    };
+    let sand = "color = [0.58, 0.42, 0.30]";
+    assert!(text.contains(sand), "mars's rippled sand colour moved");
+    let base = small(text)?;
+    let blue = small(&text.replacen(sand, "color = [0.10, 0.20, 0.60]", 1))?;
+    let code = terra_core::TerrainClass::RippledSand.code();
+    let (mut n, mut blue_minus_red, mut base_minus_red) = (0.0, 0.0, 0.0);
+    for ((&c, a), b) in base
+        .true_class
+        .iter()
+        .zip(
+            base.frame
+                .left_rgb
+                .outer_iter()
+                .flat_map(|r| r.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>()),
+        )
+        .zip(
+            blue.frame
+                .left_rgb
+                .outer_iter()
+                .flat_map(|r| r.outer_iter().map(|p| p.to_owned()).collect::<Vec<_>>()),
+        )
+    {
+        if c == code {
+            n += 1.0;
+            base_minus_red += f64::from(a[2]) - f64::from(a[0]);
+            blue_minus_red += f64::from(b[2]) - f64::from(b[0]);
+        }
+    }
+    assert!(n > 100.0, "{n} rippled-sand pixels");
+    assert!(
+        base_minus_red / n < 0.0 && blue_minus_red / n > 30.0,
+        "{base_minus_red} {blue_minus_red}"
+    );
+    let bad = text.replacen(sand, "color = [1.5, 0.42, 0.30]", 1);
+    let err = Scenario::from_toml_str(&bad, "bad look")
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("appearance.color[0]"), "{err}");
+    Ok(())
+}

@@ -83,6 +83,8 @@ pub struct CameraRig {
     seed: u64,
     /// Matchers with their working memory, one per frame being matched.
     matchers: Arc<Mutex<Vec<StereoMatcher>>>,
+    /// The classes' looks (`[class.appearance]`).
+    looks: Arc<render::Appearances>,
 }
 
 impl CameraRig {
@@ -150,6 +152,12 @@ impl CameraRig {
             stereo_left,
             stereo_right,
             matchers: Arc::new(Mutex::new(Vec::new())),
+            looks: Arc::new(render::Appearances::new(
+                scenario
+                    .classes
+                    .iter()
+                    .map(|c| (c.name, c.appearance.clone())),
+            )),
             belly,
             light,
             stereo_response,
@@ -234,8 +242,9 @@ impl CameraRig {
 
     /// Render stereo frame `k` at the rover's true pose.
     pub fn render_stereo(&self, world: &World, k: usize, pose: &Pose) -> StereoRender {
-        let terrain =
-            Terrain::new(world, self.seed).with_color_overlap(self.spec.appearance.color_overlap);
+        let terrain = Terrain::new(world, self.seed)
+            .with_color_overlap(self.spec.appearance.color_overlap)
+            .with_looks(self.looks.clone());
         let view = render_view(
             &terrain,
             &self.stereo_left,
@@ -346,8 +355,9 @@ impl CameraRig {
         pose: &Pose,
         wheel_angle_rad: f64,
     ) -> Array3<u8> {
-        let terrain =
-            Terrain::new(world, self.seed).with_color_overlap(self.spec.appearance.color_overlap);
+        let terrain = Terrain::new(world, self.seed)
+            .with_color_overlap(self.spec.appearance.color_overlap)
+            .with_looks(self.looks.clone());
         let wheel = belly::Wheel::right_front(&self.geometry, wheel_angle_rad);
         let view = render_view(
             &terrain,
@@ -414,7 +424,6 @@ fn render_view(
     // box around all of it first.
     let body_union = BodyBox::union(bodies);
     let half_diag = ((w * w + h * h) as f64).sqrt() / 2.0;
-    let salt = terrain.salt();
     let (seed, name, index) = noise_stream;
 
     let rows: Vec<ViewRow> = (0..h)
@@ -462,14 +471,7 @@ fn render_view(
                         } else {
                             n0
                         };
-                        let alb = render::albedo(
-                            code,
-                            p[0],
-                            p[1],
-                            footprint,
-                            salt,
-                            terrain.color_overlap(),
-                        );
+                        let alb = terrain.albedo_at(code, p[0], p[1], footprint);
                         let s = light.to_sun;
                         let lambert = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]).max(0.0);
                         let lit = if lambert > 0.0 {

@@ -29,6 +29,8 @@
 
 use terra_core::TerrainClass;
 
+use crate::scenario::appearance::{ClassAppearance, Octave, OverlapToward};
+
 use crate::world::World;
 
 /// Cells per block side of the finest acceleration level; each coarser
@@ -67,6 +69,8 @@ pub(crate) struct Terrain<'a> {
     salt: u64,
     /// `cameras.appearance.color_overlap`, in [0, 1].
     color_overlap: f64,
+    /// The classes' looks.
+    looks: std::sync::Arc<Appearances>,
 }
 
 /// Reflect an integer cell index into `[0, n)` (period `2n`). The ray
@@ -183,7 +187,28 @@ impl<'a> Terrain<'a> {
             max_height_m,
             salt: seed,
             color_overlap: 0.0,
+            looks: std::sync::Arc::new(Appearances::new([])),
         }
+    }
+
+    /// The same terrain with these class looks.
+    pub(crate) fn with_looks(mut self, looks: std::sync::Arc<Appearances>) -> Self {
+        self.looks = looks;
+        self
+    }
+
+    /// Linear RGB albedo at `(x, y)` of class `code` seen with pixel
+    /// footprint `footprint_m` ([`albedo`] with this terrain's looks).
+    pub(crate) fn albedo_at(&self, code: u8, x_m: f64, y_m: f64, footprint_m: f64) -> [f64; 3] {
+        albedo(
+            &self.looks,
+            code,
+            x_m,
+            y_m,
+            footprint_m,
+            self.salt,
+            self.color_overlap,
+        )
     }
 
     /// The same terrain with class colours overlapping by `overlap` (see
@@ -193,19 +218,9 @@ impl<'a> Terrain<'a> {
         self
     }
 
-    /// `cameras.appearance.color_overlap`.
-    pub(crate) fn color_overlap(&self) -> f64 {
-        self.color_overlap
-    }
-
     /// Height-field cell size, m.
     pub(crate) fn res_m(&self) -> f64 {
         self.res_m
-    }
-
-    /// Appearance noise salt.
-    pub(crate) fn salt(&self) -> u64 {
-        self.salt
     }
 
     /// Bilinear height at world `(x, y)`, m (up), mirrored outside the terrain.
@@ -566,13 +581,36 @@ fn octave(x: f64, y: f64, scale_m: f64, footprint_m: f64, salt: u64) -> f64 {
     }
 }
 
+/// Per class code, the class's look (`[class.appearance]`); codes the
+/// scenario has no class for look like [`ClassAppearance::default`].
+#[derive(Debug, Clone)]
+pub(crate) struct Appearances {
+    by_code: Vec<ClassAppearance>,
+}
+
+impl Appearances {
+    /// The looks of a scenario's classes.
+    pub(crate) fn new(classes: impl IntoIterator<Item = (TerrainClass, ClassAppearance)>) -> Self {
+        let mut by_code = vec![ClassAppearance::default(); 256];
+        for (class, look) in classes {
+            by_code[usize::from(class.code())] = look;
+        }
+        Appearances { by_code }
+    }
+
+    fn of(&self, code: u8) -> &ClassAppearance {
+        &self.by_code[usize::from(code)]
+    }
+}
+
 /// Linear RGB albedo of the surface at world `(x, y)` of class `code`;
 /// `footprint_m` is the size of one pixel on the surface. `color_overlap`
 /// (`cameras.appearance.color_overlap`, 0 = each class its own palette)
-/// blends, in decimetre patches, up to that fraction of another class's
-/// tone into each class: tan damp/shell-strewn sand, gray weathered rock,
-/// sand between grass blades.
+/// blends, in decimetre patches, up to that fraction of the tone of the
+/// class's `overlap` (tan damp sand, gray weathered rock, sand between
+/// grass blades in the built-ins) into each class.
 pub(crate) fn albedo(
+    looks: &Appearances,
     code: u8,
     x: f64,
     y: f64,
@@ -580,94 +618,78 @@ pub(crate) fn albedo(
     salt: u64,
     color_overlap: f64,
 ) -> [f64; 3] {
-    let own = class_albedo(code, x, y, footprint_m, salt);
-    if color_overlap <= 0.0 {
+    let look = looks.of(code);
+    let own = class_albedo(look, x, y, footprint_m, salt);
+    let Some(overlap) = look.overlap.as_ref().filter(|_| color_overlap > 0.0) else {
         return own;
-    }
+    };
     // Weight field in [0, 1]: smooth decimetre patches (0 over about half the area).
-    let patchy = |scale: f64, k: u64| {
+    let (scale, k) = (overlap.scale_m, overlap.seed);
+    let patchy = {
         let v =
             0.65 * vnoise(x, y, scale, salt ^ k) + 0.35 * vnoise(x, y, scale * 0.3, salt ^ (k + 1));
         (1.6 * v).clamp(0.0, 1.0)
     };
     let mix = |a: [f64; 3], b: [f64; 3], w: f64| [0, 1, 2].map(|q| a[q] * (1.0 - w) + b[q] * w);
     let luma = |c: [f64; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
-    match TerrainClass::from_code(code) {
-        Some(TerrainClass::Sand) => {
-            // Damp sand and shell hash: tan-brown, a little darker.
-            let tan = [0.56, 0.44, 0.30].map(|c| c * luma(own) / 0.46);
-            mix(own, tan, color_overlap * patchy(0.5, 61))
+    match &overlap.toward {
+        OverlapToward::Tint { color, luma_ref } => {
+            let tint = color.map(|c| c * luma(own) / luma_ref);
+            mix(own, tint, color_overlap * patchy)
         }
-        Some(TerrainClass::Rock) => {
-            // Weathered, lichen-gray faces (whole decimetre faces): the sand's neutral gray.
+        OverlapToward::Gray => {
             let l = luma(own);
-            let gray = [l * 1.02, l, l * 0.95];
-            mix(own, gray, color_overlap * patchy(0.3, 71))
+            mix(own, [l * 1.02, l, l * 0.95], color_overlap * patchy)
         }
-        Some(TerrainClass::BeachGrass) => {
-            // Sand showing between blades (pixel-scale, faded far away).
-            let sand = class_albedo(TerrainClass::Sand.code(), x, y, footprint_m, salt);
-            let w = 0.5 + 0.5 * octave(x, y, 0.015, footprint_m, salt ^ 81);
-            mix(own, sand, color_overlap * 0.7 * w * patchy(0.2, 82))
+        OverlapToward::Class {
+            class,
+            amount,
+            scale_m,
+            seed,
+        } => {
+            // The other class showing through (pixel-scale, faded far away).
+            let other = class_albedo(looks.of(class.code()), x, y, footprint_m, salt);
+            let w = 0.5 + 0.5 * octave(x, y, *scale_m, footprint_m, salt ^ seed);
+            mix(own, other, color_overlap * amount * w * patchy)
         }
-        _ => own,
     }
 }
 
-/// The class's own palette and texture (no overlap).
-fn class_albedo(code: u8, x: f64, y: f64, footprint_m: f64, salt: u64) -> [f64; 3] {
-    let o = |scale: f64, k: u64| octave(x, y, scale, footprint_m, salt.wrapping_add(k));
-    match TerrainClass::from_code(code) {
-        Some(TerrainClass::Sand) => {
-            // Uniform gray, nearly flat: broad damp patches, faint grain.
-            let broad = 0.06 * vnoise(x, y, 0.9, salt ^ 11) + 0.03 * o(0.12, 12);
-            let grain = 0.03 * o(0.01, 13) + 0.02 * o(0.03, 14);
-            let v = 0.50 * (1.0 + broad + grain);
-            [v * 1.02, v, v * 0.95]
+/// A class's own palette and texture (no overlap).
+fn class_albedo(look: &ClassAppearance, x: f64, y: f64, footprint_m: f64, salt: u64) -> [f64; 3] {
+    let field = |o: &Octave| {
+        if o.fade {
+            octave(x, y, o.scale_m, footprint_m, salt.wrapping_add(o.seed))
+        } else {
+            vnoise(x, y, o.scale_m, salt ^ o.seed)
         }
-        Some(TerrainClass::Rock) => {
-            // Tan/orange with fine texture and darker speckle.
-            let t = 0.22 * o(0.012, 21) + 0.14 * o(0.04, 22) + 0.08 * vnoise(x, y, 0.3, salt ^ 23);
-            let speckle = if o(0.02, 24) > 0.55 { 0.55 } else { 1.0 };
-            let v = (1.0 + t) * speckle;
-            [0.60 * v, 0.43 * v, 0.28 * v]
-        }
-        Some(TerrainClass::BeachGrass) => {
-            // Mixed browns and olive with dark gaps between blades.
-            let blade = o(0.006, 31) * 0.6 + o(0.02, 32) * 0.4;
-            let mix = 0.5 + 0.5 * vnoise(x, y, 0.05, salt ^ 33);
-            let dry = [0.46, 0.37, 0.22];
-            let dark = [0.26, 0.20, 0.12];
-            let olive = [0.33, 0.34, 0.18];
-            let base =
-                [0, 1, 2].map(|k| dry[k] * mix + (olive[k] * 0.6 + dark[k] * 0.4) * (1.0 - mix));
-            let gap_w = (1.0 - footprint_m / 0.01).clamp(0.0, 1.0);
-            let shade = if blade < -0.25 {
-                1.0 - 0.75 * gap_w
-            } else {
-                1.0 + 0.35 * blade
-            };
-            let avg = 1.0 - 0.2 * (1.0 - gap_w);
-            base.map(|c| c * shade * avg)
-        }
-        Some(other) => {
-            // Other classes (testbed, Mars): a per-class hue with moderate texture.
-            let hue = match other {
-                TerrainClass::Bedrock => [0.42, 0.30, 0.22],
-                TerrainClass::RippledSand => [0.58, 0.42, 0.30],
-                TerrainClass::Drift => [0.66, 0.50, 0.36],
-                TerrainClass::OrangeSand => [0.70, 0.42, 0.22],
-                TerrainClass::Bentonite => [0.55, 0.52, 0.45],
-                TerrainClass::ModelingClay => [0.40, 0.40, 0.42],
-                TerrainClass::DryTopsoil => [0.45, 0.35, 0.26],
-                TerrainClass::WetTopsoil => [0.28, 0.22, 0.17],
-                _ => [0.5, 0.5, 0.5],
-            };
-            let t = 1.0 + 0.12 * o(0.015, 41) + 0.08 * o(0.06, 42);
-            hue.map(|c| c * t)
-        }
-        None => [0.5, 0.5, 0.5],
+    };
+    let texture: f64 = look.octaves.iter().map(|o| o.strength * field(o)).sum();
+    let mut v = 1.0 + texture;
+    if let Some(s) = &look.speckle
+        && octave(x, y, s.scale_m, footprint_m, salt.wrapping_add(s.seed)) > s.above
+    {
+        v *= s.factor;
     }
+    let base = match &look.mix {
+        None => look.color,
+        Some(m) => {
+            let w = 0.5 + 0.5 * vnoise(x, y, m.scale_m, salt ^ m.seed);
+            [0, 1, 2].map(|k| look.color[k] * w + m.color[k] * (1.0 - w))
+        }
+    };
+    if let Some(b) = &look.blades {
+        let blade: f64 = b.octaves.iter().map(|o| field(o) * o.strength).sum();
+        let gap_w = (1.0 - footprint_m / b.gap_scale_m).clamp(0.0, 1.0);
+        let shade = if blade < b.below {
+            1.0 - b.gap_darkness * gap_w
+        } else {
+            1.0 + b.highlight * blade
+        };
+        let avg = 1.0 - b.far_darkening * (1.0 - gap_w);
+        v *= shade * avg;
+    }
+    base.map(|c| c * v)
 }
 
 /// An axis-aligned box in the rover body frame, m (for shadows and occlusion).

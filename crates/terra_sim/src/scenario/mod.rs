@@ -10,6 +10,7 @@
 //! [`Scenario::validate`] checks ranges and consistency. Either phase
 //! reports the file, the dotted key and what was expected.
 
+pub mod appearance;
 mod camera_spec;
 
 pub use camera_spec::{AppearanceSpec, CameraSpec, LightingSpec, RangeSource};
@@ -101,6 +102,9 @@ pub struct ClassSpec {
     /// wheel-terrain interface (grass hides it), dimensionless >= 0.
     #[serde(default = "one")]
     pub sinkage_occlusion: f64,
+    /// How the class looks to the cameras (`[class.appearance]`).
+    #[serde(default)]
+    pub appearance: appearance::ClassAppearance,
 }
 
 /// Surface geometry of a class (metres).
@@ -978,6 +982,9 @@ impl Scenario {
             )?;
             v.range(&k("torque.compliance_s"), t.compliance_s, 0.0, 10.0)?;
             v.range(&k("torque.spin_dig_rate"), t.spin_dig_rate, 0.0, 1.0)?;
+            if let Err((key, value, expected)) = c.appearance.check(&k("appearance")) {
+                return Err(v.err(&key, value, &expected));
+            }
         }
         let r = &self.rover;
         v.positive("rover.mass_kg", r.mass_kg)?;
