@@ -5,19 +5,30 @@ use terra_system::events::{FrameSource, LogFrames};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
 
-#[test]
-fn pairs_without_range_are_matched_when_read() -> TestResult {
+/// A short mars log whose stereo frames were matched (`w` x `h` px,
+/// `max_disparity` disparities), written to a temporary folder.
+fn matched_log(
+    distance_m: f64,
+    (w, h): (u32, u32),
+    max_disparity: usize,
+) -> Result<tempfile::TempDir, Box<dyn std::error::Error>> {
     let mut s = terra_sim::Scenario::builtin("mars")?;
-    s.drive.distance_m = 0.2;
+    s.drive.distance_m = distance_m;
     s.cameras.enabled = true;
     s.cameras.belly_rate_hz = 0.0;
-    s.cameras.stereo_width_px = 240;
-    s.cameras.stereo_height_px = 180;
+    s.cameras.stereo_width_px = w;
+    s.cameras.stereo_height_px = h;
     s.cameras.range = terra_sim::RangeSource::Matched;
-    s.cameras.matcher.max_disparity = 48;
+    s.cameras.matcher.max_disparity = max_disparity;
     let sim = terra_sim::simulate(&s, 2)?;
     let dir = tempfile::tempdir()?;
     sim.write(dir.path())?;
+    Ok(dir)
+}
+
+#[test]
+fn pairs_without_range_are_matched_when_read() -> TestResult {
+    let dir = matched_log(0.2, (240, 180), 48)?;
     let log = terra_log::read_sensor_log(dir.path())?;
     assert_eq!(
         log.manifest.version, 3,
@@ -77,17 +88,7 @@ fn pairs_without_range_are_matched_when_read() -> TestResult {
 
 #[test]
 fn a_baseline_needs_format_version_3() -> TestResult {
-    let mut s = terra_sim::Scenario::builtin("mars")?;
-    s.drive.distance_m = 0.1;
-    s.cameras.enabled = true;
-    s.cameras.belly_rate_hz = 0.0;
-    s.cameras.stereo_width_px = 96;
-    s.cameras.stereo_height_px = 72;
-    s.cameras.range = terra_sim::RangeSource::Matched;
-    s.cameras.matcher.max_disparity = 32;
-    let sim = terra_sim::simulate(&s, 2)?;
-    let dir = tempfile::tempdir()?;
-    sim.write(dir.path())?;
+    let dir = matched_log(0.1, (96, 72), 32)?;
     let manifest = dir.path().join("manifest.json");
     let text = std::fs::read_to_string(&manifest)?;
     std::fs::write(&manifest, text.replace("\"version\": 3", "\"version\": 2"))?;
