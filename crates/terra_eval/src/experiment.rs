@@ -15,6 +15,9 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// Draw progress bars.
     pub show_progress: bool,
+    /// `cameras.range` of the Chapter 3 data sets (visual classifier,
+    /// novelty); other experiments ignore it.
+    pub stereo_range: Option<terra_sim::RangeSource>,
 }
 
 /// One thesis result regenerated on simulated data.

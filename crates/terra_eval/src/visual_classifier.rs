@@ -61,6 +61,9 @@ crate::experiment::experiment!(
         if let Some(d) = o.distance_m {
             c.data.distance_m = d;
         }
+        if let Some(r) = o.stereo_range {
+            c.data.stereo_range = r;
+        }
         if let Some(s) = o.seed {
             c.first_seed = s;
         }

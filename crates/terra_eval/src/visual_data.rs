@@ -32,7 +32,7 @@ use terra_core::TerrainClass;
 use terra_core::Timestamp;
 use terra_core::appearance::PatchAppearance;
 use terra_sim::scenario::{BehaviorKind, FeatureShape, FeatureSpec};
-use terra_sim::{LightingSpec, Scenario};
+use terra_sim::{LightingSpec, RangeSource, Scenario};
 
 use crate::error::{EvalError, Result};
 use terra_report::progress::bar;
@@ -189,6 +189,10 @@ pub struct DataSetConfig {
     /// was too easy; 0.5 adds tan damp sand, gray weathered rock and sand
     /// between grass blades.
     pub color_overlap: f64,
+    /// `cameras.range` of every data set: the range error model (the
+    /// default) or the rendered pair matched by `terra_vision::stereo`
+    /// (`terralearn experiment ... --stereo-range matched`).
+    pub stereo_range: RangeSource,
 }
 
 impl Default for DataSetConfig {
@@ -202,6 +206,7 @@ impl Default for DataSetConfig {
             world_frame_spacing: 5,
             pure_patch_fraction: 0.75,
             color_overlap: 1.0,
+            stereo_range: RangeSource::Model,
         }
     }
 }
@@ -296,6 +301,12 @@ pub fn scenario_for(spec: &DataSetSpec, config: &DataSetConfig) -> Result<Scenar
     s.cameras.true_class_every = config.label_every;
     s.cameras.lighting = spec.lighting.clone();
     s.cameras.appearance.color_overlap = config.color_overlap;
+    s.cameras.range = config.stereo_range;
+    // The matcher's disparity range stays below the image width (tiny frames).
+    s.cameras.matcher.max_disparity = s.cameras.matcher.max_disparity.min(
+        terra_vision::stereo::default_params_for_width(config.image_width_px as usize)
+            .max_disparity,
+    );
     s.validate(&s.name.clone())
         .map_err(|e| EvalError::Config(e.to_string()))?;
     Ok(s)

@@ -29,6 +29,11 @@ pub struct Common {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Stereo range of the Chapter 3 data sets (visual-classifier,
+    /// novelty): `model` (the error model, default) or `matched` (render
+    /// the right image and match the pair; about twice the time).
+    #[arg(long, value_parser = ["model", "matched"])]
+    pub stereo_range: Option<String>,
 }
 
 /// `terralearn experiment ...`
@@ -80,6 +85,11 @@ pub struct BorealtcArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Stereo range of the Chapter 3 data sets (visual-classifier,
+    /// novelty): `model` (the error model, default) or `matched` (render
+    /// the right image and match the pair; about twice the time).
+    #[arg(long, value_parser = ["model", "matched"])]
+    pub stereo_range: Option<String>,
 }
 
 fn run_borealtc(a: &BorealtcArgs) -> anyhow::Result<()> {
@@ -150,6 +160,10 @@ fn overrides(c: &Common) -> Overrides {
         distance_m: c.distance_m,
         seed: c.seed,
         show_progress: !c.quiet,
+        stereo_range: c.stereo_range.as_deref().map(|r| match r {
+            "matched" => terra_sim::RangeSource::Matched,
+            _ => terra_sim::RangeSource::Model,
+        }),
     }
 }
 
