@@ -361,12 +361,15 @@ fn labelled_segments(
     warnings: &mut Vec<String>,
 ) -> Result<(Labelled, TraverseSegments)> {
     // Sensor path: features from the microphone only.
-    let segments = sensors::vibration_segments(&t.sensors, extractor, segment_len).ok_or(
-        EvalError::Missing {
+    let segments = sensors::vibration_segments(&t.sensors, extractor, segment_len)
+        .map_err(|e| EvalError::Learn {
+            what: format!("vibration of {}", t.name),
+            message: e.to_string(),
+        })?
+        .ok_or(EvalError::Missing {
             log: t.name.clone(),
             what: "the vibration stream",
-        },
-    )?;
+        })?;
     // Truth path: the class under the right-front wheel.
     let wheel = t.truth.wheel_state.as_deref().ok_or(EvalError::Missing {
         log: t.name.clone(),

@@ -25,10 +25,12 @@ fn small_extractor() -> Result<VibrationFeatures, terra_signal::SignalError> {
 fn silent_and_missing_vibration_are_reported() -> TestResult {
     let mut log = rover_log(5.0);
     let extractor = small_extractor()?;
-    if let Some(v) = log.vibration.as_mut() {
-        v.samples[..8000].iter_mut().for_each(|s| *s = 0);
+    if let Some(terra_log::VibrationSamples::Memory(v)) =
+        log.vibration.as_mut().map(|v| &mut v.samples)
+    {
+        v[..8000].iter_mut().for_each(|s| *s = 0);
     }
-    let segs = vibration_segments(&log, &extractor, 8000).ok_or("no vibration")?;
+    let segs = vibration_segments(&log, &extractor, 8000)?.ok_or("no vibration")?;
     assert_eq!(segs.len(), 5);
     assert_eq!(segs[0].features.as_ref().err(), Some(&Unusable::Silent));
     for s in &segs[1..] {
@@ -36,7 +38,7 @@ fn silent_and_missing_vibration_are_reported() -> TestResult {
         assert!(f.iter().all(|v| v.is_finite()));
     }
     log.vibration = None;
-    assert!(vibration_segments(&log, &extractor, 8000).is_none());
+    assert!(vibration_segments(&log, &extractor, 8000)?.is_none());
     Ok(())
 }
 

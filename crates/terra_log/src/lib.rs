@@ -74,12 +74,12 @@ pub use read::{ReadOptions, read_manifest, read_sensor_log, read_sensor_log_with
 pub use secs::{samples_between, samples_between_by, seconds_between, secs_f64};
 pub use streams::{
     AbsSinkageSample, Behavior, BehaviorInterval, BehaviorState, DrawbarPullSample, EncoderSample,
-    PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample, VibrationStream,
-    path_length_xy_m,
+    PoseSample, SensorLog, SinkageSample, StreamSummary, TiltSample, TorqueSample,
+    VibrationSamples, VibrationStream, path_length_xy_m,
 };
 pub use validate::{RATE_TOLERANCE, validate_sensor_log};
-pub use vibration::VibrationReader;
-pub use write::write_sensor_log;
+pub use vibration::{MAX_WAV_SAMPLES, VibrationReader, VibrationWriter};
+pub use write::{remove_if_present, write_sensor_log};
 
 /// Name of the truth sub-folder of a log.
 pub const TRUTH_DIR: &str = "truth";

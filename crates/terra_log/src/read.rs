@@ -55,8 +55,10 @@ pub fn read_sensor_log(dir: &Path) -> Result<SensorLog> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReadOptions {
     /// Load `vibration.wav` into [`SensorLog::vibration`] (default `true`).
-    /// When `false`, the file is still checked to exist but left unread and
-    /// `vibration` is `None`; stream it with [`crate::VibrationReader`].
+    /// When `false`, the file's header is checked against its size but the
+    /// samples stay in the file ([`crate::VibrationSamples::Wav`]), read in
+    /// chunks by [`crate::VibrationStream::for_each_chunk`]: a traverse of any
+    /// length then takes memory for its other streams only.
     pub load_vibration: bool,
 }
 
@@ -103,7 +105,9 @@ pub fn read_sensor_log_with(dir: &Path, options: &ReadOptions) -> Result<SensorL
             StreamKind::Vibration if options.load_vibration => {
                 log.vibration = Some(VibrationReader::open(dir, &log.manifest)?.read_all()?)
             }
-            StreamKind::Vibration => {}
+            StreamKind::Vibration => {
+                log.vibration = Some(VibrationReader::open(dir, &log.manifest)?.into_file_backed())
+            }
             StreamKind::Behavior => log.behavior = Some(read_behavior(&path)?),
             StreamKind::Torque => {
                 log.torque = Some(rows(&path, cols, |r| TorqueSample {
@@ -190,7 +194,7 @@ pub fn read_sensor_log_with(dir: &Path, options: &ReadOptions) -> Result<SensorL
             ),
         ));
     }
-    crate::validate::validate_sensor_log_impl(dir, &log, options.load_vibration)?;
+    crate::validate::validate_sensor_log_impl(dir, &log)?;
     Ok(log)
 }
 

@@ -117,7 +117,8 @@ pub fn rover_log(duration_s: f64) -> SensorLog {
         full_scale_unit: "m/s^2".to_owned(),
         samples: (0..n_vib)
             .map(|k| ((k as f64 * 0.37).sin() * 8000.0) as i16)
-            .collect(),
+            .collect::<Vec<_>>()
+            .into(),
     });
     let ts: Vec<Timestamp> = times(PROPRIO_RATE_HZ, duration_s).collect();
     log.torque = Some(

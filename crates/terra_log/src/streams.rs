@@ -214,8 +214,55 @@ pub struct VibrationStream {
     pub full_scale: f64,
     /// Unit of `full_scale`, e.g. `"m/s^2"`.
     pub full_scale_unit: String,
-    /// Raw samples.
-    pub samples: Vec<i16>,
+    /// Raw samples: in memory, or left in a checked WAV file and read in
+    /// chunks ([`VibrationStream::for_each_chunk`]), so a traverse of any
+    /// length fits in memory.
+    pub samples: VibrationSamples,
+}
+
+/// Where the samples of a [`VibrationStream`] are.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VibrationSamples {
+    /// Loaded into memory.
+    Memory(Vec<i16>),
+    /// In a 16-bit mono PCM WAV file whose header was checked against its
+    /// size when this was made ([`crate::VibrationReader`],
+    /// [`crate::VibrationWriter`]); read on demand.
+    Wav {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Number of samples in it.
+        len: usize,
+    },
+}
+
+impl VibrationSamples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            VibrationSamples::Memory(v) => v.len(),
+            VibrationSamples::Wav { len, .. } => *len,
+        }
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The samples when they are in memory.
+    pub fn in_memory(&self) -> Option<&[i16]> {
+        match self {
+            VibrationSamples::Memory(v) => Some(v),
+            VibrationSamples::Wav { .. } => None,
+        }
+    }
+}
+
+impl From<Vec<i16>> for VibrationSamples {
+    fn from(v: Vec<i16>) -> Self {
+        VibrationSamples::Memory(v)
+    }
 }
 
 impl VibrationStream {
@@ -224,9 +271,56 @@ impl VibrationStream {
         self.samples.len() as f64 / f64::from(self.sample_rate_hz.max(1))
     }
 
+    /// Call `f(first_index, chunk)` on consecutive chunks of at most
+    /// `chunk_len` samples (the last may be shorter), reading a WAV-backed
+    /// stream piece by piece, so memory stays at one chunk.
+    ///
+    /// # Errors
+    /// [`crate::LogError`] naming the WAV file when it cannot be read (or
+    /// has changed since it was checked), or whatever `f` returns.
+    pub fn for_each_chunk<E: From<crate::LogError>>(
+        &self,
+        chunk_len: usize,
+        mut f: impl FnMut(usize, &[i16]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let chunk_len = chunk_len.max(1);
+        match &self.samples {
+            VibrationSamples::Memory(v) => {
+                for (k, chunk) in v.chunks(chunk_len).enumerate() {
+                    f(k * chunk_len, chunk)?;
+                }
+                Ok(())
+            }
+            VibrationSamples::Wav { path, len } => {
+                let mut reader = crate::vibration::VibrationReader::open_wav(path)?;
+                if reader.len() != *len {
+                    return Err(crate::LogError::Wav {
+                        path: path.clone(),
+                        message: format!(
+                            "holds {} samples, {len} when the log was opened (changed on disk?)",
+                            reader.len()
+                        ),
+                    }
+                    .into());
+                }
+                let mut first = 0;
+                loop {
+                    let chunk = reader.read_chunk(chunk_len)?;
+                    if chunk.is_empty() {
+                        return Ok(());
+                    }
+                    f(first, &chunk)?;
+                    first += chunk.len();
+                }
+            }
+        }
+    }
+
     /// Sample `k` in physical units.
+    /// `None` past the end or when the samples are not in memory.
     pub fn physical(&self, k: usize) -> Option<f64> {
         self.samples
+            .in_memory()?
             .get(k)
             .map(|&s| f64::from(s) / f64::from(i16::MAX) * self.full_scale)
     }

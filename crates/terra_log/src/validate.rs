@@ -24,16 +24,10 @@ const MIN_SAMPLES_FOR_RATE_CHECK: usize = 3;
 /// [`LogError::Invalid`] (or [`LogError::WrongFormat`] /
 /// [`LogError::NewerVersion`]) naming the file and the rule broken.
 pub fn validate_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
-    validate_sensor_log_impl(dir, log, true)
+    validate_sensor_log_impl(dir, log)
 }
 
-/// `vibration_loaded = false`: the log was read without its WAV, so a listed
-/// vibration stream without data is expected.
-pub(crate) fn validate_sensor_log_impl(
-    dir: &Path,
-    log: &SensorLog,
-    vibration_loaded: bool,
-) -> Result<()> {
+pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()> {
     let m = &log.manifest;
     let mpath = dir.join(MANIFEST_FILE);
     let bad = |msg: String| Err(LogError::invalid(&mpath, msg));
@@ -104,9 +98,6 @@ pub(crate) fn validate_sensor_log_impl(
         }
     }
     for kind in StreamKind::ALL {
-        if kind == StreamKind::Vibration && !vibration_loaded {
-            continue;
-        }
         match (m.sensor(kind).is_some(), log.has_stream(kind)) {
             (true, false) => {
                 return bad(format!(

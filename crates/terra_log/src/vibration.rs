@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use terra_core::Timestamp;
 
 use crate::manifest::{Manifest, StreamKind};
-use crate::streams::VibrationStream;
+use crate::streams::{VibrationSamples, VibrationStream};
 use crate::{LogError, MANIFEST_FILE, Result};
 
 /// A streaming reader of `vibration.wav`, checked against the manifest.
@@ -82,6 +82,20 @@ impl VibrationReader {
             .full_scale_unit
             .clone()
             .ok_or_else(|| missing_key("full_scale_unit"))?;
+        let mut reader = Self::open_wav(&path)?;
+        reader.start = manifest.time_span.start;
+        reader.full_scale = full_scale;
+        reader.full_scale_unit = full_scale_unit;
+        Ok(reader)
+    }
+
+    /// Open a 16-bit mono PCM WAV file alone (start time 0, full scale 1):
+    /// check the format and that the header's sample count fits the file.
+    ///
+    /// # Errors
+    /// [`LogError::Missing`], [`LogError::Wav`].
+    pub fn open_wav(path: &Path) -> Result<Self> {
+        let path = path.to_owned();
         let file_len = match std::fs::metadata(&path) {
             Ok(m) => m.len(),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -121,9 +135,9 @@ impl VibrationReader {
             path,
             samples: reader.into_samples(),
             sample_rate_hz: spec.sample_rate,
-            start: manifest.time_span.start,
-            full_scale,
-            full_scale_unit,
+            start: Timestamp::ZERO,
+            full_scale: 1.0,
+            full_scale_unit: String::new(),
             // Bounded by the file size (checked above), so it fits in memory terms.
             len: usize::try_from(announced).unwrap_or(usize::MAX),
             position: 0,
@@ -205,7 +219,127 @@ impl VibrationReader {
             start,
             full_scale: self.full_scale,
             full_scale_unit: self.full_scale_unit,
-            samples,
+            samples: VibrationSamples::Memory(samples),
+        })
+    }
+}
+
+impl VibrationReader {
+    /// The stream this reader describes, its samples left in the file
+    /// ([`VibrationSamples::Wav`]), for logs too long to hold in memory.
+    pub fn into_file_backed(self) -> VibrationStream {
+        VibrationStream {
+            sample_rate_hz: self.sample_rate_hz,
+            start: self.start,
+            full_scale: self.full_scale,
+            full_scale_unit: self.full_scale_unit,
+            samples: VibrationSamples::Wav {
+                path: self.path,
+                len: self.len,
+            },
+        }
+    }
+}
+
+/// Most samples one 16-bit mono WAV file holds (its data chunk length is a
+/// `u32` of bytes): 13.5 h at 44.1 kHz.
+pub const MAX_WAV_SAMPLES: u64 = (u32::MAX as u64 - 64) / 2;
+
+/// Writes `vibration.wav` piece by piece (16-bit mono PCM), so a recording
+/// of any length is never held in memory.
+///
+/// # Example
+/// ```
+/// let dir = tempfile::tempdir()?;
+/// let path = dir.path().join("vibration.wav");
+/// let mut w = terra_log::VibrationWriter::create(&path, 8000)?;
+/// w.write(&[1, -2, 3])?;
+/// w.write(&[4])?;
+/// let samples = w.finish()?;
+/// assert_eq!(samples.len(), 4);
+/// let mut r = terra_log::VibrationReader::open_wav(&path)?;
+/// assert_eq!(r.read_chunk(10)?, vec![1, -2, 3, 4]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct VibrationWriter {
+    path: PathBuf,
+    writer: hound::WavWriter<std::io::BufWriter<File>>,
+    written: u64,
+}
+
+impl std::fmt::Debug for VibrationWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VibrationWriter")
+            .field("path", &self.path)
+            .field("written", &self.written)
+            .finish_non_exhaustive()
+    }
+}
+
+impl VibrationWriter {
+    /// Create (or replace) `path` for samples at `sample_rate_hz`.
+    ///
+    /// # Errors
+    /// [`LogError`] naming the file.
+    pub fn create(path: &Path, sample_rate_hz: u32) -> Result<Self> {
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: sample_rate_hz,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let writer = hound::WavWriter::create(path, spec).map_err(|e| wav_error(path, e))?;
+        Ok(VibrationWriter {
+            path: path.to_owned(),
+            writer,
+            written: 0,
+        })
+    }
+
+    /// Append samples.
+    ///
+    /// # Errors
+    /// [`LogError::Invalid`] past [`MAX_WAV_SAMPLES`]; [`LogError`] when the
+    /// file cannot be written.
+    pub fn write(&mut self, samples: &[i16]) -> Result<()> {
+        let total = self.written + samples.len() as u64;
+        if total > MAX_WAV_SAMPLES {
+            return Err(LogError::invalid(
+                &self.path,
+                format!(
+                    "more than {MAX_WAV_SAMPLES} samples do not fit one WAV file \
+                     ({:.1} h at this rate); shorten the recording",
+                    MAX_WAV_SAMPLES as f64
+                        / f64::from(self.writer.spec().sample_rate.max(1))
+                        / 3600.0
+                ),
+            ));
+        }
+        // Invariant: the count was checked above, so the u32 fits.
+        let mut iw = self.writer.get_i16_writer(samples.len() as u32);
+        for &s in samples {
+            iw.write_sample(s);
+        }
+        iw.flush().map_err(|e| wav_error(&self.path, e))?;
+        self.written = total;
+        Ok(())
+    }
+
+    /// Samples written so far.
+    pub fn written(&self) -> u64 {
+        self.written
+    }
+
+    /// Finish the header and close the file.
+    ///
+    /// # Errors
+    /// [`LogError`] naming the file.
+    pub fn finish(self) -> Result<VibrationSamples> {
+        let path = self.path;
+        self.writer.finalize().map_err(|e| wav_error(&path, e))?;
+        Ok(VibrationSamples::Wav {
+            len: self.written as usize,
+            path,
         })
     }
 }

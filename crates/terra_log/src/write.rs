@@ -174,32 +174,17 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
 }
 
 fn write_wav(path: &Path, v: &VibrationStream) -> Result<()> {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: v.sample_rate_hz,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let wav_err = |e: hound::Error| match e {
-        hound::Error::IoError(e) => LogError::io(path, e),
-        e => LogError::Wav {
-            path: path.to_owned(),
-            message: e.to_string(),
-        },
-    };
-    let mut w = hound::WavWriter::create(path, spec).map_err(wav_err)?;
-    let n = u32::try_from(v.samples.len()).map_err(|_| {
-        LogError::invalid(
-            path,
-            "more than 2^32 samples do not fit a WAV file; shorten the log",
-        )
-    })?;
-    {
-        let mut iw = w.get_i16_writer(n);
-        for &s in &v.samples {
-            iw.write_sample(s);
+    if let crate::VibrationSamples::Wav { path: source, .. } = &v.samples {
+        // Already the log's own file (a simulation that streamed it here).
+        let same = match (std::fs::canonicalize(source), std::fs::canonicalize(path)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if same {
+            return Ok(());
         }
-        iw.flush().map_err(wav_err)?;
     }
-    w.finalize().map_err(wav_err)
+    let mut w = crate::VibrationWriter::create(path, v.sample_rate_hz)?;
+    v.for_each_chunk(1 << 16, |_, chunk| w.write(chunk))?;
+    w.finish().map(|_| ())
 }

@@ -142,6 +142,9 @@ pub struct Prepared {
     pub truth: Option<TruthSide>,
     /// Wall time spent simulating, s (0 for a log).
     pub simulate_s: f64,
+    /// The scratch folder of a simulation (its vibration WAV), removed
+    /// when this is dropped.
+    pub scratch: Option<tempfile::TempDir>,
 }
 
 struct SimFrames(RenderAhead);
@@ -216,8 +219,24 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 message,
             };
             let t0 = Instant::now();
-            let sim =
-                terra_sim::simulate(&scenario, *seed).map_err(|e| sim_error(e.to_string()))?;
+            // The microphone signal goes to a scratch WAV file as it is
+            // synthesized (88 kB per second of traverse would otherwise stay
+            // in memory); the learner reads it back a batch of 1 s segments
+            // at a time.
+            let scratch = tempfile::Builder::new()
+                .prefix("terralearn-run-")
+                .tempdir()
+                .map_err(|e| sim_error(format!("creating a scratch folder: {e}")))?;
+            let wav = scratch
+                .path()
+                .join(terra_log::StreamKind::Vibration.file_name());
+            let sim = terra_sim::simulate_to(
+                &scenario,
+                *seed,
+                terra_sim::VibrationTarget::Wav(&wav),
+                &|_| {},
+            )
+            .map_err(|e| sim_error(e.to_string()))?;
             let simulate_s = t0.elapsed().as_secs_f64();
             let cameras = sim
                 .cameras
@@ -256,6 +275,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     images: TruthImageSource::Rendered(truth_images),
                 }),
                 simulate_s,
+                scratch: Some(scratch),
             })
         }
         RunInput::Log { dir } => {
@@ -263,7 +283,12 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 path: dir.clone(),
                 source,
             };
-            let log = terra_log::read_sensor_log(dir).map_err(log_error)?;
+            // The microphone stays in its WAV file (read a batch of
+            // segments at a time), so a log of any length fits in memory.
+            let read = terra_log::ReadOptions {
+                load_vibration: false,
+            };
+            let log = terra_log::read_sensor_log_with(dir, &read).map_err(log_error)?;
             let times = log.stereo_frames.clone().ok_or_else(|| RunError::Missing {
                 log: dir.display().to_string(),
                 what: "stereo frames (stereo/frames.npy; simulate with --cameras)",
@@ -296,6 +321,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 snapshots,
                 truth,
                 simulate_s: 0.0,
+                scratch: None,
             })
         }
     }

@@ -60,7 +60,7 @@ pub mod world;
 
 pub use camera::{CameraRig, CameraSpec, LightingSpec, RangeSource, StereoRender};
 pub use error::{Result, SimError};
-pub use output::{CameraFrames, Simulation, Summary};
+pub use output::{CameraFrames, Simulation, Summary, VibrationTarget};
 pub use scenario::{BUILTINS, Scenario, ScenarioKind, builtin_names};
 pub use world::World;
 
@@ -83,8 +83,25 @@ pub fn simulate_with_progress(
     seed: u64,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Simulation> {
+    simulate_to(scenario, seed, VibrationTarget::Memory, progress)
+}
+
+/// [`simulate_with_progress`] with the traverse's microphone signal
+/// written into `target` as it is synthesized: with
+/// [`VibrationTarget::Wav`] a traverse of any length takes memory for its
+/// 26.7 Hz streams and truth only (the testbed has no microphone and
+/// ignores `target`).
+///
+/// # Errors
+/// As [`simulate`], and [`SimError::Log`] when the WAV file cannot be written.
+pub fn simulate_to(
+    scenario: &Scenario,
+    seed: u64,
+    target: VibrationTarget<'_>,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation> {
     match scenario.kind {
-        ScenarioKind::Traverse => output::traverse_simulation(scenario, seed, progress),
+        ScenarioKind::Traverse => output::traverse_simulation(scenario, seed, target, progress),
         ScenarioKind::Testbed => testbed::simulate(scenario, seed, progress),
     }
 }

@@ -259,26 +259,67 @@ pub(crate) fn class_time_fractions(
     fractions(classes)
 }
 
+/// Where a traverse's microphone signal goes while it is synthesized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VibrationTarget<'a> {
+    /// Into memory ([`terra_log::VibrationSamples::Memory`]): 88 kB per
+    /// second of traverse at 44.1 kHz.
+    Memory,
+    /// Into this WAV file, second by second
+    /// ([`terra_log::VibrationSamples::Wav`]): memory stays a few seconds'
+    /// worth whatever the traverse's length. A log written into the same
+    /// folder keeps the file as it is.
+    Wav(&'a Path),
+}
+
 /// Simulate a rover traverse.
 pub(crate) fn traverse_simulation(
     scenario: &Scenario,
     seed: u64,
+    target: VibrationTarget<'_>,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Simulation> {
     let world = World::generate(scenario, seed);
-    let record = crate::traverse::run(scenario, &world, seed, &|f| progress(0.05 + 0.6 * f))?;
-    let measured = crate::sensors::measure(scenario, seed, &record.samples, record.end);
-    progress(0.7);
     let vib = &scenario.sensors.vibration;
-    let n_samples = (record.end.as_secs_f64() * f64::from(vib.sample_rate_hz)).floor() as usize + 1;
-    let vibration = crate::vibration::synthesize(
+    // The microphone is synthesized while the traverse runs, one second at
+    // a time, into memory or straight into the WAV file.
+    let mut memory: Vec<i16> = Vec::new();
+    let mut wav = match target {
+        VibrationTarget::Memory => None,
+        VibrationTarget::Wav(path) => Some(
+            terra_log::VibrationWriter::create(path, vib.sample_rate_hz)
+                .map_err(|e| SimError::Log(e.to_string()))?,
+        ),
+    };
+    let mut sink = |x: &[i16]| -> Result<()> {
+        match &mut wav {
+            Some(w) => w.write(x).map_err(|e| SimError::Log(e.to_string())),
+            None => {
+                memory.extend_from_slice(x);
+                Ok(())
+            }
+        }
+    };
+    let mut synth = crate::vibration::VibrationSynth::new(
         scenario,
         seed,
-        &record.steps,
-        record.step_dt_s,
-        n_samples,
+        crate::traverse::step_dt_s(),
         scenario.rover.gear_ratio,
     );
+    let record = crate::traverse::run(
+        scenario,
+        &world,
+        seed,
+        &|f| progress(0.05 + 0.8 * f),
+        &mut |step| synth.push(step, &mut sink),
+    )?;
+    let n_samples = (record.end.as_secs_f64() * f64::from(vib.sample_rate_hz)).floor() as usize + 1;
+    synth.finish(record.n_steps, n_samples, &mut sink)?;
+    let vibration = match wav {
+        Some(w) => w.finish().map_err(|e| SimError::Log(e.to_string()))?,
+        None => terra_log::VibrationSamples::Memory(memory),
+    };
+    let measured = crate::sensors::measure(scenario, seed, &record.samples, record.end);
     progress(0.9);
 
     // Manifest and sensor part.

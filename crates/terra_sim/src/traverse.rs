@@ -74,8 +74,9 @@ pub(crate) struct TruthSample {
 #[derive(Debug, Clone)]
 pub(crate) struct TraverseRecord {
     pub samples: Vec<TruthSample>,
-    pub steps: Vec<StepRecord>,
-    pub step_dt_s: f64,
+    /// Physics steps that belong to the traverse (those `run` passed on
+    /// after this are past the last sample).
+    pub n_steps: usize,
     pub end: Timestamp,
     pub schedule: Schedule,
 }
@@ -96,12 +97,21 @@ struct ClassNominal {
     drive_slip: f64,
 }
 
-/// Run the traverse. `progress(fraction)` is called now and then.
+/// The physics step, s (`STEPS_PER_SAMPLE` per 26.7 Hz sample).
+pub(crate) fn step_dt_s() -> f64 {
+    1.0 / (terra_log::PROPRIO_RATE_HZ * STEPS_PER_SAMPLE as f64)
+}
+
+/// Run the traverse. `progress(fraction)` is called now and then; every
+/// physics step goes to `on_step` as it is made (the microphone synthesizer
+/// streams them), and the record says how many of them to keep
+/// ([`TraverseRecord::n_steps`]: the steps past the last sample are trimmed).
 pub(crate) fn run(
     scenario: &Scenario,
     world: &World,
     seed: u64,
     progress: &(dyn Fn(f64) + Sync),
+    on_step: &mut dyn FnMut(StepRecord) -> Result<()>,
 ) -> Result<TraverseRecord> {
     let geom = RoverGeometry::from_scenario(scenario);
     let wheel = geom.wheel();
@@ -158,7 +168,7 @@ pub(crate) fn run(
         cache.insert(k, v);
     }
 
-    let dt = 1.0 / (terra_log::PROPRIO_RATE_HZ * STEPS_PER_SAMPLE as f64);
+    let dt = step_dt_s();
     let r = geom.wheel_radius_m;
     let r_roll_rock = r + geom.grouser_height_m;
     let mut rng = stream(seed, "traverse.dynamics", 0);
@@ -181,8 +191,8 @@ pub(crate) fn run(
     let mut dp_dyn = 0.0f64;
     let mut sinkage_others = [0.0f64; 4];
     let mut torque_acc = 0.0;
-    let mut samples = Vec::with_capacity(max_steps / STEPS_PER_SAMPLE + 1);
-    let mut steps = Vec::with_capacity(max_steps);
+    // Reserve for the nominal duration (the bound above is 3x that).
+    let mut samples = Vec::with_capacity(max_steps / 3 / STEPS_PER_SAMPLE + 1);
     let mut grouser_pos = 0.0f64;
     let mut prev_axle_rf: Option<f64> = None;
     let mut axle_slope = 0.0f64;
@@ -371,7 +381,7 @@ pub(crate) fn run(
         let torque_total = torque_true + climb;
         torque_acc += torque_total;
 
-        steps.push(StepRecord {
+        on_step(StepRecord {
             rf_omega_rad_per_s: omega[FR] as f32,
             other_omega_rad_per_s: ((omega[FL] + omega[RL] + omega[RR]) / 3.0) as f32,
             rf_torque_nm: torque_total as f32,
@@ -380,7 +390,7 @@ pub(crate) fn run(
             grouser_count: grouser_pos,
             sliding,
             excitation: phys.excitation,
-        });
+        })?;
 
         if k.is_multiple_of(STEPS_PER_SAMPLE) {
             let n = k / STEPS_PER_SAMPLE;
@@ -420,12 +430,11 @@ pub(crate) fn run(
     }
     let end = samples.last().map_or(Timestamp::ZERO, |s| s.t);
     // Trim physics steps past the last sample so every stream ends together.
-    steps.truncate((samples.len() - 1) * STEPS_PER_SAMPLE + 1);
+    let n_steps = (samples.len() - 1) * STEPS_PER_SAMPLE + 1;
     progress(1.0);
     Ok(TraverseRecord {
         samples,
-        steps,
-        step_dt_s: dt,
+        n_steps,
         end,
         schedule,
     })

@@ -171,8 +171,390 @@ struct Impact {
     duration_s: f64,
 }
 
+/// Physics steps held back from synthesis, so the traverse may still trim
+/// the steps past its last 26.7 Hz sample (at most `STEPS_PER_SAMPLE`).
+const HOLD_STEPS: usize = 4 * crate::traverse::STEPS_PER_SAMPLE;
+/// Longest impulse the block synthesis looks back for, s.
+const MAX_PULSE_S: f64 = 0.05;
+/// 1 s blocks synthesized together (in parallel) before the serial filters.
+const BLOCKS_PER_BATCH: usize = 8;
+
+/// One committed physics step: its record and the motor phases at its start.
+struct Committed {
+    step: StepRecord,
+    rf_phase: f64,
+    other_phase: f64,
+}
+
+/// The microphone synthesizer, fed physics steps as the traverse produces
+/// them and emitting 16-bit PCM in 1 s blocks, so neither the steps nor the
+/// signal of a traverse are ever held whole: memory is a few seconds of
+/// each, whatever the length. The output equals synthesizing the whole
+/// traverse at once, sample for sample (a unit test checks this for
+/// arbitrary feeding patterns).
+///
+/// Order of work per batch of [`BLOCKS_PER_BATCH`] blocks: impulsive events
+/// (serial, in step order, from one seeded stream), excitation and direct
+/// signal per 1 s block (in parallel, each block its own seeded stream),
+/// then the low-pass and structural-mode filters (serial, state carried).
+pub(crate) struct VibrationSynth {
+    seed: u64,
+    fs: f64,
+    dt_s: f64,
+    to_hz: f64,
+    block: usize,
+    motor_tone: f64,
+    hum: f64,
+    mic_noise: f64,
+    scale: f64,
+    /// Steps pushed but not yet committed (may still be trimmed).
+    pending: std::collections::VecDeque<StepRecord>,
+    /// Committed steps from global index `base` on.
+    committed: std::collections::VecDeque<Committed>,
+    base: usize,
+    n_committed: usize,
+    /// Motor phases at the start of the next step to commit, cycles.
+    phase: (f64, f64),
+    // Event generation state (serial over committed steps).
+    erng: crate::random::SimRng,
+    prev_grousers: Option<f64>,
+    prev_sliding: bool,
+    /// Events not yet behind the synthesis front, sorted by time.
+    events: Vec<Impact>,
+    // Filter state (serial over samples).
+    modes: Vec<(f64, f64, f64)>,
+    lp: f64,
+    lp_a: f64,
+    state: Vec<[f64; 2]>,
+    coeffs: Vec<(f64, f64, f64)>,
+    filter_step: usize,
+    /// Next block to synthesize.
+    next_block: usize,
+    /// Blocks per batch ([`BLOCKS_PER_BATCH`]; tests vary it).
+    batch_blocks: usize,
+}
+
+impl VibrationSynth {
+    /// A synthesizer for physics steps of `dt_s` and a drivetrain of
+    /// `gear_ratio` (motor turns per wheel turn).
+    pub(crate) fn new(scenario: &Scenario, seed: u64, dt_s: f64, gear_ratio: f64) -> Self {
+        let vib = &scenario.sensors.vibration;
+        let mut mrng = stream(seed, "vibration.modes", 0);
+        let modes: Vec<(f64, f64, f64)> = MODES
+            .iter()
+            .map(|&(f, q, g)| (f * (1.0 + vib.mode_scatter * normal(&mut mrng)), q, g))
+            .collect();
+        VibrationSynth {
+            seed,
+            fs: f64::from(vib.sample_rate_hz),
+            dt_s,
+            to_hz: gear_ratio / std::f64::consts::TAU,
+            block: (vib.sample_rate_hz as usize).max(1),
+            motor_tone: vib.motor_tone,
+            hum: vib.hum,
+            mic_noise: vib.mic_noise,
+            scale: FULL_SCALE_PER_UNIT * vib.gain,
+            pending: std::collections::VecDeque::new(),
+            committed: std::collections::VecDeque::new(),
+            base: 0,
+            n_committed: 0,
+            phase: (0.0, 0.0),
+            erng: stream(seed, "vibration.events", 0),
+            prev_grousers: None,
+            prev_sliding: false,
+            events: Vec::new(),
+            state: vec![[0.0f64; 2]; modes.len()],
+            coeffs: vec![(0.0f64, 0.0f64, 0.0f64); modes.len()],
+            modes,
+            lp: 0.0,
+            lp_a: 0.0,
+            filter_step: usize::MAX,
+            next_block: 0,
+            batch_blocks: BLOCKS_PER_BATCH,
+        }
+    }
+
+    /// Feed the next physics step; `sink` receives every block that is now
+    /// complete.
+    pub(crate) fn push<E>(
+        &mut self,
+        step: StepRecord,
+        sink: &mut dyn FnMut(&[i16]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.pending.push_back(step);
+        if self.pending.len() <= HOLD_STEPS {
+            return Ok(());
+        }
+        if let Some(s) = self.pending.pop_front() {
+            self.commit(s);
+        }
+        // A batch of blocks is ready once every step its samples use, and
+        // every step whose events can reach into it, is committed.
+        let batch = self.block * self.batch_blocks;
+        let end_n = (self.next_block * self.block + batch) as f64;
+        let needed = (end_n / self.fs / self.dt_s) as usize + 3;
+        if self.n_committed > needed {
+            self.synthesize_batch(self.batch_blocks, usize::MAX, sink)?;
+        }
+        Ok(())
+    }
+
+    /// Keep only the first `n_steps` steps (the traverse trims steps past
+    /// its last sample), then emit the rest of the signal up to `n_samples`
+    /// samples in total.
+    pub(crate) fn finish<E>(
+        mut self,
+        n_steps: usize,
+        n_samples: usize,
+        sink: &mut dyn FnMut(&[i16]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let keep = n_steps.saturating_sub(self.n_committed);
+        self.pending.truncate(keep);
+        while let Some(s) = self.pending.pop_front() {
+            self.commit(s);
+        }
+        // The hold-back margin exceeds any trim, so nothing emitted is trimmed.
+        debug_assert!(self.n_committed == n_steps.max(self.n_committed.min(n_steps)));
+        if self.n_committed == 0 {
+            // No steps: silence.
+            let zeros = vec![0i16; self.block];
+            let mut left = n_samples;
+            while left > 0 {
+                let n = left.min(self.block);
+                sink(&zeros[..n])?;
+                left -= n;
+            }
+            return Ok(());
+        }
+        while self.next_block * self.block < n_samples {
+            let left = n_samples - self.next_block * self.block;
+            let blocks = left.div_ceil(self.block).min(self.batch_blocks);
+            self.synthesize_batch(blocks, n_samples, sink)?;
+        }
+        Ok(())
+    }
+
+    /// Commit step `n_committed`: its phases and its impulsive events.
+    fn commit(&mut self, s: StepRecord) {
+        let k = self.n_committed;
+        let dt_s = self.dt_s;
+        let prev_grousers = *self.prev_grousers.get_or_insert(s.grouser_count);
+        let e = &s.excitation;
+        let t0 = k as f64 * dt_s;
+        let travel = f64::from(s.ground_speed_m_per_s) + 0.5 * f64::from(s.slip_speed_m_per_s);
+        let lambda = f64::from(e.impacts_per_m) * travel * dt_s;
+        let erng = &mut self.erng;
+        let mut fresh: Vec<Impact> = Vec::new();
+        if uniform(erng, 0.0, 1.0) < lambda {
+            fresh.push(Impact {
+                t_s: t0 + uniform(erng, 0.0, dt_s),
+                amplitude: f64::from(e.impact_level) * (0.6 * normal(erng)).exp(),
+                duration_s: f64::from(e.impact_duration_s) * uniform(erng, 0.7, 1.4),
+            });
+        }
+        let g = s.grouser_count;
+        if g.floor() > prev_grousers.floor() {
+            let frac = (g.floor() - prev_grousers) / (g - prev_grousers).max(1e-12);
+            fresh.push(Impact {
+                t_s: t0 - dt_s + frac.clamp(0.0, 1.0) * dt_s,
+                amplitude: f64::from(e.grouser_level)
+                    * (0.7 + 0.3 * f64::from(s.rf_torque_nm).abs())
+                    * (0.3 * normal(erng)).exp(),
+                duration_s: 2.0 * f64::from(e.impact_duration_s),
+            });
+        }
+        if s.sliding && !self.prev_sliding {
+            fresh.push(Impact {
+                t_s: t0,
+                amplitude: 2.5 * f64::from(e.impact_level),
+                duration_s: f64::from(e.impact_duration_s),
+            });
+        }
+        self.prev_grousers = Some(g);
+        self.prev_sliding = s.sliding;
+        if !fresh.is_empty() {
+            // Stable: equal times keep generation order, as one global sort would.
+            self.events.extend(fresh);
+            self.events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        }
+        let (pr, po) = self.phase;
+        self.phase = (
+            (pr + f64::from(s.rf_omega_rad_per_s) * self.to_hz * dt_s).fract(),
+            (po + f64::from(s.other_omega_rad_per_s) * self.to_hz * dt_s).fract(),
+        );
+        self.committed.push_back(Committed {
+            step: s,
+            rf_phase: pr,
+            other_phase: po,
+        });
+        self.n_committed += 1;
+    }
+
+    /// Synthesize `blocks` blocks from `next_block` on (the last cut at
+    /// `n_samples`), filter them and hand them to `sink`; then drop the
+    /// steps and events behind the new front.
+    fn synthesize_batch<E>(
+        &mut self,
+        blocks: usize,
+        n_samples: usize,
+        sink: &mut dyn FnMut(&[i16]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let (fs, dt_s, block) = (self.fs, self.dt_s, self.block);
+        let n0_batch = self.next_block * block;
+        let len = (blocks * block).min(n_samples.saturating_sub(n0_batch));
+        if len == 0 {
+            return Ok(());
+        }
+        let last_step = self.n_committed - 1;
+        let base = self.base;
+        let step_of = |n: usize| ((n as f64 / fs / dt_s) as usize).min(last_step);
+        let committed = &self.committed;
+        let at = |k: usize| &committed[k - base];
+        let events = &self.events;
+        let first_block = self.next_block;
+        let (motor_tone, hum, mic_noise, seed, to_hz) = (
+            self.motor_tone,
+            self.hum,
+            self.mic_noise,
+            self.seed,
+            self.to_hz,
+        );
+
+        let mut broadband = vec![0.0f32; len];
+        let mut impulses = vec![0.0f32; len];
+        let mut direct = vec![0.0f32; len];
+        broadband
+            .par_chunks_mut(block)
+            .zip(impulses.par_chunks_mut(block))
+            .zip(direct.par_chunks_mut(block))
+            .enumerate()
+            .for_each(|(j, ((bb, imp), dir))| {
+                let b = first_block + j;
+                let mut rng = stream(seed, "vibration.block", b as u64);
+                let n0 = b * block;
+                let mut current_step = usize::MAX;
+                let mut tone = [(0.0f64, 0.0f64, 1.0f64, 0.0f64, 0.0f64); RF_TONES.len() + 2];
+                let mut bb_scale = 0.0;
+                for (i, ((x_bb, _), x_dir)) in bb
+                    .iter_mut()
+                    .zip(imp.iter())
+                    .zip(dir.iter_mut())
+                    .enumerate()
+                {
+                    let n = n0 + i;
+                    let k = step_of(n);
+                    if k != current_step {
+                        current_step = k;
+                        let c = at(k);
+                        let s = &c.step;
+                        let t = n as f64 / fs;
+                        let since = t - k as f64 * dt_s;
+                        let load = 0.3 + f64::from(s.rf_torque_nm).abs();
+                        let f_rf = f64::from(s.rf_omega_rad_per_s) * to_hz;
+                        let f_o = f64::from(s.other_omega_rad_per_s) * to_hz;
+                        for (j, (mult, rel)) in RF_TONES.iter().enumerate() {
+                            let phase = std::f64::consts::TAU * mult * (c.rf_phase + f_rf * since);
+                            let w = std::f64::consts::TAU * mult * f_rf / fs;
+                            let a = if f_rf > 0.1 {
+                                motor_tone * rel * load
+                            } else {
+                                0.0
+                            };
+                            tone[j] = (phase.sin(), phase.cos(), w.cos(), w.sin(), a);
+                        }
+                        for (j, mult) in [1.0f64, 6.0].iter().enumerate() {
+                            let phase =
+                                std::f64::consts::TAU * mult * (c.other_phase + f_o * since);
+                            let w = std::f64::consts::TAU * mult * f_o / fs;
+                            let a = if f_o > 0.1 { motor_tone * 0.25 } else { 0.0 };
+                            tone[RF_TONES.len() + j] =
+                                (phase.sin(), phase.cos(), w.cos(), w.sin(), a);
+                        }
+                        let speed =
+                            f64::from(s.ground_speed_m_per_s) + f64::from(s.slip_speed_m_per_s);
+                        bb_scale = f64::from(s.excitation.broadband_level)
+                            * (speed / NOMINAL_SPEED_M_PER_S).sqrt();
+                    }
+                    *x_bb = (bb_scale * normal(&mut rng)) as f32;
+                    let mut d = 0.0;
+                    for tn in &mut tone {
+                        d += tn.4 * tn.0;
+                        let (sn, cs) = (tn.0 * tn.2 + tn.1 * tn.3, tn.1 * tn.2 - tn.0 * tn.3);
+                        tn.0 = sn;
+                        tn.1 = cs;
+                    }
+                    let t = n as f64 / fs;
+                    d += hum
+                        * ((std::f64::consts::TAU * 60.0 * t).sin()
+                            + 0.3 * (std::f64::consts::TAU * 180.0 * t).sin());
+                    d += mic_noise * normal(&mut rng);
+                    *x_dir = d as f32;
+                }
+                // Impulses overlapping this block.
+                let t_lo = n0 as f64 / fs;
+                let t_hi = (n0 + imp.len()) as f64 / fs;
+                let first = events.partition_point(|e| e.t_s < t_lo - MAX_PULSE_S);
+                for e in events[first..].iter().take_while(|e| e.t_s < t_hi) {
+                    let a = ((e.t_s * fs).ceil() as usize).max(n0);
+                    let end = (((e.t_s + e.duration_s) * fs).ceil() as usize).min(n0 + imp.len());
+                    for n in a..end {
+                        let tau = (n as f64 / fs - e.t_s) / e.duration_s;
+                        imp[n - n0] += (e.amplitude * (std::f64::consts::PI * tau).sin()) as f32;
+                    }
+                }
+            });
+
+        // Serial filters: broadband low-pass, structural modes.
+        let mut out = vec![0i16; len];
+        for (i, o) in out.iter_mut().enumerate() {
+            let n = n0_batch + i;
+            let k = step_of(n);
+            if k != self.filter_step {
+                self.filter_step = k;
+                let e = &at(k).step.excitation;
+                self.lp_a =
+                    1.0 - (-std::f64::consts::TAU * f64::from(e.broadband_corner_hz) / fs).exp();
+                for (c, &(f, q, g)) in self.coeffs.iter_mut().zip(&self.modes) {
+                    let q_eff = q / f64::from(e.mode_damping);
+                    let rad = (-std::f64::consts::PI * f / (q_eff * fs)).exp();
+                    let w = std::f64::consts::TAU * f / fs;
+                    *c = (2.0 * rad * w.cos(), rad * rad, g * (1.0 - rad) * 4.0);
+                }
+            }
+            self.lp += self.lp_a * (f64::from(broadband[i]) - self.lp);
+            let x = self.lp + f64::from(impulses[i]);
+            let mut y = DIRECT_PATH * x;
+            for (st, c) in self.state.iter_mut().zip(&self.coeffs) {
+                let v = c.0 * st[0] - c.1 * st[1] + c.2 * x;
+                st[1] = st[0];
+                st[0] = v;
+                y += v;
+            }
+            // The direct signal (tones, hum, mic noise) is already in full-scale units.
+            let value = y * self.scale + f64::from(direct[i]);
+            *o = (value * f64::from(i16::MAX))
+                .round()
+                .clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
+        }
+        self.next_block += len.div_ceil(block);
+        // Drop what the next batch no longer needs.
+        let front_n = self.next_block * block;
+        let front_step = step_of(front_n).saturating_sub(1);
+        while self.base < front_step && self.committed.len() > 1 {
+            self.committed.pop_front();
+            self.base += 1;
+        }
+        let t_front = front_n as f64 / fs - MAX_PULSE_S;
+        let behind = self.events.partition_point(|e| e.t_s < t_front);
+        self.events.drain(..behind);
+        sink(&out)
+    }
+}
+
 /// Synthesize the microphone signal for `steps` (physics step `dt_s`),
-/// `n_samples` long at `sample_rate_hz`, as 16-bit PCM.
+/// `n_samples` long at `sample_rate_hz`, as 16-bit PCM, in memory (tests;
+/// the traverse streams through [`VibrationSynth`]).
+#[cfg(test)]
 pub(crate) fn synthesize(
     scenario: &Scenario,
     seed: u64,
@@ -181,185 +563,41 @@ pub(crate) fn synthesize(
     n_samples: usize,
     gear_ratio: f64,
 ) -> Vec<i16> {
-    let vib = &scenario.sensors.vibration;
-    let fs = f64::from(vib.sample_rate_hz);
-    if steps.is_empty() || n_samples == 0 {
-        return vec![0; n_samples];
-    }
-    let step_of = |n: usize| ((n as f64 / fs / dt_s) as usize).min(steps.len() - 1);
-
-    // 1. Impulsive events, serially (few thousand).
-    let mut erng = stream(seed, "vibration.events", 0);
-    let mut events: Vec<Impact> = Vec::new();
-    let mut prev_grousers = steps[0].grouser_count;
-    let mut prev_sliding = false;
-    for (k, s) in steps.iter().enumerate() {
-        let e = &s.excitation;
-        let t0 = k as f64 * dt_s;
-        let travel = f64::from(s.ground_speed_m_per_s) + 0.5 * f64::from(s.slip_speed_m_per_s);
-        let lambda = f64::from(e.impacts_per_m) * travel * dt_s;
-        let u = uniform(&mut erng, 0.0, 1.0);
-        if u < lambda {
-            events.push(Impact {
-                t_s: t0 + uniform(&mut erng, 0.0, dt_s),
-                amplitude: f64::from(e.impact_level) * (0.6 * normal(&mut erng)).exp(),
-                duration_s: f64::from(e.impact_duration_s) * uniform(&mut erng, 0.7, 1.4),
-            });
-        }
-        let g = s.grouser_count;
-        if g.floor() > prev_grousers.floor() {
-            let frac = (g.floor() - prev_grousers) / (g - prev_grousers).max(1e-12);
-            events.push(Impact {
-                t_s: t0 - dt_s + frac.clamp(0.0, 1.0) * dt_s,
-                amplitude: f64::from(e.grouser_level)
-                    * (0.7 + 0.3 * f64::from(s.rf_torque_nm).abs())
-                    * (0.3 * normal(&mut erng)).exp(),
-                duration_s: 2.0 * f64::from(e.impact_duration_s),
-            });
-        }
-        if s.sliding && !prev_sliding {
-            events.push(Impact {
-                t_s: t0,
-                amplitude: 2.5 * f64::from(e.impact_level),
-                duration_s: f64::from(e.impact_duration_s),
-            });
-        }
-        prev_grousers = g;
-        prev_sliding = s.sliding;
-    }
-    events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-
-    // 2. Excitation and direct signal in parallel 1 s blocks.
-    let block = vib.sample_rate_hz as usize;
-    let mut broadband = vec![0.0f32; n_samples];
-    let mut impulses = vec![0.0f32; n_samples];
-    let mut direct = vec![0.0f32; n_samples];
-    // Motor phases at step starts (cycles), serially.
-    let mut rf_phase = Vec::with_capacity(steps.len());
-    let mut other_phase = Vec::with_capacity(steps.len());
-    let (mut pr, mut po) = (0.0f64, 0.0f64);
-    let to_hz = gear_ratio / std::f64::consts::TAU;
-    for s in steps {
-        rf_phase.push(pr);
-        other_phase.push(po);
-        pr = (pr + f64::from(s.rf_omega_rad_per_s) * to_hz * dt_s).fract();
-        po = (po + f64::from(s.other_omega_rad_per_s) * to_hz * dt_s).fract();
-    }
-    let max_pulse_s = 0.05;
-    broadband
-        .par_chunks_mut(block)
-        .zip(impulses.par_chunks_mut(block))
-        .zip(direct.par_chunks_mut(block))
-        .enumerate()
-        .for_each(|(b, ((bb, imp), dir))| {
-            let mut rng = stream(seed, "vibration.block", b as u64);
-            let n0 = b * block;
-            let mut current_step = usize::MAX;
-            let mut tone = [(0.0f64, 0.0f64, 1.0f64, 0.0f64, 0.0f64); RF_TONES.len() + 2];
-            let mut bb_scale = 0.0;
-            for (i, ((x_bb, _), x_dir)) in bb
-                .iter_mut()
-                .zip(imp.iter())
-                .zip(dir.iter_mut())
-                .enumerate()
-            {
-                let n = n0 + i;
-                let k = step_of(n);
-                let s = &steps[k];
-                if k != current_step {
-                    current_step = k;
-                    let t = n as f64 / fs;
-                    let since = t - k as f64 * dt_s;
-                    let load = 0.3 + f64::from(s.rf_torque_nm).abs();
-                    let f_rf = f64::from(s.rf_omega_rad_per_s) * to_hz;
-                    let f_o = f64::from(s.other_omega_rad_per_s) * to_hz;
-                    let amp = vib.motor_tone;
-                    for (j, (mult, rel)) in RF_TONES.iter().enumerate() {
-                        let phase = std::f64::consts::TAU * mult * (rf_phase[k] + f_rf * since);
-                        let w = std::f64::consts::TAU * mult * f_rf / fs;
-                        let a = if f_rf > 0.1 { amp * rel * load } else { 0.0 };
-                        tone[j] = (phase.sin(), phase.cos(), w.cos(), w.sin(), a);
-                    }
-                    for (j, mult) in [1.0f64, 6.0].iter().enumerate() {
-                        let phase = std::f64::consts::TAU * mult * (other_phase[k] + f_o * since);
-                        let w = std::f64::consts::TAU * mult * f_o / fs;
-                        let a = if f_o > 0.1 { amp * 0.25 } else { 0.0 };
-                        tone[RF_TONES.len() + j] = (phase.sin(), phase.cos(), w.cos(), w.sin(), a);
-                    }
-                    let speed = f64::from(s.ground_speed_m_per_s) + f64::from(s.slip_speed_m_per_s);
-                    bb_scale = f64::from(s.excitation.broadband_level)
-                        * (speed / NOMINAL_SPEED_M_PER_S).sqrt();
-                }
-                *x_bb = (bb_scale * normal(&mut rng)) as f32;
-                let mut d = 0.0;
-                for tn in &mut tone {
-                    d += tn.4 * tn.0;
-                    let (sn, cs) = (tn.0 * tn.2 + tn.1 * tn.3, tn.1 * tn.2 - tn.0 * tn.3);
-                    tn.0 = sn;
-                    tn.1 = cs;
-                }
-                let t = n as f64 / fs;
-                d += vib.hum
-                    * ((std::f64::consts::TAU * 60.0 * t).sin()
-                        + 0.3 * (std::f64::consts::TAU * 180.0 * t).sin());
-                d += vib.mic_noise * normal(&mut rng);
-                *x_dir = d as f32;
-            }
-            // Impulses overlapping this block.
-            let t_lo = n0 as f64 / fs;
-            let t_hi = (n0 + imp.len()) as f64 / fs;
-            let first = events.partition_point(|e| e.t_s < t_lo - max_pulse_s);
-            for e in events[first..].iter().take_while(|e| e.t_s < t_hi) {
-                let a = ((e.t_s * fs).ceil() as usize).max(n0);
-                let end = (((e.t_s + e.duration_s) * fs).ceil() as usize).min(n0 + imp.len());
-                for n in a..end {
-                    let tau = (n as f64 / fs - e.t_s) / e.duration_s;
-                    imp[n - n0] += (e.amplitude * (std::f64::consts::PI * tau).sin()) as f32;
-                }
-            }
-        });
-
-    // 3. Serial filters: broadband low-pass, structural modes.
-    let mut mrng = stream(seed, "vibration.modes", 0);
-    let modes: Vec<(f64, f64, f64)> = MODES
+    let mut out = Vec::with_capacity(n_samples);
+    let mut synth = VibrationSynth::new(scenario, seed, dt_s, gear_ratio);
+    let mut sink = |x: &[i16]| {
+        out.extend_from_slice(x);
+        Ok::<(), ()>(())
+    };
+    let fed: Result<(), ()> = steps
         .iter()
-        .map(|&(f, q, g)| (f * (1.0 + vib.mode_scatter * normal(&mut mrng)), q, g))
-        .collect();
-    let mut lp = 0.0f64;
-    let mut state = vec![[0.0f64; 2]; modes.len()];
-    let mut coeffs = vec![(0.0f64, 0.0f64, 0.0f64); modes.len()];
-    let mut current_step = usize::MAX;
-    let mut lp_a = 0.0;
-    let scale = FULL_SCALE_PER_UNIT * vib.gain;
-    let mut out = vec![0i16; n_samples];
-    for n in 0..n_samples {
-        let k = step_of(n);
-        if k != current_step {
-            current_step = k;
-            let e = &steps[k].excitation;
-            lp_a = 1.0 - (-std::f64::consts::TAU * f64::from(e.broadband_corner_hz) / fs).exp();
-            for (c, &(f, q, g)) in coeffs.iter_mut().zip(&modes) {
-                let q_eff = q / f64::from(e.mode_damping);
-                let rad = (-std::f64::consts::PI * f / (q_eff * fs)).exp();
-                let w = std::f64::consts::TAU * f / fs;
-                *c = (2.0 * rad * w.cos(), rad * rad, g * (1.0 - rad) * 4.0);
-            }
-        }
-        lp += lp_a * (f64::from(broadband[n]) - lp);
-        let x = lp + f64::from(impulses[n]);
-        let mut y = DIRECT_PATH * x;
-        for (st, c) in state.iter_mut().zip(&coeffs) {
-            let v = c.0 * st[0] - c.1 * st[1] + c.2 * x;
-            st[1] = st[0];
-            st[0] = v;
-            y += v;
-        }
-        // The direct signal (tones, hum, mic noise) is already in full-scale units.
-        let value = y * scale + f64::from(direct[n]);
-        out[n] = (value * f64::from(i16::MAX))
-            .round()
-            .clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
+        .try_for_each(|s| synth.push(*s, &mut sink))
+        .and_then(|()| synth.finish(steps.len(), n_samples, &mut sink));
+    debug_assert!(fed.is_ok());
+    out.truncate(n_samples);
+    out
+}
+
+/// [`synthesize`] with batches of `batch_blocks` 1 s blocks.
+#[cfg(test)]
+fn synthesize_batched(
+    scenario: &Scenario,
+    steps: &[StepRecord],
+    dt_s: f64,
+    n_samples: usize,
+    batch_blocks: usize,
+) -> Vec<i16> {
+    let mut out = Vec::new();
+    let mut synth = VibrationSynth::new(scenario, 9, dt_s, 492.0);
+    synth.batch_blocks = batch_blocks;
+    let mut sink = |x: &[i16]| {
+        out.extend_from_slice(x);
+        Ok::<(), ()>(())
+    };
+    for s in steps {
+        let _ = synth.push(*s, &mut sink);
     }
+    let _ = synth.finish(steps.len(), n_samples, &mut sink);
     out
 }
 
@@ -422,6 +660,64 @@ mod tests {
         let power: f64 = x.iter().map(|v| v * v).sum();
         let diff: f64 = x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
         (diff / power.max(1.0), (power / x.len() as f64).sqrt())
+    }
+
+    /// Steps rolling over rock with speed changes and a stick-slip episode.
+    fn varied_steps(scenario: &Scenario, n: usize, dt: f64) -> Vec<StepRecord> {
+        let p = blended_class_params(scenario)
+            .into_iter()
+            .find(|(c, _)| *c == TerrainClass::Rock)
+            .map(|x| x.1)
+            .unwrap_or_default();
+        let mut grousers = 0.0;
+        (0..n)
+            .map(|k| {
+                let omega = 0.3 + 0.2 * (k as f64 * dt * 0.7).sin();
+                grousers += omega * dt / std::f64::consts::TAU * 20.0;
+                StepRecord {
+                    rf_omega_rad_per_s: omega as f32,
+                    other_omega_rad_per_s: 0.3,
+                    rf_torque_nm: 0.5,
+                    ground_speed_m_per_s: 0.03,
+                    slip_speed_m_per_s: if k % 700 < 50 { 0.02 } else { 0.0 },
+                    grouser_count: grousers,
+                    sliding: k % 700 < 50,
+                    excitation: p,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn batching_does_not_change_a_sample() -> crate::Result<()> {
+        let s = Scenario::builtin("beach")?;
+        let dt = 1.0 / 427.2;
+        // 5.3 s of steps, a trailing partial block, trimmed steps at the end.
+        let steps = varied_steps(&s, 2265, dt);
+        let n_samples = (2250.0 * dt * 44_100.0) as usize;
+        let one = synthesize_batched(&s, &steps[..2250], dt, n_samples, 1);
+        assert_eq!(one.len(), n_samples);
+        assert!(one.iter().any(|&x| x != 0));
+        for batch in [2, 3, 8] {
+            assert_eq!(
+                synthesize_batched(&s, &steps[..2250], dt, n_samples, batch),
+                one,
+                "batches of {batch} blocks"
+            );
+        }
+        // Steps pushed past the kept count are dropped, as if never made.
+        let mut trimmed = Vec::new();
+        let mut synth = VibrationSynth::new(&s, 9, dt, 492.0);
+        let mut sink = |x: &[i16]| {
+            trimmed.extend_from_slice(x);
+            Ok::<(), ()>(())
+        };
+        for st in &steps {
+            let _ = synth.push(*st, &mut sink);
+        }
+        let _ = synth.finish(2250, n_samples, &mut sink);
+        assert_eq!(trimmed, one);
+        Ok(())
     }
 
     #[test]

@@ -78,6 +78,23 @@ fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
         differing > 5,
         "a different seed should change most files ({differing} differ)"
     );
+    // Streaming the microphone straight into the log's WAV file (as
+    // `terralearn simulate` does) writes the same bytes as holding it.
+    let e = tempfile::tempdir()?;
+    let wav = e.path().join("vibration.wav");
+    let streamed = terra_sim::simulate_to(
+        &scenario,
+        11,
+        terra_sim::VibrationTarget::Wav(&wav),
+        &|_| {},
+    )?;
+    let v = streamed.log.vibration.as_ref().ok_or("vibration")?;
+    assert!(v.samples.in_memory().is_none(), "left in the file");
+    streamed.write(e.path())?;
+    assert!(
+        files_of(e.path()) == fa,
+        "streamed and in-memory logs differ"
+    );
     Ok(())
 }
 

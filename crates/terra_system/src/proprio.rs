@@ -60,43 +60,55 @@ pub struct VibrationSegment {
 /// Cut the contact-microphone stream into consecutive segments of
 /// `segment_len` samples from the start of the recording (a trailing
 /// partial segment is dropped) and compute each segment's features in
-/// parallel.
+/// parallel. A stream left in its WAV file is read a batch of segments at
+/// a time, so memory holds features, not the recording.
 ///
-/// Returns `None` when the log has no vibration stream.
+/// Returns `Ok(None)` when the log has no vibration stream.
+///
+/// # Errors
+/// [`terra_log::LogError`] naming the WAV file when it cannot be read.
 pub fn vibration_segments(
     log: &SensorLog,
     extractor: &VibrationFeatures,
     segment_len: usize,
-) -> Option<Vec<VibrationSegment>> {
+) -> Result<Option<Vec<VibrationSegment>>, terra_log::LogError> {
     use rayon::prelude::*;
-    let v = log.vibration.as_ref()?;
+    /// Segments read and featurized together.
+    const BATCH_SEGMENTS: usize = 64;
+    let Some(v) = log.vibration.as_ref() else {
+        return Ok(None);
+    };
     if segment_len == 0 {
-        return Some(Vec::new());
+        return Ok(Some(Vec::new()));
     }
     let scale = v.full_scale / f64::from(i16::MAX);
-    let segments = v
-        .samples
-        .par_chunks_exact(segment_len)
-        .enumerate()
-        .map(|(k, chunk)| {
-            let start = v.time_of(k * segment_len);
-            let end = v.time_of((k + 1) * segment_len);
-            let features = if chunk.iter().all(|&s| s == 0) {
-                Err(Unusable::Silent)
-            } else {
-                let x: Vec<f64> = chunk.iter().map(|&s| f64::from(s) * scale).collect();
-                extractor
-                    .features_from_segment(&x)
-                    .map_err(|e| Unusable::Signal(e.to_string()))
-            };
-            VibrationSegment {
-                start,
-                end,
-                features,
-            }
-        })
-        .collect();
-    Some(segments)
+    let mut segments = Vec::with_capacity(v.samples.len() / segment_len);
+    v.for_each_chunk(segment_len * BATCH_SEGMENTS, |first, batch| {
+        let k0 = first / segment_len;
+        let features: Vec<VibrationSegment> = batch
+            .par_chunks_exact(segment_len)
+            .enumerate()
+            .map(|(j, chunk)| {
+                let k = k0 + j;
+                let features = if chunk.iter().all(|&s| s == 0) {
+                    Err(Unusable::Silent)
+                } else {
+                    let x: Vec<f64> = chunk.iter().map(|&s| f64::from(s) * scale).collect();
+                    extractor
+                        .features_from_segment(&x)
+                        .map_err(|e| Unusable::Signal(e.to_string()))
+                };
+                VibrationSegment {
+                    start: v.time_of(k * segment_len),
+                    end: v.time_of((k + 1) * segment_len),
+                    features,
+                }
+            })
+            .collect();
+        segments.extend(features);
+        Ok::<(), terra_log::LogError>(())
+    })?;
+    Ok(Some(segments))
 }
 
 /// One torque window: a high-slip state (2.2.2.2) or a window of normal driving.
@@ -381,6 +393,9 @@ pub enum ProprioError {
     /// The slip measurements could not be made.
     #[error("slip measurements: {0}")]
     Measure(#[from] crate::mech_measure::MeasureError),
+    /// A stream could not be read from the log's files.
+    #[error("reading the log: {0}")]
+    Read(String),
     /// The vibration feature extractor could not be planned for the log's rate.
     #[error("vibration features for this log: {0}")]
     Features(String),
@@ -436,6 +451,7 @@ impl VibrationLabeler {
     ///
     /// # Errors
     /// [`ProprioError::MissingStream`] without a vibration stream,
+    /// [`ProprioError::Read`] when a WAV-backed stream cannot be read,
     /// [`ProprioError::Features`] when features cannot be planned for the
     /// log's sample rate.
     pub fn label_log(&self, log: &SensorLog) -> Result<Vec<ProprioOutcome>, ProprioError> {
@@ -451,8 +467,9 @@ impl VibrationLabeler {
         };
         let extractor =
             VibrationFeatures::new(config).map_err(|e| ProprioError::Features(e.to_string()))?;
-        let segments =
-            vibration_segments(log, &extractor, v.sample_rate_hz as usize).unwrap_or_default();
+        let segments = vibration_segments(log, &extractor, v.sample_rate_hz as usize)
+            .map_err(|e| ProprioError::Read(e.to_string()))?
+            .unwrap_or_default();
         Ok(segments.iter().map(|s| self.label_segment(s)).collect())
     }
 

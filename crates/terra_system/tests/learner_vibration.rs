@@ -26,7 +26,7 @@ type TestResult = Result<(), Box<dyn std::error::Error>>;
 fn vibration_supervised_learner_trains_on_two_known_classes() -> TestResult {
     let f = common::fixture();
     let extractor = VibrationFeatures::new(VibrationFeatureConfig::default())?;
-    let segments = vibration_segments(&f.log, &extractor, 44_100).ok_or("no vibration")?;
+    let segments = vibration_segments(&f.log, &extractor, 44_100)?.ok_or("no vibration")?;
     let usable: Vec<&Vec<f64>> = segments
         .iter()
         .filter_map(|s| s.features.as_ref().ok())

@@ -182,15 +182,40 @@ fn vibration_can_be_streamed_instead_of_loaded() -> TestResult {
             load_vibration: false,
         },
     )?;
-    assert!(light.vibration.is_none());
     assert_eq!(light.torque, log.torque);
-    let mut reader = VibrationReader::open(dir.path(), &light.manifest)?;
     let full = log.vibration.ok_or("sample has vibration")?;
+    // Left in the file: the same stream, read back in chunks of any size.
+    let backed = light
+        .vibration
+        .as_ref()
+        .ok_or("listed vibration is present")?;
+    assert!(backed.samples.in_memory().is_none());
+    assert_eq!(backed.samples.len(), full.samples.len());
+    assert_eq!(
+        (backed.start, backed.sample_rate_hz),
+        (full.start, full.sample_rate_hz)
+    );
+    let mut chunked = Vec::new();
+    backed.for_each_chunk(777, |first, chunk| {
+        assert_eq!(first, chunked.len());
+        chunked.extend_from_slice(chunk);
+        Ok::<(), terra_log::LogError>(())
+    })?;
+    assert_eq!(Some(chunked.as_slice()), full.samples.in_memory());
+    // Writing a file-backed log elsewhere copies the samples.
+    let copy = tempfile::tempdir()?;
+    write_log(copy.path(), &light, None)?;
+    assert_eq!(
+        terra_log::read_sensor_log(copy.path())?.vibration.as_ref(),
+        Some(&full)
+    );
+    let mut reader = VibrationReader::open(dir.path(), &light.manifest)?;
     assert_eq!(reader.len(), full.samples.len());
     let head = reader.read_chunk(1000)?;
-    assert_eq!(head, full.samples[..1000]);
+    let all = full.samples.in_memory().ok_or("read whole")?;
+    assert_eq!(head, all[..1000]);
     let rest = reader.read_all()?;
-    assert_eq!(rest.samples, full.samples[1000..]);
+    assert_eq!(rest.samples.in_memory(), Some(&all[1000..]));
     assert_eq!(rest.start, full.time_of(1000));
     // Streaming still requires the file to exist.
     std::fs::remove_file(dir.path().join("vibration.wav"))?;

@@ -71,7 +71,12 @@ pub(super) fn simulate(spec: &DataSetSpec, config: &SelfSupervisedConfig) -> Res
         what: format!("vibration features of {}", scenario.name),
         message: e.to_string(),
     })?;
-    let segments = sensors::vibration_segments(&sim.log, &extractor, rate).unwrap_or_default();
+    let segments = sensors::vibration_segments(&sim.log, &extractor, rate)
+        .map_err(|e| EvalError::Learn {
+            what: format!("vibration of {}", scenario.name),
+            message: e.to_string(),
+        })?
+        .unwrap_or_default();
     let hand_labels = hand_labelled_segments(&sim.truth, &segments);
     Ok(Traverse {
         spec: spec.clone(),

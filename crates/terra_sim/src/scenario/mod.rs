@@ -27,9 +27,11 @@ pub const BUILTINS: [(&str, &str); 3] = [
     ("mars", include_str!("../../scenarios/mars.toml")),
 ];
 
-/// Longest traverse a scenario may ask for, s of rover time (memory: the
-/// 44.1 kHz vibration is held in memory).
-pub const MAX_TRAVERSE_S: f64 = 2400.0;
+/// Longest traverse a scenario may ask for, in samples of the microphone:
+/// what one 16-bit WAV file holds (its data length is a 32-bit byte count),
+/// 13.5 h of rover time at 44.1 kHz. Memory is no limit: the simulator
+/// streams the signal into the file ([`crate::VibrationTarget::Wav`]).
+pub const MAX_TRAVERSE_VIBRATION_SAMPLES: u64 = terra_log::MAX_WAV_SAMPLES;
 /// Longest testbed experiment, s.
 pub const MAX_TESTBED_S: f64 = 50_000.0;
 /// Largest number of lattice cells of one height-noise field.
@@ -1204,12 +1206,15 @@ impl Scenario {
             BehaviorKind::StopAndSpin => 10.0 / 15.0,
         };
         let duration_s = d.distance_m / (d.speed_m_per_s * efficiency);
-        if duration_s > MAX_TRAVERSE_S {
+        let max_s = MAX_TRAVERSE_VIBRATION_SAMPLES as f64
+            / f64::from(self.sensors.vibration.sample_rate_hz.max(1));
+        if duration_s > max_s {
             return Err(v.err(
                 "drive.distance_m",
                 d.distance_m,
                 &format!(
-                    "a traverse of at most {MAX_TRAVERSE_S} s at drive.speed_m_per_s \
+                    "a traverse of at most {max_s:.0} s at drive.speed_m_per_s, what one \
+                     16-bit WAV file holds at sensors.vibration.sample_rate_hz \
                      (this one takes about {duration_s:.0} s)"
                 ),
             ));

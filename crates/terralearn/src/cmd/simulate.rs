@@ -64,9 +64,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     bar.set_message(format!("{} seed {}", scenario.name, args.seed));
     let started = Instant::now();
-    let sim = terra_sim::simulate_with_progress(&scenario, args.seed, &|f| {
-        bar.set_position((f * 1000.0) as u64);
-    })
+    // The microphone goes straight into the log's WAV file as it is
+    // synthesized, so a traverse of any length fits in memory. An older
+    // log's manifest goes first: until the new one is written the folder is
+    // recognizably incomplete, never a believable mix of two logs.
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    terra_log::remove_if_present(&out.join(terra_log::MANIFEST_FILE))
+        .with_context(|| format!("clearing the old log in {}", out.display()))?;
+    let wav = out.join(terra_log::StreamKind::Vibration.file_name());
+    let sim = terra_sim::simulate_to(
+        &scenario,
+        args.seed,
+        terra_sim::VibrationTarget::Wav(&wav),
+        &|f| {
+            bar.set_position((f * 1000.0) as u64);
+        },
+    )
     .with_context(|| format!("simulating scenario {name}"))?;
     bar.set_message("writing (rendering camera frames)");
     sim.write_with_progress(&out, &|done, total| {
