@@ -79,7 +79,9 @@ pub use streams::{
 };
 pub use validate::{RATE_TOLERANCE, validate_sensor_log};
 pub use vibration::{MAX_WAV_SAMPLES, VibrationReader, VibrationWriter};
-pub use write::{remove_if_present, write_sensor_log};
+pub use write::{
+    begin_log, commit_manifest, remove_if_present, write_sensor_log, write_sensor_streams,
+};
 
 /// Name of the truth sub-folder of a log.
 pub const TRUTH_DIR: &str = "truth";

@@ -32,7 +32,21 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest> {
             what: "log folder".to_owned(),
         });
     }
-    read_versioned_json(&dir.join(MANIFEST_FILE), FORMAT_NAME, FORMAT_VERSION)
+    let path = dir.join(MANIFEST_FILE);
+    if !path.exists() {
+        let has_files = std::fs::read_dir(dir).is_ok_and(|mut e| e.next().is_some());
+        return Err(LogError::Missing {
+            path,
+            what: if has_files {
+                "the log's manifest: this folder is an incomplete log (writing was interrupted; \
+                 the manifest is written last) or not a log at all"
+                    .to_owned()
+            } else {
+                "the log's manifest (the folder is empty)".to_owned()
+            },
+        });
+    }
+    read_versioned_json(&path, FORMAT_NAME, FORMAT_VERSION)
 }
 
 /// Read the sensor part of the log folder `dir` and validate it

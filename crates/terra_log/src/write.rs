@@ -27,12 +27,31 @@ pub fn remove_if_present(path: &Path) -> Result<()> {
 
 /// Write only the sensor part into `dir` (validated first).
 ///
+/// Safe to interrupt: an older log's manifest is removed first and the new
+/// one written last (atomically), so until the write completes the folder
+/// is recognizably incomplete ([`crate::read_manifest`] says so), never a
+/// believable mix of two logs.
+///
 /// # Errors
 /// [`LogError`] naming the file: the log is invalid (nothing written) or
 /// a file cannot be written.
 pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
+    begin_log(dir, log)?;
+    write_sensor_streams(dir, log)?;
+    commit_manifest(dir, log)
+}
+
+/// First step of writing a log into `dir`: validate it, create the folder
+/// and remove an older log's manifest, so that the folder reads as
+/// incomplete until [`commit_manifest`]. Writers of more than the sensor
+/// part (truth, camera frames) call [`begin_log`], write their files with
+/// [`write_sensor_streams`] and their own, then [`commit_manifest`].
+///
+/// # Errors
+/// [`LogError`] naming the file: the log is invalid (nothing touched), or
+/// the folder cannot be created or cleared.
+pub fn begin_log(dir: &Path, log: &SensorLog) -> Result<()> {
     validate_sensor_log(dir, log)?;
-    let version = log.required_format_version();
     if log.manifest.format != FORMAT_NAME || log.manifest.version > FORMAT_VERSION {
         return Err(LogError::invalid(
             dir.join(MANIFEST_FILE),
@@ -40,10 +59,30 @@ pub fn write_sensor_log(dir: &Path, log: &SensorLog) -> Result<()> {
         ));
     }
     std::fs::create_dir_all(dir).map_err(|e| LogError::io(dir, e))?;
-    // The oldest version that holds the log: thesis-only logs stay v1.
+    remove_if_present(&dir.join(MANIFEST_FILE))
+}
+
+/// Write the log's manifest into `dir`, atomically (a temporary file
+/// renamed into place): the commit point of a log. It is written in the
+/// oldest format version that holds the log (thesis-only logs stay v1).
+///
+/// # Errors
+/// [`LogError`] naming the file.
+pub fn commit_manifest(dir: &Path, log: &SensorLog) -> Result<()> {
     let mut manifest = log.manifest.clone();
-    manifest.version = version;
-    write_json(&dir.join(MANIFEST_FILE), &manifest)?;
+    manifest.version = log.required_format_version();
+    let path = dir.join(MANIFEST_FILE);
+    let partial = dir.join(format!(".{MANIFEST_FILE}.partial"));
+    write_json(&partial, &manifest)?;
+    std::fs::rename(&partial, &path).map_err(|e| LogError::io(&path, e))
+}
+
+/// Every sensor file of `log` except the manifest (streams the log lacks
+/// are removed). Call [`begin_log`] first and [`commit_manifest`] after.
+///
+/// # Errors
+/// [`LogError`] naming the file.
+pub fn write_sensor_streams(dir: &Path, log: &SensorLog) -> Result<()> {
     for kind in StreamKind::ALL {
         if !log.has_stream(kind) {
             remove_if_present(&dir.join(kind.file_name()))?;

@@ -145,12 +145,20 @@ impl Simulation {
         dir: &Path,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<()> {
-        terra_truth::write_log(dir, &self.log, Some(&self.truth))
-            .map_err(|e| SimError::Log(e.to_string()))?;
-        if let Some(c) = &self.cameras {
-            c.write(dir, &self.log.manifest, progress)?;
-        }
-        Ok(())
+        // Camera frames are rendered between the truth and the manifest,
+        // which comes last: an interrupted write reads as incomplete.
+        let mut frames: Result<()> = Ok(());
+        let written = terra_truth::write_log_with(dir, &self.log, Some(&self.truth), || {
+            if let Some(c) = &self.cameras {
+                frames = c.write(dir, &self.log.manifest, progress);
+                if let Err(e) = &frames {
+                    return Err(terra_log::LogError::invalid(dir, e.to_string()));
+                }
+            }
+            Ok(())
+        });
+        frames?;
+        written.map_err(|e| SimError::Log(e.to_string()))
     }
 }
 

@@ -42,4 +42,4 @@ pub use images::{read_true_class_image, true_class_path, write_true_class_image}
 pub use read::read_ground_truth;
 pub use types::*;
 pub use validate::validate_ground_truth;
-pub use write::{write_ground_truth, write_log};
+pub use write::{write_ground_truth, write_log, write_log_with};

@@ -5,7 +5,8 @@ use std::path::Path;
 use terra_core::TerrainClass;
 use terra_log::io::{poses_to_array, remove_if_present, rows_to_array, write_array2, write_json};
 use terra_log::{
-    LogError, Result, SensorLog, TRUTH_DIR, secs_f64, validate_sensor_log, write_sensor_log,
+    LogError, Result, SensorLog, TRUTH_DIR, begin_log, commit_manifest, secs_f64,
+    validate_sensor_log, write_sensor_streams,
 };
 
 use crate::types::{
@@ -23,16 +24,38 @@ use crate::validate_ground_truth;
 /// # Errors
 /// [`LogError::Invalid`] if the log breaks a rule of the format (see
 /// [`terra_log::validate_sensor_log`]); [`LogError::Io`] naming the file.
+///
+/// Safe to interrupt: the manifest is removed first and written last, after
+/// the truth, so an interrupted write leaves a folder that reads as
+/// incomplete.
 pub fn write_log(dir: &Path, log: &SensorLog, truth: Option<&GroundTruth>) -> Result<()> {
+    write_log_with(dir, log, truth, || Ok(()))
+}
+
+/// [`write_log`] that also runs `more` (e.g. writing camera frames) after
+/// the sensor files and the truth and before the manifest, the log's
+/// commit point, so the manifest still comes last.
+///
+/// # Errors
+/// As [`write_log`], and whatever `more` returns.
+pub fn write_log_with(
+    dir: &Path,
+    log: &SensorLog,
+    truth: Option<&GroundTruth>,
+    more: impl FnOnce() -> Result<()>,
+) -> Result<()> {
     validate_sensor_log(dir, log)?;
     if let Some(truth) = truth {
         validate_ground_truth(dir, truth)?;
     }
-    write_sensor_log(dir, log)?;
+    begin_log(dir, log)?;
+    write_sensor_streams(dir, log)?;
     match truth {
-        Some(truth) => write_ground_truth(dir, truth),
-        None => remove_truth(dir),
+        Some(truth) => write_ground_truth(dir, truth)?,
+        None => remove_truth(dir)?,
     }
+    more()?;
+    commit_manifest(dir, log)
 }
 
 /// Remove the truth files the format defines, and `truth/` if then empty.

@@ -261,3 +261,37 @@ fn overwriting_leaves_exactly_the_new_log() -> TestResult {
     assert_eq!(files_in(dir.path()), files_in(fresh.path()));
     Ok(())
 }
+
+#[test]
+fn an_interrupted_write_reads_as_incomplete_and_a_rewrite_completes_it() -> TestResult {
+    let (log, truth) = terra_truth::sample::rover_log(3.0);
+    let done = tempfile::tempdir()?;
+    write_log(done.path(), &log, Some(&truth))?;
+    let reference = files_in(done.path());
+
+    // An older, different log in the folder, then a write cut short after
+    // the streams (the manifest, written last, never came).
+    let dir = tempfile::tempdir()?;
+    let (older, _) = terra_truth::sample::rover_log(5.0);
+    write_log(dir.path(), &older, None)?;
+    terra_log::begin_log(dir.path(), &log)?;
+    terra_log::write_sensor_streams(dir.path(), &log)?;
+    for reader in [
+        terra_log::read_manifest(dir.path()).err(),
+        terra_log::read_sensor_log(dir.path()).err(),
+    ] {
+        let err = reader.ok_or("an interrupted log was read as a log")?;
+        assert!(err.to_string().contains("incomplete log"), "{err}");
+        assert!(err.to_string().contains("manifest.json"), "{err}");
+    }
+    // Writing again completes it, byte for byte as an uninterrupted write.
+    write_log(dir.path(), &log, Some(&truth))?;
+    assert!(files_in(dir.path()) == reference, "the rewrite differs");
+    // An empty folder is not called incomplete.
+    let empty = tempfile::tempdir()?;
+    let err = terra_log::read_manifest(empty.path())
+        .err()
+        .ok_or("empty folder read")?;
+    assert!(err.to_string().contains("empty"), "{err}");
+    Ok(())
+}

@@ -1124,7 +1124,7 @@ impl Scenario {
     fn validate_traverse(&self, v: &Validator<'_>) -> Result<()> {
         let t = &self.terrain;
         v.range("terrain.resolution_m", t.resolution_m, 0.002, 0.02)?;
-        v.range("terrain.length_m", t.length_m, 1.0, 1000.0)?;
+        v.range("terrain.length_m", t.length_m, 1.0, 10_000.0)?;
         v.range("terrain.width_m", t.width_m, 1.0, 200.0)?;
         if (t.length_m / t.resolution_m) * (t.width_m / t.resolution_m) > 5e7 {
             return Err(v.err(

@@ -102,14 +102,7 @@ fn load_scenario(name: &str, distance_m: Option<f64>) -> anyhow::Result<terra_si
     Ok(scenario)
 }
 
-fn check_distance(distance_m: Option<f64>) -> anyhow::Result<()> {
-    if let Some(d) = distance_m
-        && !(d.is_finite() && d > 0.0)
-    {
-        bail!("--distance-m {d}: must be a positive number of metres");
-    }
-    Ok(())
-}
+use super::check_distance;
 
 /// `--seeds N`.
 fn run_seeds(args: &Args, count: usize, started: Instant) -> anyhow::Result<()> {

@@ -31,6 +31,12 @@ pub struct Args {
     /// Do not render cameras, whatever the scenario says.
     #[arg(long)]
     pub no_cameras: bool,
+    /// Override the scenario's traverse distance, m, as `run --distance-m`
+    /// does (longer: the terrain grows to fit; shorter: terrain that first
+    /// appears beyond it moves to the same fraction). Any length that one
+    /// vibration WAV file holds: the microphone is streamed to disk.
+    #[arg(long)]
+    pub distance_m: Option<f64>,
 }
 
 /// Run the subcommand.
@@ -45,7 +51,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     // Invariant: clap requires --scenario unless --list.
     let name = args.scenario.context("--scenario is required")?;
+    super::check_distance(args.distance_m)?;
     let mut scenario = terra_sim::Scenario::load(&name).context("loading the scenario")?;
+    if let Some(d) = args.distance_m {
+        scenario = scenario.shortened(d);
+        scenario
+            .validate(&name)
+            .with_context(|| format!("--scenario {name} --distance-m {d}"))?;
+    }
     if args.cameras || args.no_cameras {
         scenario.cameras.enabled = args.cameras;
     }
