@@ -233,6 +233,12 @@ pub(crate) fn run(
         x_m += ds * yaw.cos();
         y_m += ds * yaw.sin();
         yaw += scenario.drive.yaw_wander_rad_per_sqrt_m * ds.sqrt() * normal(&mut rng);
+        let lookahead = scenario.drive.path_lookahead_m;
+        if lookahead > 0.0 {
+            // Steer toward the path point `lookahead` ahead (path: the x axis).
+            let toward = (-y_m).atan2(lookahead);
+            yaw += (toward - yaw) * (ds / lookahead).min(1.0);
+        }
         travelled += ds;
         for w in 0..4 {
             angle[w] += omega[w] * dt;

@@ -452,6 +452,12 @@ pub struct DriveSpec {
     pub behavior: BehaviorKind,
     /// True heading wander from terrain disturbances, rad per sqrt(m) driven.
     pub yaw_wander_rad_per_sqrt_m: f64,
+    /// Look-ahead of the path follower, m: the rover steers back toward
+    /// the planned straight line, aiming at the point this far ahead on it,
+    /// as a rover with global localization (sun sensor, visual odometry)
+    /// does. 0 (the default): no path following, the heading wanders freely,
+    /// and over long traverses the rover leaves a narrow terrain strip.
+    pub path_lookahead_m: f64,
     /// Body-speed jitter of the non-instrumented wheels' slip (terrain
     /// unevenness under them), standard deviation of their slip.
     pub slip_jitter: f64,
@@ -464,6 +470,7 @@ impl Default for DriveSpec {
             distance_m: 10.0,
             behavior: BehaviorKind::IncrementalSlip,
             yaw_wander_rad_per_sqrt_m: 0.01,
+            path_lookahead_m: 0.0,
             slip_jitter: 0.02,
         }
     }
@@ -1199,6 +1206,9 @@ impl Scenario {
             0.0,
             1.0,
         )?;
+        if d.path_lookahead_m != 0.0 {
+            v.range("drive.path_lookahead_m", d.path_lookahead_m, 0.1, 100.0)?;
+        }
         v.range("drive.slip_jitter", d.slip_jitter, 0.0, 0.5)?;
         let efficiency = match d.behavior {
             BehaviorKind::Normal => 1.0,

@@ -113,7 +113,12 @@ fn log_vibration_features(
     min_freq_hz: f64,
     max_freq_hz: Option<f64>,
 ) -> Result<()> {
-    let log = terra_log::read_sensor_log(log_dir)
+    // The microphone WAV stays in its file (its header is checked): a log
+    // of any length opens in the memory of its other streams.
+    let read = terra_log::ReadOptions {
+        load_vibration: false,
+    };
+    let log = terra_log::read_sensor_log_with(log_dir, &read)
         .with_context(|| format!("reading sensor log {}", log_dir.display()))?;
     let Some(v) = log.vibration_channels.as_ref() else {
         bail!(

@@ -160,7 +160,12 @@ fn write_interval_totals(out: &mut String, heading: &str, totals: &BTreeMap<Stri
 }
 
 fn log_info(dir: &Path) -> anyhow::Result<LogInfo> {
-    let log = terra_log::read_sensor_log(dir)
+    // The microphone WAV stays in its file (its header is checked): a log
+    // of any length opens in the memory of its other streams.
+    let read = terra_log::ReadOptions {
+        load_vibration: false,
+    };
+    let log = terra_log::read_sensor_log_with(dir, &read)
         .with_context(|| format!("reading sensor log {}", dir.display()))?;
     let truth = terra_truth::read_ground_truth(dir)
         .with_context(|| format!("reading the truth part of {}", dir.display()))?;
