@@ -124,9 +124,23 @@ pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
 /// [`crate::RunError`] naming the input or the file that failed; the
 /// folder then has no `run.json`.
 pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Result<RunSummary> {
-    // Bad input fails before the output folder is touched.
-    let prepared = prepare(input, options)?;
-    let mut folder = RunFolder::open(out)?;
+    // A bad log fails before the output folder is touched; a simulation
+    // (its scenario validated by the caller) keeps its scratch WAV inside
+    // the folder, where the next run over it clears what a kill left.
+    let (prepared, mut folder) = match input {
+        RunInput::Log { .. } => {
+            let prepared = prepare(input, options)?;
+            (prepared, RunFolder::open(out)?)
+        }
+        RunInput::Simulation { .. } => {
+            let folder = RunFolder::open(out)?;
+            let inside = RunOptions {
+                scratch_dir: Some(folder.path().to_path_buf()),
+                ..options.clone()
+            };
+            (prepare(input, &inside)?, folder)
+        }
+    };
     let info = prepared.info.clone();
     let mut on_snapshot = |view: &SnapshotView<'_>| -> Result<Vec<String>> {
         let (plan, oblique) = snapshot_pngs(view)?;

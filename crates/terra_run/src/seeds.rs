@@ -181,6 +181,7 @@ pub fn run_seeds(input: &SeedsInput, options: &RunOptions, out: &Path) -> Result
         every: 0,
         moments_s: Vec::new(),
         show_progress: false,
+        scratch_dir: Some(folder.path().to_path_buf()),
         ..options.clone()
     };
     let mut runs = Vec::new();

@@ -67,6 +67,10 @@ pub struct RunOptions {
     /// Whether the learner re-classifies its memory after each retrain
     /// (default) or keeps the thesis's latest-frame classification.
     pub reclassify: Reclassify,
+    /// Where a simulation's scratch folder (its vibration WAV) goes: inside
+    /// the run's output folder, so a killed run leaves it there for the
+    /// next run over that folder to clear; `None`: the system's temp folder.
+    pub scratch_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -77,6 +81,7 @@ impl Default for RunOptions {
             eval_every: 5,
             show_progress: false,
             reclassify: Reclassify::Memory,
+            scratch_dir: None,
         }
     }
 }
@@ -223,10 +228,13 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
             // synthesized (88 kB per second of traverse would otherwise stay
             // in memory); the learner reads it back a batch of 1 s segments
             // at a time.
-            let scratch = tempfile::Builder::new()
-                .prefix("terralearn-run-")
-                .tempdir()
-                .map_err(|e| sim_error(format!("creating a scratch folder: {e}")))?;
+            let mut builder = tempfile::Builder::new();
+            builder.prefix(".scratch-");
+            let scratch = match &options.scratch_dir {
+                Some(dir) => builder.tempdir_in(dir),
+                None => builder.tempdir(),
+            }
+            .map_err(|e| sim_error(format!("creating a scratch folder: {e}")))?;
             let wav = scratch
                 .path()
                 .join(terra_log::StreamKind::Vibration.file_name());

@@ -1435,6 +1435,25 @@ mod tests {
     }
 
     #[test]
+    fn traverses_are_limited_by_one_wav_file_not_by_memory() -> Result<()> {
+        // 1 km of mars takes about 11 h of rover time: accepted (the old
+        // in-memory limit was 2400 s).
+        let long = Scenario::builtin("mars")?.shortened(1000.0);
+        long.validate("mars, 1 km")?;
+        // Beyond what one 16-bit WAV holds at 44.1 kHz (13.5 h): refused,
+        // naming the key and the limit.
+        let too_long = Scenario::builtin("mars")?.shortened(2000.0);
+        let e = too_long
+            .validate("mars, 2 km")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("drive.distance_m"), "{e}");
+        assert!(e.contains("WAV"), "{e}");
+        Ok(())
+    }
+
+    #[test]
     fn wrong_type_names_file_and_key() {
         let beach = BUILTINS[0]
             .1
