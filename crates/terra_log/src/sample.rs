@@ -259,3 +259,38 @@ pub fn channel_log(duration_s: f64) -> SensorLog {
     ]);
     log
 }
+
+/// Every file below `dir` as `(path relative to dir, bytes)`, sorted by
+/// path: what tests compare when they say "the same bytes". Unreadable
+/// entries are skipped.
+///
+/// # Example
+/// ```
+/// let dir = tempfile::tempdir()?;
+/// terra_log::write_sensor_log(dir.path(), &terra_log::sample::rover_log(1.0))?;
+/// let files = terra_log::sample::folder_bytes(dir.path());
+/// assert!(files.iter().any(|(name, _)| name == "manifest.json"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn folder_bytes(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if let Ok(bytes) = std::fs::read(&p) {
+                let name = p
+                    .strip_prefix(dir)
+                    .map_or_else(|_| p.display().to_string(), |r| r.display().to_string());
+                out.push((name, bytes));
+            }
+        }
+    }
+    out.sort();
+    out
+}

@@ -1,7 +1,7 @@
 //! End-to-end tests of the simulator on short scenarios (kept fast in the
 //! dev profile).
 
-use std::path::Path;
+use terra_log::sample::folder_bytes;
 
 use terra_core::TerrainClass;
 use terra_log::{BehaviorState, StreamKind};
@@ -18,29 +18,6 @@ fn short_beach(distance_m: f64) -> Result<Scenario, SimError> {
     Ok(s)
 }
 
-fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if let Ok(bytes) = std::fs::read(&p) {
-                let name = p
-                    .strip_prefix(dir)
-                    .map_or_else(|_| p.display().to_string(), |r| r.display().to_string());
-                out.push((name, bytes));
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 #[test]
 fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
     let scenario = short_beach(0.6)?;
@@ -52,7 +29,11 @@ fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
     simulate(&scenario, 11)?.write(a.path())?;
     simulate(&scenario, 11)?.write(b.path())?;
     simulate(&scenario, 12)?.write(c.path())?;
-    let (fa, fb, fc) = (files_of(a.path()), files_of(b.path()), files_of(c.path()));
+    let (fa, fb, fc) = (
+        folder_bytes(a.path()),
+        folder_bytes(b.path()),
+        folder_bytes(c.path()),
+    );
     assert!(
         fa.len() >= 15,
         "expected all sensor and truth files, got {}",
@@ -70,7 +51,7 @@ fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     pool.install(|| simulate(&scenario, 11))?.write(d.path())?;
     assert!(
-        files_of(d.path()) == fa,
+        folder_bytes(d.path()) == fa,
         "one thread and many threads differ"
     );
     let differing = fa.iter().zip(&fc).filter(|(x, y)| x.1 != y.1).count();
@@ -92,7 +73,7 @@ fn same_scenario_and_seed_give_byte_identical_logs() -> TestResult {
     assert!(v.samples.in_memory().is_none(), "left in the file");
     streamed.write(e.path())?;
     assert!(
-        files_of(e.path()) == fa,
+        folder_bytes(e.path()) == fa,
         "streamed and in-memory logs differ"
     );
     Ok(())

@@ -1,6 +1,6 @@
 //! A log with its truth: write → read → equal, and deterministic bytes.
 
-use std::path::Path;
+use terra_log::sample::folder_bytes;
 
 use terra_log::{
     Manifest, Platform, RoverGeometry, SensorInfo, SensorLog, StreamKind, TestbedRun, TimeSpan,
@@ -9,28 +9,6 @@ use terra_log::{
 use terra_truth::{GroundTruth, TestbedRunTruth, read_ground_truth, write_log};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
-
-fn files_in(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_owned()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).expect("readable temp dir") {
-            let p = e.expect("dir entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p
-                    .strip_prefix(dir)
-                    .expect("inside dir")
-                    .display()
-                    .to_string();
-                out.push((rel, std::fs::read(&p).expect("readable file")));
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 #[test]
 fn rover_log_round_trips() -> TestResult {
@@ -65,7 +43,7 @@ fn writing_twice_gives_identical_bytes() -> TestResult {
     let b = tempfile::tempdir()?;
     write_log(a.path(), &log, Some(&truth))?;
     write_log(b.path(), &log, Some(&truth))?;
-    let (fa, fb) = (files_in(a.path()), files_in(b.path()));
+    let (fa, fb) = (folder_bytes(a.path()), folder_bytes(b.path()));
     assert_eq!(
         fa.len(),
         9 + 6,
@@ -78,7 +56,7 @@ fn writing_twice_gives_identical_bytes() -> TestResult {
     let back = read_sensor_log(a.path())?;
     let truth_back = read_ground_truth(a.path())?;
     write_log(c.path(), &back, truth_back.as_ref())?;
-    assert_eq!(files_in(c.path()), fa);
+    assert_eq!(folder_bytes(c.path()), fa);
     Ok(())
 }
 
@@ -258,7 +236,7 @@ fn overwriting_leaves_exactly_the_new_log() -> TestResult {
     assert!(!dir.path().join("truth").exists());
     let fresh = tempfile::tempdir()?;
     write_log(fresh.path(), &smaller, None)?;
-    assert_eq!(files_in(dir.path()), files_in(fresh.path()));
+    assert_eq!(folder_bytes(dir.path()), folder_bytes(fresh.path()));
     Ok(())
 }
 
@@ -267,7 +245,7 @@ fn an_interrupted_write_reads_as_incomplete_and_a_rewrite_completes_it() -> Test
     let (log, truth) = terra_truth::sample::rover_log(3.0);
     let done = tempfile::tempdir()?;
     write_log(done.path(), &log, Some(&truth))?;
-    let reference = files_in(done.path());
+    let reference = folder_bytes(done.path());
 
     // An older, different log in the folder, then a write cut short after
     // the streams (the manifest, written last, never came).
@@ -286,7 +264,7 @@ fn an_interrupted_write_reads_as_incomplete_and_a_rewrite_completes_it() -> Test
     }
     // Writing again completes it, byte for byte as an uninterrupted write.
     write_log(dir.path(), &log, Some(&truth))?;
-    assert!(files_in(dir.path()) == reference, "the rewrite differs");
+    assert!(folder_bytes(dir.path()) == reference, "the rewrite differs");
     // An empty folder is not called incomplete.
     let empty = tempfile::tempdir()?;
     let err = terra_log::read_manifest(empty.path())

@@ -11,35 +11,12 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use terra_log::sample::folder_bytes;
 
 use common::{BIN, TestResult, builtin_toml};
 
 /// Kills per command.
 const KILLS: usize = 10;
-
-/// Every file below `dir` (relative name, bytes), sorted.
-fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if let Ok(bytes) = std::fs::read(&p) {
-                let name = p
-                    .strip_prefix(dir)
-                    .map_or_else(|_| p.display().to_string(), |r| r.display().to_string());
-                out.push((name, bytes));
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 /// splitmix64: the kill moments, from a fixed seed.
 struct Moments(u64);
@@ -107,14 +84,14 @@ fn kill_and_rerun(
         if kill_after(args, after)? {
             killed += 1;
         }
-        let now = files_of(out);
+        let now = folder_bytes(out);
         if now.as_slice() != reference {
             check_killed(out)?;
         }
     }
     complete(args)?;
     assert!(
-        files_of(out).as_slice() == reference,
+        folder_bytes(out).as_slice() == reference,
         "{args:?}: re-running over a killed run's leftovers gave other bytes"
     );
     Ok(killed)
@@ -144,7 +121,7 @@ fn killed_simulate_leaves_an_incomplete_log_and_a_rerun_completes_it() -> TestRe
         "--out",
         &reference_arg,
     ])?;
-    let reference = files_of(&reference_dir);
+    let reference = folder_bytes(&reference_dir);
     assert!(reference.len() > 10, "{} files", reference.len());
 
     let out: PathBuf = tmp.path().join("killed");
@@ -187,7 +164,7 @@ fn killed_run_leaves_no_run_json_and_a_rerun_completes_it() -> TestResult {
     let reference_args = run(&reference_arg);
     let refs: Vec<&str> = reference_args.iter().map(String::as_str).collect();
     let duration = complete(&refs)?;
-    let reference = files_of(&reference_dir);
+    let reference = folder_bytes(&reference_dir);
     assert!(
         reference.iter().any(|(n, _)| n == "run.json"),
         "an uninterrupted run writes run.json"
