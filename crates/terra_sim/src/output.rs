@@ -471,6 +471,10 @@ pub(crate) fn traverse_simulation(
     let odometry_error_m =
         ((last_true[0] - last_odo[0]).powi(2) + (last_true[1] - last_odo[1]).powi(2)).sqrt();
     log.odometry = Some(odometry);
+    // The world moves into the camera frames (no second copy of a long
+    // traverse's height field); what the truth needs of it is kept here.
+    let geometry = world.geometry;
+    let track_fractions = world.track_fractions.clone();
     let cameras = if scenario.cameras.enabled {
         let rig = crate::camera::CameraRig::new(scenario, seed)?;
         log.manifest.cameras = rig.camera_infos();
@@ -497,7 +501,7 @@ pub(crate) fn traverse_simulation(
         }
         Some(std::sync::Arc::new(CameraFrames {
             rig,
-            world: world.clone(),
+            world,
             stereo,
             belly,
         }))
@@ -512,20 +516,20 @@ pub(crate) fn traverse_simulation(
             .last()
             .map_or(0.0, |p| p.pose.position_m[0].hypot(p.pose.position_m[1])),
         class_time_fractions: class_time_fractions(record.samples.iter().map(|x| x.class)),
-        track_fractions: world.track_fractions.clone(),
+        track_fractions: track_fractions.clone(),
         torque_clipped_fraction: measured.torque_clipped_fraction,
         odometry_error_m,
         testbed_runs: 0,
     };
     let truth = GroundTruth {
         poses: Some(poses),
-        height_field: Some(HeightField { geometry: world.geometry, height_m: height }),
-        class_raster: Some(ClassRaster { geometry: world.geometry, codes }),
+        height_field: Some(HeightField { geometry, height_m: height }),
+        class_raster: Some(ClassRaster { geometry, codes }),
         patches: Some(patches),
         wheel_state: Some(wheel_state),
         runs: None,
         notes: vec![
-            format!("right-front track class fractions (nominal straight path): {:?}", world.track_fractions),
+            format!("right-front track class fractions (nominal straight path): {track_fractions:?}"),
             "wheel_state torque_nm is the instantaneous true torque incl. step-climbing torque".to_owned(),
             "patch soil extra keys: slip_sinkage, grouser_shear_efficiency, c1, c2 (soil); rigid_contact, friction_kinetic, grouser_interlock, static_friction_ratio, slip_saturation, rolling_resistance (rock)".to_owned(),
         ],
