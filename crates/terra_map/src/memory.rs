@@ -357,6 +357,21 @@ impl AppearanceMemory {
         self.views.keys().copied()
     }
 
+    /// Forget every patch whose centre is farther than `radius_m` from
+    /// `center_m` (world `[x, y]`, m); the number forgotten. A NaN or
+    /// infinite radius forgets nothing.
+    pub fn retire_beyond(&mut self, center_m: [f64; 2], radius_m: f64) -> usize {
+        if !radius_m.is_finite() || !center_m.iter().all(|v| v.is_finite()) {
+            return 0;
+        }
+        let before = self.views.len();
+        self.views.retain(|p, _| {
+            let (x, y) = p.center_m();
+            (x - center_m[0]).hypot(y - center_m[1]) <= radius_m
+        });
+        before - self.views.len()
+    }
+
     /// Number of patches stored.
     pub fn len(&self) -> usize {
         self.views.len()
@@ -541,6 +556,21 @@ mod tests {
         ] {
             assert!(AppearanceMemory::new(bad).is_err());
         }
+        Ok(())
+    }
+
+    #[test]
+    fn patches_beyond_the_radius_retire() -> Result<()> {
+        let mut m = AppearanceMemory::new(MemoryConfig::default())?;
+        // Patches 0..50 along x (20 cm each: centres 0.1 .. 9.9 m).
+        m.store_frame((0..50).map(|f| view(f, 1.0, 2.0, 10, true)));
+        assert_eq!(m.len(), 50);
+        assert_eq!(m.retire_beyond([9.0, 0.0], f64::INFINITY), 0);
+        assert_eq!(m.retire_beyond([f64::NAN, 0.0], 1.0), 0);
+        // Rover at x = 9 m, radius 3 m: centres below 6 m go (0.1 .. 5.9: 30).
+        assert_eq!(m.retire_beyond([9.0, 0.0], 3.0), 30);
+        assert_eq!(m.len(), 20);
+        assert!(m.patches().all(|p| p.center_m().0 >= 6.0));
         Ok(())
     }
 

@@ -194,6 +194,13 @@ pub struct LearnerConfig {
     /// posterior is a mean over pixels, so a subsample estimates it, and
     /// the cost stays a fraction of a frame's.
     pub reclassify_pixels_per_patch: usize,
+    /// Patches farther than this from the rover (by its own pose
+    /// estimate), m, leave the remote-training memory: their map cells keep
+    /// their last verdict, and neither memory nor re-classification grows
+    /// with the distance driven. Far beyond the stereo range (8 m) and the
+    /// wheel's reach, so a patch is still remembered when the wheel that
+    /// saw it coming touches it. `f64::INFINITY`: never.
+    pub memory_radius_m: f64,
     /// Seed of every random choice (world sample, buffer, classifiers).
     pub seed: u64,
 }
@@ -231,6 +238,7 @@ impl LearnerConfig {
                 LearnerKind::VibrationSupervised => Reclassify::LatestFrame,
             },
             reclassify_pixels_per_patch: 64,
+            memory_radius_m: 30.0,
             seed: 0,
         }
     }
@@ -503,6 +511,10 @@ pub struct LearnerReport {
     /// Remembered views re-classified into the map over all passes.
     #[serde(default)]
     pub patches_reclassified: usize,
+    /// Patches forgotten by the memory because the rover left them more
+    /// than [`LearnerConfig::memory_radius_m`] behind (omitted when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub patches_retired: usize,
     /// The first [`MAX_NOTES`] details, `"t=12.3 s: ..."`.
     pub notes: Vec<String>,
 }
@@ -1050,7 +1062,13 @@ impl Learner {
             self.report
                 .note(time, format!("map rejected an observation: {e}"));
         }
-        // 7. Remote-training memory.
+        // 7. Remote-training memory (patches left far behind retire).
+        if let Some(pose) = self.poses.last() {
+            let p = pose.pose.position_m;
+            self.report.patches_retired += self
+                .memory
+                .retire_beyond([p[0], p[1]], self.config.memory_radius_m);
+        }
         let patches = fa.patches.len();
         let in_frame: std::collections::BTreeSet<PatchIndex> =
             fa.patches.iter().map(|a| a.patch).collect();
@@ -1443,4 +1461,9 @@ mod tests {
             Err(LearnerError::Camera(_))
         ));
     }
+}
+
+/// Whether a count is zero (serde: omit zero counts).
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
