@@ -186,7 +186,18 @@ pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Resu
     summary.files_written = folder.written().len() + 2;
     folder.write_bytes("summary.md", summary_markdown(&summary).as_bytes())?;
     folder.write_json("summary.json", &summary)?;
-    folder.finish(&summary.input)?;
+    // run.json: the input, and the faults when there were any.
+    #[derive(Serialize)]
+    struct About<'a> {
+        #[serde(flatten)]
+        input: &'a InputInfo,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        faults: Option<&'a crate::faults::FaultOutcome>,
+    }
+    folder.finish(&About {
+        input: &summary.input,
+        faults: summary.outcome.faults.as_ref(),
+    })?;
     Ok(summary)
 }
 
@@ -227,6 +238,10 @@ pub fn summary_brief(s: &RunSummary) -> String {
         ));
     } else if let Some(n) = &o.evaluation_note {
         text.push_str(&format!("\n{n}"));
+    }
+    if let Some(f) = &o.faults {
+        text.push('\n');
+        text.push_str(&f.brief());
     }
     text
 }
@@ -430,6 +445,10 @@ pub fn summary_markdown(s: &RunSummary) -> String {
             .unwrap_or_default()
     ));
     t.push_str("## What the learner did\n\n");
+    if let Some(f) = &o.faults {
+        t.push_str(&f.markdown());
+        t.push('\n');
+    }
     t.push_str(&learner_markdown(o));
     t.push_str("## Map snapshots\n\n| frame | t (s) | distance (m) | thesis | cells | predicted | Unknown | touched | plan view | 3-D view |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &o.snapshots {

@@ -18,6 +18,11 @@
 //! * [`map_eval`] — the map scored against per-patch truth;
 //! * [`seeds`] — `terralearn run --seeds N`: the final map's scores over
 //!   several seeds of several scenarios, mean and 95 % CI;
+//! * [`faults`] — seeded fault injection on the sensor side (`run
+//!   --faults`): dropped frames, blank range, torque gaps, odometry jumps,
+//!   duplicated and out-of-order timestamps, counted beside what the
+//!   learner did about them; [`fault_sweep`] — the map's scores from 0 to
+//!   50 % faults (`run --fault-sweep`, docs/faults.md);
 //! * [`moments`] — the moments of Figs. 5-12 to 5-14, snapshot frames,
 //!   distance by odometry.
 //!
@@ -53,6 +58,8 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod fault_sweep;
+pub mod faults;
 pub mod folder;
 pub mod job;
 pub mod map_eval;

@@ -26,6 +26,7 @@ use terra_system::proprio::ProprioOutcome;
 use terra_truth::GroundTruth;
 
 use crate::error::{Result, RunError};
+use crate::faults::{FaultHandling, FaultOutcome, FaultSpec, FaultyFrames, InjectedFaults};
 use crate::map_eval::{
     Alignment, MapEvalConfig, MapScore, MapScoreSeries, TruthIndex, evaluate_map, novel_classes_at,
 };
@@ -67,6 +68,9 @@ pub struct RunOptions {
     /// Whether the learner re-classifies its memory after each retrain
     /// (default) or keeps the thesis's latest-frame classification.
     pub reclassify: Reclassify,
+    /// Faults injected into the sensor side ([`crate::faults`]); `None`
+    /// or a spec with every share 0: none.
+    pub faults: Option<FaultSpec>,
 }
 
 impl Default for RunOptions {
@@ -77,6 +81,7 @@ impl Default for RunOptions {
             eval_every: 5,
             show_progress: false,
             reclassify: Reclassify::Memory,
+            faults: None,
         }
     }
 }
@@ -142,6 +147,19 @@ pub struct Prepared {
     pub truth: Option<TruthSide>,
     /// Wall time spent simulating, s (0 for a log).
     pub simulate_s: f64,
+    /// The faults injected into `log` and `frames`, if any.
+    pub faults: Option<(FaultSpec, InjectedFaults)>,
+}
+
+/// Inject `options.faults` (when any share is above 0) into the sensor
+/// side: `log` in place, frames through a plan.
+fn inject_faults(
+    options: &RunOptions,
+    log: &mut SensorLog,
+) -> Option<(FaultSpec, crate::faults::FaultPlan, InjectedFaults)> {
+    let spec = options.faults.as_ref().filter(|f| f.is_active())?;
+    let (plan, counts) = crate::faults::inject(spec, log);
+    Some((spec.clone(), plan, counts))
 }
 
 struct SimFrames(RenderAhead);
@@ -226,11 +244,35 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
             let times = sim.log.stereo_frames.clone().unwrap_or_default();
             let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
             let keep: BTreeSet<usize> = snapshots.clone();
+            let mut log = sim.log;
+            let faults = inject_faults(options, &mut log);
+            // Render in the order the learner will ask: after the reorder
+            // window, without the frames a fault drops.
+            let schedule: Vec<usize> = match &faults {
+                None => (0..cameras.stereo.len()).collect(),
+                Some((_, plan, _)) => {
+                    let faulty = log.stereo_frames.as_deref().unwrap_or_default();
+                    let window = LearnerConfig::traction().reorder_window_s;
+                    terra_system::repair::repair_order_indices(faulty, window)
+                        .0
+                        .into_iter()
+                        .filter(|&k| plan.frame(k) != crate::faults::FrameFault::Drop)
+                        .collect()
+                }
+            };
             let (ahead, truth_images) = RenderAhead::start(
                 Arc::clone(&cameras),
-                (0..cameras.stereo.len()).collect(),
+                schedule,
                 Arc::new(move |k| keep.contains(&k)),
             );
+            let frames: Box<dyn FrameSource> = Box::new(SimFrames(ahead));
+            let (frames, faults): (Box<dyn FrameSource>, _) = match faults {
+                None => (frames, None),
+                Some((spec, plan, counts)) => (
+                    Box::new(FaultyFrames::new(frames, plan)),
+                    Some((spec, counts)),
+                ),
+            };
             let (index, index_problem) = truth_index(&sim.truth);
             Ok(Prepared {
                 info: InputInfo {
@@ -246,8 +288,8 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     ),
                     truth: Some("the simulation's truth (in memory)".into()),
                 },
-                log: sim.log,
-                frames: Box::new(SimFrames(ahead)),
+                log,
+                frames,
                 snapshots,
                 truth: Some(TruthSide {
                     ground: sim.truth,
@@ -256,6 +298,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     images: TruthImageSource::Rendered(truth_images),
                 }),
                 simulate_s,
+                faults,
             })
         }
         RunInput::Log { dir } => {
@@ -263,7 +306,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 path: dir.clone(),
                 source,
             };
-            let log = terra_log::read_sensor_log(dir).map_err(log_error)?;
+            let mut log = terra_log::read_sensor_log(dir).map_err(log_error)?;
             let times = log.stereo_frames.clone().ok_or_else(|| RunError::Missing {
                 log: dir.display().to_string(),
                 what: "stereo frames (stereo/frames.npy; simulate with --cameras)",
@@ -280,6 +323,15 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     images: TruthImageSource::Log(dir.clone()),
                 }
             });
+            let frames: Box<dyn FrameSource> = Box::new(LogFrames::new(dir, &log.manifest));
+            let (frames, faults): (Box<dyn FrameSource>, _) =
+                match inject_faults(options, &mut log) {
+                    None => (frames, None),
+                    Some((spec, plan, counts)) => (
+                        Box::new(FaultyFrames::new(frames, plan)),
+                        Some((spec, counts)),
+                    ),
+                };
             Ok(Prepared {
                 info: InputInfo {
                     kind: "log".into(),
@@ -291,11 +343,12 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                         .as_ref()
                         .map(|_| format!("{}", dir.join("truth").display())),
                 },
-                frames: Box::new(LogFrames::new(dir, &log.manifest)),
+                frames,
                 log,
                 snapshots,
                 truth,
                 simulate_s: 0.0,
+                faults,
             })
         }
     }
@@ -383,6 +436,10 @@ pub struct DriveOutcome {
     pub final_score_pose_corrected: Option<MapScore>,
     /// Why the map was not scored, when it was not.
     pub evaluation_note: Option<String>,
+    /// Faults injected and what the learner did about them (a run with
+    /// `--faults`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultOutcome>,
     /// Wall time of the parts (not serialized).
     #[serde(skip)]
     pub timing: Timing,
@@ -486,15 +543,16 @@ pub fn drive(
     options: &RunOptions,
     on_snapshot: &mut dyn FnMut(&SnapshotView<'_>) -> Result<Vec<String>>,
 ) -> Result<DriveOutcome> {
-    let log = &prepared.log;
     let config = LearnerConfig::traction()
         .with_seed(prepared.info.seed)
         .with_reclassify(options.reclassify);
-    let mut learner = Learner::new(config, &log.manifest)
+    let mut learner = Learner::new(config, &prepared.log.manifest)
         .map_err(|e| RunError::learn("building the 5.2 learner for this log", e))?;
+    // Streams back in time order (a no-op on a log in order).
     let events = learner
-        .events_from_log(log)
+        .events_from_repaired_log(&mut prepared.log)
         .map_err(|e| RunError::learn("reading the proprioceptive events of the log", e))?;
+    let log = &prepared.log;
     let odometry: &[PoseSample] = log.odometry.as_deref().unwrap_or(&[]);
     let distance = OdometryDistance::new(odometry);
     let frames_total = log.stereo_frames.as_ref().map_or(0, Vec::len);
@@ -687,6 +745,11 @@ pub fn drive(
         final_score,
         final_score_pose_corrected,
         evaluation_note,
+        faults: prepared.faults.map(|(spec, injected)| FaultOutcome {
+            spec,
+            injected,
+            handled: FaultHandling::from_report(learner.report()),
+        }),
         timing,
     })
 }

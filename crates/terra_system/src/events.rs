@@ -75,6 +75,26 @@ pub fn events_from_log(
     log: &SensorLog,
     labeler: Option<&ProprioLabeler>,
 ) -> Result<Vec<Event>, ProprioError> {
+    let frames = log
+        .stereo_frames
+        .iter()
+        .flatten()
+        .copied()
+        .enumerate();
+    events_with_frames(log, labeler, frames)
+}
+
+/// [`events_from_log`] with the stereo frames given as `(index, time)`
+/// pairs instead of the log's list (e.g. the frames
+/// [`crate::repair::repair_log`] kept).
+///
+/// # Errors
+/// As [`events_from_log`].
+pub fn events_with_frames(
+    log: &SensorLog,
+    labeler: Option<&ProprioLabeler>,
+    frames: impl IntoIterator<Item = (usize, Timestamp)>,
+) -> Result<Vec<Event>, ProprioError> {
     let mut events: Vec<Event> = Vec::new();
     if let Some(odo) = &log.odometry {
         events.extend(odo.iter().copied().map(Event::Odometry));
@@ -82,14 +102,11 @@ pub fn events_from_log(
     if let Some(l) = labeler {
         events.extend(l.label_log(log)?.into_iter().map(Event::Proprio));
     }
-    if let Some(frames) = &log.stereo_frames {
-        events.extend(
-            frames
-                .iter()
-                .enumerate()
-                .map(|(index, &time)| Event::StereoFrame { index, time }),
-        );
-    }
+    events.extend(
+        frames
+            .into_iter()
+            .map(|(index, time)| Event::StereoFrame { index, time }),
+    );
     sort_events(&mut events);
     Ok(events)
 }

@@ -186,6 +186,12 @@ pub struct LearnerConfig {
     pub settle_s: f64,
     /// Poses older than this before the newest are forgotten, s.
     pub pose_history_s: f64,
+    /// Reorder window of [`Learner::events_from_repaired_log`], s: a
+    /// sample stamped up to this long before the newest one already
+    /// received is put back in time order, an older one is dropped as
+    /// late, a repeated timestamp is dropped as a duplicate
+    /// ([`crate::repair`]).
+    pub reorder_window_s: f64,
     /// Re-classify remembered views after a retrain (5.2 default:
     /// [`Reclassify::Memory`]; 5.1 and the thesis: [`Reclassify::LatestFrame`]).
     pub reclassify: Reclassify,
@@ -226,6 +232,7 @@ impl LearnerConfig {
             max_pose_age_s: 1.0,
             settle_s: 3.0,
             pose_history_s: 120.0,
+            reorder_window_s: crate::repair::DEFAULT_REORDER_WINDOW_S,
             reclassify: match kind {
                 LearnerKind::Traction => Reclassify::Memory,
                 LearnerKind::VibrationSupervised => Reclassify::LatestFrame,
@@ -301,6 +308,12 @@ impl LearnerConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} = {v} must be finite and positive"));
             }
+        }
+        if !(self.reorder_window_s.is_finite() && self.reorder_window_s >= 0.0) {
+            return bad(format!(
+                "reorder_window_s = {} must be finite and not negative",
+                self.reorder_window_s
+            ));
         }
         if self.reclassify_pixels_per_patch == 0 {
             return bad("reclassify_pixels_per_patch must be at least 1".into());
@@ -503,6 +516,11 @@ pub struct LearnerReport {
     /// Remembered views re-classified into the map over all passes.
     #[serde(default)]
     pub patches_reclassified: usize,
+    /// Streams whose samples arrived out of time order or with repeated
+    /// timestamps, and what [`Learner::events_from_repaired_log`] did
+    /// about it (streams in order are not listed).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub stream_repairs: BTreeMap<String, crate::repair::StreamRepair>,
     /// The first [`MAX_NOTES`] details, `"t=12.3 s: ..."`.
     pub notes: Vec<String>,
 }
@@ -653,6 +671,41 @@ impl Learner {
         Ok(crate::events::events_from_log(
             log,
             Some(&self.config.labeler),
+        )?)
+    }
+
+    /// The events of `log` after putting its streams back in time order
+    /// ([`crate::repair::repair_log`] with
+    /// [`LearnerConfig::reorder_window_s`]: late samples within the window
+    /// re-sorted, later ones and repeated timestamps dropped). `log`'s
+    /// odometry, torque and sinkage are repaired in place; what was done
+    /// is in [`LearnerReport::stream_repairs`] and the notes. A log in
+    /// order gives the same events as [`Learner::events_from_log`].
+    ///
+    /// # Errors
+    /// [`LearnerError::Proprio`] when the labeler cannot run on the log.
+    pub fn events_from_repaired_log(
+        &mut self,
+        log: &mut terra_log::SensorLog,
+    ) -> Result<Vec<Event>> {
+        let repair = crate::repair::repair_log(log, self.config.reorder_window_s);
+        for (name, r) in &repair.streams {
+            if !r.changed() {
+                continue;
+            }
+            self.report.note(
+                Timestamp::ZERO,
+                format!(
+                    "{name}: {} samples put back in time order, {} dropped as duplicates, {} dropped as later than the {} s reorder window",
+                    r.reordered, r.duplicates_dropped, r.late_dropped, self.config.reorder_window_s
+                ),
+            );
+            self.report.stream_repairs.insert(name.clone(), *r);
+        }
+        Ok(crate::events::events_with_frames(
+            log,
+            Some(&self.config.labeler),
+            repair.stereo_frames,
         )?)
     }
 

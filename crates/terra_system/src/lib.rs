@@ -31,6 +31,10 @@
 //!   (`on_odometry`, `on_proprio`, `on_stereo_frame`, `map`, `report`),
 //!   instantiated by [`learner::LearnerConfig::traction`] (5.2) or
 //!   [`learner::LearnerConfig::vibration_supervised`] (5.1).
+//! * [`repair`] — streams with duplicated or out-of-order timestamps put
+//!   back in time order (a bounded reorder window; duplicates and samples
+//!   later than the window dropped, counted), as
+//!   [`learner::Learner::events_from_repaired_log`] does before replay.
 //!
 //! Replaying a log through the learner:
 //! ```no_run
@@ -67,3 +71,4 @@ pub mod frames;
 pub mod learner;
 pub mod mech_measure;
 pub mod proprio;
+pub mod repair;
