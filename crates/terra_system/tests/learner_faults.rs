@@ -180,3 +180,64 @@ fn frames_before_any_pose_and_out_of_order_poses() -> TestResult {
     assert_eq!(learner.report().frames_invalid, 1);
     Ok(())
 }
+
+#[test]
+fn duplicated_and_out_of_order_timestamps_are_repaired() -> TestResult {
+    let f = common::fixture();
+    let mut log = f.log.clone();
+    let n_frames = log.stereo_frames.as_ref().map_or(0, Vec::len);
+    // Odometry: sample 20 arrives 0.3 s late (behind the next samples),
+    // sample 40 arrives 5 s late (beyond the 1 s window), samples 60 and
+    // 61 share a stamp.
+    let odo = log.odometry.as_mut().ok_or("no odometry")?;
+    let n_odo = odo.len();
+    assert!(n_odo > 300, "{n_odo} poses");
+    let late = odo.remove(20);
+    let at = odo.partition_point(|s| s.t <= Timestamp(late.t.0 + 300_000_000));
+    odo.insert(at, late);
+    let very_late = odo.remove(40);
+    let at = odo.partition_point(|s| s.t <= Timestamp(very_late.t.0 + 5_000_000_000));
+    odo.insert(at, very_late);
+    odo[61].t = odo[60].t;
+    // Torque: reversed pairs everywhere (each sample 1 period late).
+    let torque = log.torque.as_mut().ok_or("no torque")?;
+    for pair in torque.chunks_exact_mut(2) {
+        pair.swap(0, 1);
+    }
+    let swapped = torque.len() / 2;
+    // Frames: frame 4 stamped like frame 3, frame 8 before frame 7.
+    let frames = log.stereo_frames.as_mut().ok_or("no frames")?;
+    frames[4] = frames[3];
+    frames[8] = Timestamp(frames[7].0 - 100_000_000);
+
+    let mut learner = Learner::new(LearnerConfig::traction(), &log.manifest)?;
+    let events = learner.events_from_repaired_log(&mut log)?;
+    assert!(events.windows(2).all(|w| w[0].time() <= w[1].time()));
+    let r = learner.report().stream_repairs.clone();
+    let odo_r = r.get("odometry").ok_or("odometry not repaired")?;
+    assert_eq!((odo_r.reordered, odo_r.late_dropped, odo_r.duplicates_dropped), (1, 1, 1), "{odo_r:?}");
+    let odo = log.odometry.as_ref().ok_or("no odometry")?;
+    assert_eq!(odo.len(), n_odo - 2);
+    assert!(odo.windows(2).all(|w| w[0].t < w[1].t));
+    assert_eq!(r.get("torque").map(|t| t.reordered), Some(swapped));
+    let fr = r.get("stereo_frames").ok_or("frames not repaired")?;
+    assert_eq!((fr.duplicates_dropped, fr.reordered), (1, 1), "{fr:?}");
+    let frame_events = events
+        .iter()
+        .filter(|e| matches!(e, Event::StereoFrame { .. }))
+        .count();
+    assert_eq!(frame_events, n_frames - 1);
+    // The learner runs on the repaired events as on any.
+    let mut frames = LogFrames::new(&f.path, &log.manifest);
+    let reports = learner.replay(&events, &mut frames, &mut |_, _| {});
+    assert_eq!(reports.len(), n_frames - 1);
+    assert_eq!(learner.report().poses_rejected, 0);
+    assert!(learner.report().notes.iter().any(|n| n.contains("reorder window")));
+    // A log in order is left alone and gives the plain events.
+    let mut clean = f.log.clone();
+    let mut l2 = Learner::new(LearnerConfig::traction(), &clean.manifest)?;
+    let plain = l2.events_from_log(&clean)?;
+    assert_eq!(l2.events_from_repaired_log(&mut clean)?, plain);
+    assert!(l2.report().stream_repairs.is_empty());
+    Ok(())
+}

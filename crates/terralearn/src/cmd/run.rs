@@ -12,6 +12,14 @@
 //! was over distance travelled. `--log DIR` replays a recorded log instead
 //! (evaluated when the log has a `truth/` folder).
 //!
+//! `--faults SHARE|FILE.toml` (with `--fault KIND=SHARE` and
+//! `--fault-seed N`) injects seeded faults into what the learner reads —
+//! dropped stereo frames, blank range, torque gaps, odometry jumps,
+//! duplicated and out-of-order timestamps — and the summary counts them
+//! beside what the learner did; `--fault-sweep 0,0.1,...` runs the
+//! scenario at each share and reports how the map degrades
+//! (docs/faults.md).
+//!
 //! The command is thin: the work is `terra_run` (it never goes through the
 //! experiments crate); the learner inside it sees sensors only.
 
@@ -66,6 +74,97 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Inject seeded faults into what the learner reads (never the truth):
+    /// a share for every kind (`0.2` or `20%`), or a TOML file of shares
+    /// and shapes (docs/faults.md). Kinds: stereo_drop, blank_range,
+    /// torque_gap, odometry_jump, duplicate_timestamp, out_of_order.
+    #[arg(long, value_name = "SHARE|FILE.toml")]
+    pub faults: Option<String>,
+    /// Set one kind's share, after --faults (repeatable), e.g.
+    /// `--fault stereo_drop=0.3 --fault out_of_order=0`.
+    #[arg(long = "fault", value_name = "KIND=SHARE")]
+    pub fault: Vec<String>,
+    /// Seed of the fault draws (wins over a fault file's `seed`, which
+    /// wins over --seed, the default).
+    #[arg(long)]
+    pub fault_seed: Option<u64>,
+    /// Run the scenario at each of these fault shares (every kind at that
+    /// share, comma-separated, e.g. `0,0.1,0.2,0.3,0.4,0.5`) and write how
+    /// the final map's safety and informativeness degrade (faults.md,
+    /// faults.json, faults.png); with --seeds N, N seeds per share.
+    /// Default output folder: results/run/faults-<scenario>.
+    #[arg(long, value_name = "SHARES", conflicts_with_all = ["log", "faults", "fault"])]
+    pub fault_sweep: Option<String>,
+}
+
+/// The fault spec of `--faults`, `--fault` and `--fault-seed`, if any.
+fn fault_spec(args: &Args) -> anyhow::Result<Option<terra_run::faults::FaultSpec>> {
+    if args.faults.is_none() && args.fault.is_empty() {
+        return Ok(None);
+    }
+    let seed = args.fault_seed.unwrap_or(args.seed);
+    let mut spec = match &args.faults {
+        Some(a) => terra_run::faults::FaultSpec::from_arg(a, seed)?,
+        None => terra_run::faults::FaultSpec {
+            seed,
+            ..Default::default()
+        },
+    };
+    if args.faults.is_none() || args.fault_seed.is_some() {
+        spec.seed = seed;
+    }
+    for a in &args.fault {
+        spec.apply_assignment(a)?;
+    }
+    spec.validate("--fault")?;
+    Ok(Some(spec))
+}
+
+/// `--fault-sweep SHARES`.
+fn run_fault_sweep(args: &Args, shares: &str, started: Instant) -> anyhow::Result<()> {
+    check_distance(args.distance_m)?;
+    let shares = shares
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>()
+                .with_context(|| format!("--fault-sweep: {s:?} is not a share"))
+        })
+        .collect::<anyhow::Result<Vec<f64>>>()?;
+    let scenario = load_scenario(&args.scenario, args.distance_m)?;
+    let count = args.seeds.unwrap_or(1);
+    if count == 0 || count > terra_run::seeds::MAX_SEEDS {
+        bail!("--seeds {count}: give 1 to {}", terra_run::seeds::MAX_SEEDS);
+    }
+    let seeds: Vec<u64> = (0..count as u64)
+        .map(|i| args.seed.checked_add(i).context("--seed: seeds overflow u64"))
+        .collect::<anyhow::Result<_>>()?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("results")
+            .join("run")
+            .join(format!("faults-{}", scenario.name))
+    });
+    let input = terra_run::fault_sweep::SweepInput {
+        scenario,
+        seeds,
+        shares,
+    };
+    let options = RunOptions {
+        show_progress: !args.quiet,
+        reclassify: args.reclassify.into(),
+        ..RunOptions::default()
+    };
+    let summary = terra_run::fault_sweep::run_fault_sweep(&input, &options, &out)
+        .with_context(|| format!("terralearn run --fault-sweep into {}", out.display()))?;
+    println!("{}", terra_run::fault_sweep::sweep_table(&summary));
+    println!(
+        "wrote {} ({} files: faults.md, faults.json, faults.png; {:.1} s wall)",
+        out.display(),
+        summary.files_written,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 /// `--reclassify`.
@@ -137,6 +236,7 @@ fn run_seeds(args: &Args, count: usize, started: Instant) -> anyhow::Result<()> 
     let options = RunOptions {
         show_progress: !args.quiet,
         reclassify: args.reclassify.into(),
+        faults: fault_spec(args)?,
         ..RunOptions::default()
     };
     let summary = terra_run::seeds::run_seeds(&input, &options, &out)
@@ -154,6 +254,9 @@ fn run_seeds(args: &Args, count: usize, started: Instant) -> anyhow::Result<()> 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
+    if let Some(shares) = &args.fault_sweep {
+        return run_fault_sweep(&args, shares, started);
+    }
     if let Some(n) = args.seeds {
         return run_seeds(&args, n, started);
     }
@@ -191,6 +294,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         every: args.every,
         show_progress: !args.quiet,
         reclassify: args.reclassify.into(),
+        faults: fault_spec(&args)?,
         ..RunOptions::default()
     };
     let summary = terra_run::run_to_folder(&input, &options, &out)
