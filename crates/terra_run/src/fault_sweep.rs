@@ -251,6 +251,15 @@ pub fn run_fault_sweep(
     Ok(summary)
 }
 
+/// A mean count to whole numbers, with its interval when there is one.
+fn count_text(m: &MeanStd) -> String {
+    match (m.mean, m.mean_ci) {
+        (Some(v), Some([lo, hi])) => format!("{v:.0} [{lo:.0} – {hi:.0}]"),
+        (Some(v), None) => format!("{v:.0}"),
+        _ => "—".into(),
+    }
+}
+
 /// The table of means over seeds, one row per share (markdown).
 pub fn sweep_table(s: &SweepSummary) -> String {
     let mut t = String::from(
@@ -260,10 +269,10 @@ pub fn sweep_table(s: &SweepSummary) -> String {
         t.push_str(&format!(
             "| {:.0} % | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             100.0 * r.share,
-            r.faults_injected.mean_text(1.0),
-            r.frames_mapped.mean_text(1.0),
-            r.patches_labelled.mean_text(1.0),
-            r.seen_cells.mean_text(1.0),
+            count_text(&r.faults_injected),
+            count_text(&r.frames_mapped),
+            count_text(&r.patches_labelled),
+            count_text(&r.seen_cells),
             r.safety.mean_text(100.0),
             r.informativeness.mean_text(100.0),
             r.informativeness_touched.mean_text(100.0),
@@ -338,7 +347,9 @@ pub fn sweep_figure(path: &Path, s: &SweepSummary) -> Result<()> {
         .fold(0.0_f64, f64::max)
         .max(1.0);
     let lines = vec![
-        line("safety: claims with true DP/W below", 3, false, |r| &r.safety),
+        line("safety: claims with true DP/W below", 3, false, |r| {
+            &r.safety
+        }),
         line("informativeness, touched classes", 2, false, |r| {
             &r.informativeness_touched
         }),
@@ -346,7 +357,9 @@ pub fn sweep_figure(path: &Path, s: &SweepSummary) -> Result<()> {
             &r.informativeness
         }),
         line("novel terrain labelled U", 1, false, |r| &r.novel_unknown),
-        line("safety, pose-corrected", 3, true, |r| &r.safety_pose_corrected),
+        line("safety, pose-corrected", 3, true, |r| {
+            &r.safety_pose_corrected
+        }),
         line("informativeness, pose-corrected", 5, true, |r| {
             &r.informativeness_pose_corrected
         }),

@@ -169,9 +169,10 @@ impl FaultSpec {
                 FAULT_KINDS.join(", ")
             ))
         })?;
-        let share: f64 = value.trim().parse().map_err(|_| {
-            RunError::Config(format!("--fault {arg:?}: {value:?} is not a number"))
-        })?;
+        let share: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| RunError::Config(format!("--fault {arg:?}: {value:?} is not a number")))?;
         self.set_share(kind.trim(), share)
             .map_err(|e| RunError::Config(format!("--fault {arg:?}: {e}")))
     }
@@ -197,9 +198,10 @@ impl FaultSpec {
     /// [`RunError::Config`] naming the argument or the file.
     pub fn from_arg(arg: &str, seed: u64) -> Result<Self> {
         let t = arg.trim();
-        let number = t
-            .strip_suffix('%')
-            .map_or_else(|| t.parse::<f64>(), |p| p.trim().parse::<f64>().map(|v| v / 100.0));
+        let number = t.strip_suffix('%').map_or_else(
+            || t.parse::<f64>(),
+            |p| p.trim().parse::<f64>().map(|v| v / 100.0),
+        );
         let spec = match number {
             Ok(share) => FaultSpec::uniform(share, seed),
             Err(_) => {
@@ -381,13 +383,19 @@ pub fn inject(spec: &FaultSpec, log: &mut SensorLog) -> (FaultPlan, InjectedFaul
     let share = spec.duplicate_timestamp;
     let mut put = |name: &str, n: usize| counts.duplicate_timestamps.insert(name.into(), n);
     if let Some(s) = log.odometry.as_mut() {
-        put("odometry", duplicate_stamps(share, &mut dup, s, |x| &mut x.t));
+        put(
+            "odometry",
+            duplicate_stamps(share, &mut dup, s, |x| &mut x.t),
+        );
     }
     if let Some(s) = log.torque.as_mut() {
         put("torque", duplicate_stamps(share, &mut dup, s, |x| &mut x.t));
     }
     if let Some(s) = log.sinkage_abs.as_mut() {
-        put("sinkage_abs", duplicate_stamps(share, &mut dup, s, |x| &mut x.t));
+        put(
+            "sinkage_abs",
+            duplicate_stamps(share, &mut dup, s, |x| &mut x.t),
+        );
     }
     if let Some(s) = log.stereo_frames.as_mut() {
         put("stereo_frames", duplicate_stamps(share, &mut dup, s, |x| x));
@@ -439,7 +447,11 @@ fn window_of(t: Timestamp, start: Timestamp, len_s: f64) -> u64 {
     (dt / len_s) as u64
 }
 
-fn torque_gaps(spec: &FaultSpec, torque: &mut Vec<terra_log::TorqueSample>, c: &mut InjectedFaults) {
+fn torque_gaps(
+    spec: &FaultSpec,
+    torque: &mut Vec<terra_log::TorqueSample>,
+    c: &mut InjectedFaults,
+) {
     let Some(start) = torque.first().map(|s| s.t) else {
         return;
     };
@@ -664,7 +676,11 @@ impl FaultHandling {
             frames_skipped_missing: r.frames_dropped,
             frames_skipped_no_range: r.frames_without_range,
             frames_skipped_no_pose: r.frames_without_pose,
-            cycles_without_measurement: r.proprio_skipped.get("no_measurement").copied().unwrap_or(0),
+            cycles_without_measurement: r
+                .proprio_skipped
+                .get("no_measurement")
+                .copied()
+                .unwrap_or(0),
             jumps_detected: r.odometry_jumps.len(),
             labels_across_jump: r.labels_across_jump,
             poses_rejected: r.poses_rejected,
@@ -718,7 +734,10 @@ impl FaultOutcome {
             (
                 "blank_range".into(),
                 format!("{} frames", i.range_blanked),
-                format!("{} frames skipped: no valid range", h.frames_skipped_no_range),
+                format!(
+                    "{} frames skipped: no valid range",
+                    h.frames_skipped_no_range
+                ),
             ),
             (
                 "torque_gap".into(),
@@ -733,7 +752,10 @@ impl FaultOutcome {
             ),
             (
                 "odometry_jump".into(),
-                format!("{} jumps (largest {:.2} m)", i.odometry_jumps, i.largest_jump_m),
+                format!(
+                    "{} jumps (largest {:.2} m)",
+                    i.odometry_jumps, i.largest_jump_m
+                ),
                 format!(
                     "{} jumps detected, {} labels across a jump skipped",
                     h.jumps_detected, h.labels_across_jump
@@ -742,7 +764,10 @@ impl FaultOutcome {
             (
                 "duplicate_timestamp".into(),
                 format!("{} samples", per_stream(&i.duplicate_timestamps)),
-                format!("{} dropped as duplicates", per_stream(&h.duplicates_dropped)),
+                format!(
+                    "{} dropped as duplicates",
+                    per_stream(&h.duplicates_dropped)
+                ),
             ),
             (
                 "out_of_order".into(),
@@ -789,7 +814,11 @@ mod tests {
 
     fn log() -> SensorLog {
         let mut l = terra_log::sample::rover_log(60.0);
-        l.stereo_frames = Some((0..200).map(|k| Timestamp::from_secs_f64(0.3 * k as f64)).collect());
+        l.stereo_frames = Some(
+            (0..200)
+                .map(|k| Timestamp::from_secs_f64(0.3 * k as f64))
+                .collect(),
+        );
         l
     }
 
@@ -820,7 +849,8 @@ mod tests {
     }
 
     #[test]
-    fn toml_files_name_the_file_and_refuse_unknown_keys() -> std::result::Result<(), Box<dyn std::error::Error>> {
+    fn toml_files_name_the_file_and_refuse_unknown_keys()
+    -> std::result::Result<(), Box<dyn std::error::Error>> {
         let dir = tempfile::tempdir()?;
         let good = dir.path().join("f.toml");
         std::fs::write(&good, "stereo_drop = 0.25\nmax_delay_s = 0.5\n")?;
@@ -883,7 +913,11 @@ mod tests {
         // Jumps move the odometry away from the clean one for good.
         if c.odometry_jumps > 0 {
             let (a, b) = (
-                clean.odometry.as_ref().and_then(|o| o.last()).map(|s| s.pose.position_m),
+                clean
+                    .odometry
+                    .as_ref()
+                    .and_then(|o| o.last())
+                    .map(|s| s.pose.position_m),
                 l.odometry
                     .as_ref()
                     .and_then(|o| o.iter().max_by_key(|s| s.t))

@@ -324,14 +324,14 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 }
             });
             let frames: Box<dyn FrameSource> = Box::new(LogFrames::new(dir, &log.manifest));
-            let (frames, faults): (Box<dyn FrameSource>, _) =
-                match inject_faults(options, &mut log) {
-                    None => (frames, None),
-                    Some((spec, plan, counts)) => (
-                        Box::new(FaultyFrames::new(frames, plan)),
-                        Some((spec, counts)),
-                    ),
-                };
+            let (frames, faults): (Box<dyn FrameSource>, _) = match inject_faults(options, &mut log)
+            {
+                None => (frames, None),
+                Some((spec, plan, counts)) => (
+                    Box::new(FaultyFrames::new(frames, plan)),
+                    Some((spec, counts)),
+                ),
+            };
             Ok(Prepared {
                 info: InputInfo {
                     kind: "log".into(),

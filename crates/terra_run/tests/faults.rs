@@ -60,7 +60,10 @@ fn faults_are_injected_counted_and_survived() -> TestResult {
     // ... and the learner did something about each.
     let h = &f.handled;
     let r = &a.outcome.learner;
-    assert!(h.frames_skipped_missing > 0 && h.frames_skipped_missing <= f.injected.stereo_frames_dropped);
+    assert!(
+        h.frames_skipped_missing > 0
+            && h.frames_skipped_missing <= f.injected.stereo_frames_dropped
+    );
     assert!(h.frames_skipped_no_range > 0 && h.frames_skipped_no_range <= f.injected.range_blanked);
     assert!(h.jumps_detected > 0, "{h:?}");
     for stream in ["odometry", "torque", "stereo_frames"] {
@@ -70,7 +73,11 @@ fn faults_are_injected_counted_and_survived() -> TestResult {
     }
     assert_eq!(
         r.frames_offered,
-        r.frames_mapped + r.frames_dropped + r.frames_invalid + r.frames_without_range + r.frames_without_pose
+        r.frames_mapped
+            + r.frames_dropped
+            + r.frames_invalid
+            + r.frames_without_range
+            + r.frames_without_pose
     );
     assert!(r.frames_mapped > 0, "{r:?}");
     // The truth is not touched: the true distance is the clean run's,

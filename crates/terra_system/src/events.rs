@@ -75,12 +75,7 @@ pub fn events_from_log(
     log: &SensorLog,
     labeler: Option<&ProprioLabeler>,
 ) -> Result<Vec<Event>, ProprioError> {
-    let frames = log
-        .stereo_frames
-        .iter()
-        .flatten()
-        .copied()
-        .enumerate();
+    let frames = log.stereo_frames.iter().flatten().copied().enumerate();
     events_with_frames(log, labeler, frames)
 }
 

@@ -215,7 +215,15 @@ fn duplicated_and_out_of_order_timestamps_are_repaired() -> TestResult {
     assert!(events.windows(2).all(|w| w[0].time() <= w[1].time()));
     let r = learner.report().stream_repairs.clone();
     let odo_r = r.get("odometry").ok_or("odometry not repaired")?;
-    assert_eq!((odo_r.reordered, odo_r.late_dropped, odo_r.duplicates_dropped), (1, 1, 1), "{odo_r:?}");
+    assert_eq!(
+        (
+            odo_r.reordered,
+            odo_r.late_dropped,
+            odo_r.duplicates_dropped
+        ),
+        (1, 1, 1),
+        "{odo_r:?}"
+    );
     let odo = log.odometry.as_ref().ok_or("no odometry")?;
     assert_eq!(odo.len(), n_odo - 2);
     assert!(odo.windows(2).all(|w| w[0].t < w[1].t));
@@ -232,7 +240,13 @@ fn duplicated_and_out_of_order_timestamps_are_repaired() -> TestResult {
     let reports = learner.replay(&events, &mut frames, &mut |_, _| {});
     assert_eq!(reports.len(), n_frames - 1);
     assert_eq!(learner.report().poses_rejected, 0);
-    assert!(learner.report().notes.iter().any(|n| n.contains("reorder window")));
+    assert!(
+        learner
+            .report()
+            .notes
+            .iter()
+            .any(|n| n.contains("reorder window"))
+    );
     // A log in order is left alone and gives the plain events.
     let mut clean = f.log.clone();
     let mut l2 = Learner::new(LearnerConfig::traction(), &clean.manifest)?;

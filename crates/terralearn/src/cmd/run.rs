@@ -138,7 +138,11 @@ fn run_fault_sweep(args: &Args, shares: &str, started: Instant) -> anyhow::Resul
         bail!("--seeds {count}: give 1 to {}", terra_run::seeds::MAX_SEEDS);
     }
     let seeds: Vec<u64> = (0..count as u64)
-        .map(|i| args.seed.checked_add(i).context("--seed: seeds overflow u64"))
+        .map(|i| {
+            args.seed
+                .checked_add(i)
+                .context("--seed: seeds overflow u64")
+        })
         .collect::<anyhow::Result<_>>()?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("results")
