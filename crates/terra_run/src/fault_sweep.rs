@@ -89,6 +89,9 @@ pub struct SweepRun {
     pub quality: Option<MapQuality>,
     /// The same with the odometry's drift (and jumps) removed.
     pub quality_pose_corrected: Option<MapQuality>,
+    /// Novel terrain labelled Unknown before its first touch, pooled over
+    /// the traverse's scored frames.
+    pub novel_unknown_before_touch: Option<f64>,
     /// Why not scored.
     pub note: Option<String>,
 }
@@ -112,7 +115,8 @@ pub struct SweepRow {
     pub informativeness_touched: MeanStd,
     /// Most probable class right.
     pub most_probable: MeanStd,
-    /// Novel terrain labelled Unknown (final map).
+    /// Novel terrain labelled Unknown before its first touch (pooled
+    /// over the scored frames).
     pub novel_unknown: MeanStd,
     /// Seen cells.
     pub seen_cells: MeanStd,
@@ -165,7 +169,7 @@ fn rows_of(runs: &[SweepRun], shares: &[f64]) -> Vec<SweepRow> {
                 informativeness: q(|q| q.informativeness),
                 informativeness_touched: q(|q| q.informativeness_touched_classes),
                 most_probable: q(|q| q.most_probable_accuracy),
-                novel_unknown: q(|q| q.share_novel_unknown),
+                novel_unknown: opt_stat(&at, |r| r.novel_unknown_before_touch),
                 seen_cells: q(|q| Some(q.cells as f64)),
                 safety_pose_corrected: pc(|q| q.share_true_below),
                 informativeness_pose_corrected: pc(|q| q.informativeness),
@@ -222,6 +226,10 @@ pub fn run_fault_sweep(
                 faults: o.faults,
                 quality: o.final_score.map(|s| s.quality.ours),
                 quality_pose_corrected: o.final_score_pose_corrected.map(|s| s.quality.ours),
+                novel_unknown_before_touch: o
+                    .series
+                    .novel_unknown_before_touch(|q| &q.ours)
+                    .pooled_share,
                 note: o.evaluation_note,
             });
             bar.inc(1);
@@ -251,35 +259,93 @@ pub fn run_fault_sweep(
     Ok(summary)
 }
 
-/// A mean count to whole numbers, with its interval when there is one.
-fn count_text(m: &MeanStd) -> String {
-    match (m.mean, m.mean_ci) {
-        (Some(v), Some([lo, hi])) => format!("{v:.0} [{lo:.0} – {hi:.0}]"),
-        (Some(v), None) => format!("{v:.0}"),
-        _ => "—".into(),
+/// The mean over seeds and, with several, the seeds' range
+/// `mean (min–max)`: with a handful of seeds a t-interval says little.
+fn range_text(runs: &[&SweepRun], f: &dyn Fn(&SweepRun) -> Option<f64>, percent: bool) -> String {
+    let v: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| f(r))
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.is_empty() {
+        return "—".into();
+    }
+    let (scale, digits, unit) = if percent {
+        (100.0, 1, " %")
+    } else {
+        (1.0, 0, "")
+    };
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let n = |x: f64| format!("{:.*}", digits, x * scale);
+    if v.len() > 1 {
+        format!("{}{unit} ({}–{})", n(mean), n(lo), n(hi))
+    } else {
+        format!("{}{unit}", n(mean))
     }
 }
 
-/// The table of means over seeds, one row per share (markdown).
+/// The table: one row per share, the mean over seeds and the seeds'
+/// range (markdown).
 pub fn sweep_table(s: &SweepSummary) -> String {
     let mut t = String::from(
-        "| faults (each kind) | faults injected | frames mapped | patches labelled | seen cells | safety: claims with true DP/W below (≤ 20 %) | informativeness | informativeness, touched classes | most probable class right | novel terrain labelled U | safety, pose-corrected | informativeness, pose-corrected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| faults (each kind) | faults injected | frames mapped | patches labelled | seen cells | safety: claims with true DP/W below (≤ 20 %) | informativeness | informativeness, touched classes | most probable class right | novel terrain U before first touch | safety, pose-corrected | informativeness, pose-corrected |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for r in &s.rows {
+    type Pick = fn(&SweepRun) -> Option<f64>;
+    let cols: [(Pick, bool); 11] = [
+        (
+            |r| Some(r.faults.as_ref().map_or(0, |f| f.injected.total()) as f64),
+            false,
+        ),
+        (|r| Some(r.frames_mapped as f64), false),
+        (|r| Some(r.patches_labelled as f64), false),
+        (|r| r.quality.as_ref().map(|q| q.cells as f64), false),
+        (
+            |r| r.quality.as_ref().and_then(|q| q.share_true_below),
+            true,
+        ),
+        (|r| r.quality.as_ref().and_then(|q| q.informativeness), true),
+        (
+            |r| {
+                r.quality
+                    .as_ref()
+                    .and_then(|q| q.informativeness_touched_classes)
+            },
+            true,
+        ),
+        (
+            |r| r.quality.as_ref().and_then(|q| q.most_probable_accuracy),
+            true,
+        ),
+        (|r| r.novel_unknown_before_touch, true),
+        (
+            |r| {
+                r.quality_pose_corrected
+                    .as_ref()
+                    .and_then(|q| q.share_true_below)
+            },
+            true,
+        ),
+        (
+            |r| {
+                r.quality_pose_corrected
+                    .as_ref()
+                    .and_then(|q| q.informativeness)
+            },
+            true,
+        ),
+    ];
+    for row in &s.rows {
+        let at: Vec<&SweepRun> = s.runs.iter().filter(|r| r.share == row.share).collect();
+        let cells: Vec<String> = cols
+            .iter()
+            .map(|(f, pct)| range_text(&at, f, *pct))
+            .collect();
         t.push_str(&format!(
-            "| {:.0} % | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            100.0 * r.share,
-            count_text(&r.faults_injected),
-            count_text(&r.frames_mapped),
-            count_text(&r.patches_labelled),
-            count_text(&r.seen_cells),
-            r.safety.mean_text(100.0),
-            r.informativeness.mean_text(100.0),
-            r.informativeness_touched.mean_text(100.0),
-            r.most_probable.mean_text(100.0),
-            r.novel_unknown.mean_text(100.0),
-            r.safety_pose_corrected.mean_text(100.0),
-            r.informativeness_pose_corrected.mean_text(100.0),
+            "| {:.0} % | {} |\n",
+            100.0 * row.share,
+            cells.join(" | ")
         ));
     }
     t
@@ -297,7 +363,7 @@ pub fn sweep_markdown(s: &SweepSummary) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    t.push_str("At each share every fault kind of docs/faults.md is injected at that share into what the learner reads (never the truth): stereo frames dropped, blank range, torque gaps, odometry jumps, duplicated and out-of-order timestamps; fault seed = simulation seed, so each share's faults include the lower shares'. Final map, cells as mapped (and pose-corrected: odometry drift and jumps removed), mean over seeds with a 95 % Student-t interval when there are several.\n\n");
+    t.push_str("At each share every fault kind of docs/faults.md is injected at that share into what the learner reads (never the truth): stereo frames dropped, blank range, torque gaps, odometry jumps, duplicated and out-of-order timestamps; fault seed = simulation seed, so each share's faults include the lower shares'. Final map, cells as mapped (and pose-corrected: odometry drift and jumps removed); each value is the mean over seeds with the seeds' range (min–max) in brackets; novel terrain labelled Unknown is pooled over each traverse's scored frames before the material's first touch.\n\n");
     t.push_str(&sweep_table(s));
     t.push_str("\n![scores against the fault share](faults.png)\n\nPer run (faults injected → what the learner did):\n\n");
     for r in &s.runs {
@@ -356,7 +422,9 @@ pub fn sweep_figure(path: &Path, s: &SweepSummary) -> Result<()> {
         line("informativeness, all seen cells", 5, false, |r| {
             &r.informativeness
         }),
-        line("novel terrain labelled U", 1, false, |r| &r.novel_unknown),
+        line("novel terrain U before first touch", 1, false, |r| {
+            &r.novel_unknown
+        }),
         line("safety, pose-corrected", 3, true, |r| {
             &r.safety_pose_corrected
         }),

@@ -149,6 +149,9 @@ pub struct Prepared {
     pub simulate_s: f64,
     /// The faults injected into `log` and `frames`, if any.
     pub faults: Option<(FaultSpec, InjectedFaults)>,
+    /// The scratch folder of a simulation (its vibration WAV), removed
+    /// when this is dropped.
+    pub scratch: Option<tempfile::TempDir>,
 }
 
 /// Inject `options.faults` (when any share is above 0) into the sensor
@@ -234,8 +237,24 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 message,
             };
             let t0 = Instant::now();
-            let sim =
-                terra_sim::simulate(&scenario, *seed).map_err(|e| sim_error(e.to_string()))?;
+            // The microphone signal goes to a scratch WAV file as it is
+            // synthesized (88 kB per second of traverse would otherwise stay
+            // in memory); the learner reads it back a batch of 1 s segments
+            // at a time.
+            let scratch = tempfile::Builder::new()
+                .prefix("terralearn-run-")
+                .tempdir()
+                .map_err(|e| sim_error(format!("creating a scratch folder: {e}")))?;
+            let wav = scratch
+                .path()
+                .join(terra_log::StreamKind::Vibration.file_name());
+            let sim = terra_sim::simulate_to(
+                &scenario,
+                *seed,
+                terra_sim::VibrationTarget::Wav(&wav),
+                &|_| {},
+            )
+            .map_err(|e| sim_error(e.to_string()))?;
             let simulate_s = t0.elapsed().as_secs_f64();
             let cameras = sim
                 .cameras
@@ -299,6 +318,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 }),
                 simulate_s,
                 faults,
+                scratch: Some(scratch),
             })
         }
         RunInput::Log { dir } => {
@@ -306,7 +326,12 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 path: dir.clone(),
                 source,
             };
-            let mut log = terra_log::read_sensor_log(dir).map_err(log_error)?;
+            // The microphone stays in its WAV file (read a batch of
+            // segments at a time), so a log of any length fits in memory.
+            let read = terra_log::ReadOptions {
+                load_vibration: false,
+            };
+            let mut log = terra_log::read_sensor_log_with(dir, &read).map_err(log_error)?;
             let times = log.stereo_frames.clone().ok_or_else(|| RunError::Missing {
                 log: dir.display().to_string(),
                 what: "stereo frames (stereo/frames.npy; simulate with --cameras)",
@@ -349,6 +374,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 truth,
                 simulate_s: 0.0,
                 faults,
+                scratch: None,
             })
         }
     }
