@@ -445,9 +445,10 @@ pub fn sweep_figure(path: &Path, s: &SweepSummary) -> Result<()> {
             s.scenario_distance_m,
             s.seeds.len()
         ),
-        x_desc: "faults: share of each kind, %".into(),
+        x_desc: "faults: share of each kind, % (legend right of the data)".into(),
         y_desc: "fraction of map cells".into(),
-        x: (0.0, x_max),
+        // The chart's legend sits lower right: room for it beside the data.
+        x: (0.0, 1.8 * x_max),
         y: (0.0, 1.02),
     };
     Ok(line_chart(path, &axes, &lines, false)?)
