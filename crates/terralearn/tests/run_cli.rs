@@ -252,6 +252,16 @@ fn bad_inputs_fail_with_a_message_not_a_panic() -> TestResult {
         (&["--every=-2"][..], "--every"),
         (&["--every", "often"][..], "--every"),
         (&["--reclassify", "sometimes"][..], "--reclassify"),
+        (&["--faults", "1.5"][..], "--faults"),
+        (&["--faults", "no-such-faults.toml"][..], "--faults"),
+        (&["--fault", "bogus=0.1"][..], "bogus"),
+        (&["--fault", "stereo_drop"][..], "KIND=SHARE"),
+        (
+            &["--faults", "0.1", "--fault", "torque_gap=-1"][..],
+            "torque_gap",
+        ),
+        (&["--fault-sweep", "0,2"][..], "fault sweep"),
+        (&["--fault-sweep", "0,x"][..], "--fault-sweep"),
     ] {
         let mut a = vec!["run", "--quiet"];
         a.extend_from_slice(args);
@@ -273,6 +283,47 @@ fn bad_inputs_fail_with_a_message_not_a_panic() -> TestResult {
     )?;
     assert_clean_failure(&out, "not empty");
     assert!(foreign.join("notes.txt").is_file());
+    Ok(())
+}
+
+#[test]
+fn run_with_faults_counts_them() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let scenario = tmp.path().join("tiny.toml");
+    std::fs::write(&scenario, tiny_mars_toml())?;
+    let faults = tmp.path().join("faults.toml");
+    std::fs::write(&faults, "stereo_drop = 0.3\nout_of_order = 0.2\n")?;
+    let dir = tmp.path().join("out");
+    let out = run(
+        &[
+            "run",
+            "--quiet",
+            "--every",
+            "0",
+            "--fault",
+            "blank_range=0.2",
+            "--faults",
+        ],
+        &[
+            &faults,
+            Path::new("--scenario"),
+            &scenario,
+            Path::new("--out"),
+            &dir,
+        ],
+    )?;
+    assert_ok(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "faults:",
+        "stereo_drop:",
+        "blank_range:",
+        "put back in order",
+    ] {
+        assert!(stdout.contains(needle), "no {needle:?} in\n{stdout}");
+    }
+    let run_json = std::fs::read_to_string(dir.join("run.json"))?;
+    assert!(run_json.contains("\"blank_range\": 0.2"), "{run_json}");
     Ok(())
 }
 
