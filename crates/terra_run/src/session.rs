@@ -165,6 +165,20 @@ fn inject_faults(
     Some((spec.clone(), plan, counts))
 }
 
+/// `frames` with the injected faults' plan applied, and what to report.
+fn with_fault_plan(
+    frames: Box<dyn FrameSource>,
+    faults: Option<(FaultSpec, crate::faults::FaultPlan, InjectedFaults)>,
+) -> (Box<dyn FrameSource>, Option<(FaultSpec, InjectedFaults)>) {
+    match faults {
+        None => (frames, None),
+        Some((spec, plan, counts)) => (
+            Box::new(FaultyFrames::new(frames, plan)),
+            Some((spec, counts)),
+        ),
+    }
+}
+
 struct SimFrames(RenderAhead);
 
 impl FrameSource for SimFrames {
@@ -284,14 +298,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 schedule,
                 Arc::new(move |k| keep.contains(&k)),
             );
-            let frames: Box<dyn FrameSource> = Box::new(SimFrames(ahead));
-            let (frames, faults): (Box<dyn FrameSource>, _) = match faults {
-                None => (frames, None),
-                Some((spec, plan, counts)) => (
-                    Box::new(FaultyFrames::new(frames, plan)),
-                    Some((spec, counts)),
-                ),
-            };
+            let (frames, faults) = with_fault_plan(Box::new(SimFrames(ahead)), faults);
             let (index, index_problem) = truth_index(&sim.truth);
             Ok(Prepared {
                 info: InputInfo {
@@ -348,15 +355,9 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                     images: TruthImageSource::Log(dir.clone()),
                 }
             });
-            let frames: Box<dyn FrameSource> = Box::new(LogFrames::new(dir, &log.manifest));
-            let (frames, faults): (Box<dyn FrameSource>, _) = match inject_faults(options, &mut log)
-            {
-                None => (frames, None),
-                Some((spec, plan, counts)) => (
-                    Box::new(FaultyFrames::new(frames, plan)),
-                    Some((spec, counts)),
-                ),
-            };
+            let faults = inject_faults(options, &mut log);
+            let (frames, faults) =
+                with_fault_plan(Box::new(LogFrames::new(dir, &log.manifest)), faults);
             Ok(Prepared {
                 info: InputInfo {
                     kind: "log".into(),
