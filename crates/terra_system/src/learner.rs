@@ -48,7 +48,9 @@
 //! valid range, frames or labels without a pose, odometry jumps (an
 //! implausible pose step), proprioceptive gaps and `NoMatchingTerrain`,
 //! labels for patches the cameras never saw, failed retrains — all land
-//! in [`LearnerReport`].
+//! in [`LearnerReport`]; duplicated and out-of-order timestamps are put
+//! back in order or dropped by [`Learner::events_from_repaired_log`]
+//! ([`crate::repair`], counted in [`LearnerReport::stream_repairs`]).
 //!
 //! **Invariant:** sensors only. Nothing here reads ground truth.
 
