@@ -53,6 +53,9 @@ pub enum RunError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A map folder (`map.json` and its `.npy` layers) could not be read.
+    #[error("map data: {0}")]
+    MapData(terra_log::LogError),
     /// Drawing a figure or writing a report file failed.
     #[error(transparent)]
     Report(#[from] terra_report::ReportError),

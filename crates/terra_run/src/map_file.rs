@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use ndarray::{Array2, Array3};
+use ndarray::{Array2, Array3, ArrayD, IxDyn};
 use ndarray_npy::{WritableElement, WriteNpyExt};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use terra_core::grid::{PATCH_SIZE_M, PatchIndex};
 use terra_map::map::{Fusion, NO_CLASS_CODE, TerrainMap};
 use terra_report::output::write_atomic;
@@ -20,7 +20,8 @@ pub const MAP_FORMAT_NAME: &str = "terralearn-map";
 pub const MAP_FORMAT_VERSION: u32 = 1;
 
 /// Context of one map snapshot, recorded in [`MAP_JSON`].
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
 pub struct MapSnapshotInfo {
     /// Time of the snapshot (the latest stereo frame), s since log start.
     pub time_s: f64,
@@ -31,7 +32,8 @@ pub struct MapSnapshotInfo {
 }
 
 /// One `.npy` layer described in [`MAP_JSON`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LayerInfo {
     /// Layer name.
     pub name: String,
@@ -50,7 +52,8 @@ pub struct LayerInfo {
 }
 
 /// Contents of [`MAP_JSON`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MapDataIndex {
     /// Always [`MAP_FORMAT_NAME`].
     pub format: String,
@@ -330,4 +333,126 @@ pub fn write_map_data(
     text.push('\n');
     write_atomic(&dir.join(MAP_JSON), text.as_bytes())?;
     Ok(index)
+}
+
+/// One layer of a map folder as read by [`read_map_data`], in its dtype.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MapLayer {
+    /// `<f4` (NaN = none).
+    F32(ArrayD<f32>),
+    /// `|u1` (codes and flags).
+    U8(ArrayD<u8>),
+    /// `<u4` (counts).
+    U32(ArrayD<u32>),
+}
+
+impl MapLayer {
+    /// The array's shape.
+    pub fn shape(&self) -> &[usize] {
+        match self {
+            MapLayer::F32(a) => a.shape(),
+            MapLayer::U8(a) => a.shape(),
+            MapLayer::U32(a) => a.shape(),
+        }
+    }
+}
+
+/// A map folder read back: [`MAP_JSON`] and every layer it lists.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapData {
+    /// The description.
+    pub index: MapDataIndex,
+    /// The layers in [`MapDataIndex::layers`] order, by name.
+    pub layers: Vec<(String, MapLayer)>,
+}
+
+/// Read a map folder written by [`write_map_data`] and check it: format and
+/// version of [`MAP_JSON`], cell size, class lists, and for every layer a
+/// plain `.npy` file name in the folder, a known dtype, the map's shape
+/// (plus the class count for 3-D layers), and an array of exactly that
+/// dtype and shape (read with `terra_log::io::read_npy_checked`, so a
+/// header's claim never drives an allocation).
+///
+/// # Errors
+/// [`RunError::MapData`] wrapping a [`terra_log::LogError`] that names the
+/// file and the problem.
+///
+/// # Example
+/// ```
+/// let err = terra_run::map_file::read_map_data(std::path::Path::new("no/such/map")).unwrap_err();
+/// assert!(err.to_string().contains("no/such/map"), "{err}");
+/// ```
+pub fn read_map_data(dir: &Path) -> Result<MapData> {
+    use terra_log::LogError;
+    let path = dir.join(MAP_JSON);
+    let bad = |message: String| RunError::MapData(LogError::invalid(&path, message));
+    let index: MapDataIndex =
+        terra_log::io::read_versioned_json(&path, MAP_FORMAT_NAME, MAP_FORMAT_VERSION)
+            .map_err(RunError::MapData)?;
+    if index.cell_size_m != PATCH_SIZE_M {
+        return Err(bad(format!(
+            "cell_size_m is {}, this reader knows {PATCH_SIZE_M} m cells",
+            index.cell_size_m
+        )));
+    }
+    if !index.origin_m.iter().all(|v| v.is_finite()) {
+        return Err(bad(format!("origin_m {:?} is not finite", index.origin_m)));
+    }
+    let classes = index.class_letters.len();
+    if classes == 0 || classes != index.class_names.len() {
+        return Err(bad(format!(
+            "{classes} class_letters but {} class_names (need the same, at least one)",
+            index.class_names.len()
+        )));
+    }
+    let mut layers: Vec<(String, MapLayer)> = Vec::new();
+    for (i, layer) in index.layers.iter().enumerate() {
+        let plain = Path::new(&layer.file)
+            .file_name()
+            .is_some_and(|n| n == layer.file.as_str());
+        if !plain || !layer.file.ends_with(".npy") {
+            return Err(bad(format!(
+                "layers[{i}].file {:?} must be a .npy file name in the map folder",
+                layer.file
+            )));
+        }
+        if layers.iter().any(|(n, _)| *n == layer.name) {
+            return Err(bad(format!("layers[{i}]: layer {:?} listed twice", layer.name)));
+        }
+        let want: Vec<usize> = match layer.shape.len() {
+            2 => index.shape.to_vec(),
+            3 => vec![index.shape[0], index.shape[1], classes],
+            _ => layer.shape.clone(),
+        };
+        if layer.shape != want {
+            return Err(bad(format!(
+                "layers[{i}] ({}): shape {:?}, expected {want:?} (the map's shape{})",
+                layer.name,
+                layer.shape,
+                if want.len() == 3 { " and class count" } else { "" }
+            )));
+        }
+        let file = dir.join(&layer.file);
+        let array = match layer.dtype.as_str() {
+            "<f4" => terra_log::io::read_npy_checked::<f32, IxDyn>(&file).map(MapLayer::F32),
+            "|u1" => terra_log::io::read_npy_checked::<u8, IxDyn>(&file).map(MapLayer::U8),
+            "<u4" => terra_log::io::read_npy_checked::<u32, IxDyn>(&file).map(MapLayer::U32),
+            other => {
+                return Err(bad(format!(
+                    "layers[{i}] ({}): dtype {other:?} (this reader knows <f4, |u1, <u4)",
+                    layer.name
+                )));
+            }
+        }
+        .map_err(RunError::MapData)?;
+        if array.shape() != layer.shape.as_slice() {
+            return Err(RunError::MapData(LogError::Shape {
+                path: file,
+                found: array.shape().to_vec(),
+                expected: format!("{:?} as {MAP_JSON} says", layer.shape),
+            }));
+        }
+        layers.push((layer.name.clone(), array));
+    }
+    Ok(MapData { index, layers })
 }

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use ndarray::{Array2, Array3};
-use ndarray_npy::{read_npy, write_npy};
+use ndarray_npy::write_npy;
 use terra_vision::stereo::eval::DisparityScores;
 use terra_vision::stereo::{
     GrayImage, PathCount, StereoCalibration, StereoMatcher, StereoParams, points_from_disparity,
@@ -185,8 +185,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         times_ms.len()
     );
     if let Some(path) = &args.truth {
-        let truth: Array2<f32> =
-            read_npy(path).with_context(|| format!("reading {}", path.display()))?;
+        let truth: Array2<f32> = terra_log::io::read_npy_checked(path)
+            .with_context(|| format!("reading {}", path.display()))?;
         if truth.dim() != (h, w) {
             bail!(
                 "{} is {:?} but the pair is {h}x{w} (rows x columns)",
