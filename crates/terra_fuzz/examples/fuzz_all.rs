@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p terra_fuzz --example fuzz_all -- [--per-format N] [--seed S] [--only TEXT]
+//! cargo run --release -p terra_fuzz --example fuzz_all -- [--seed S] --write-mutant NAME INDEX FILE
 //! ```
 //!
 //! Each target runs in a child process (this program with `--child`), so
@@ -29,6 +30,7 @@ struct Options {
     seed: u64,
     only: Option<String>,
     child: Option<(String, usize, usize)>,
+    write: Option<(String, usize, String)>,
 }
 
 fn options() -> Result<Options, BoxError> {
@@ -37,6 +39,7 @@ fn options() -> Result<Options, BoxError> {
         seed: 16,
         only: None,
         child: None,
+        write: None,
     };
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -50,6 +53,12 @@ fn options() -> Result<Options, BoxError> {
                 let from = args.get(i + 2).ok_or("--child NAME FROM TO")?.parse()?;
                 let to = args.get(i + 3).ok_or("--child NAME FROM TO")?.parse()?;
                 o.child = Some((value(i)?, from, to));
+                i += 2;
+            }
+            "--write-mutant" => {
+                let index = args.get(i + 2).ok_or("--write-mutant NAME INDEX FILE")?.parse()?;
+                let file = args.get(i + 3).ok_or("--write-mutant NAME INDEX FILE")?.clone();
+                o.write = Some((value(i)?, index, file));
                 i += 2;
             }
             a => return Err(format!("unknown argument {a}").into()),
@@ -82,7 +91,11 @@ fn child(seed: u64, name: &str, from: usize, to: usize) -> Result<(), BoxError> 
             Outcome::Hang => "hang",
             Outcome::OverAlloc { .. } => "alloc",
         };
-        let detail = if o.is_ok() { String::new() } else { o.to_string() };
+        let detail = match &o {
+            Outcome::Unnamed(m) | Outcome::Panic(m) => m.clone(),
+            Outcome::OverAlloc { peak, budget } => format!("{peak} > {budget}"),
+            _ => String::new(),
+        };
         let one_line = |s: &str| s.replace(['\n', '\t'], " ");
         writeln!(
             out,
@@ -107,7 +120,13 @@ fn outcome_of(code: &str, detail: &str) -> Outcome {
         "unnamed" => Outcome::Unnamed(detail.to_owned()),
         "panic" => Outcome::Panic(detail.to_owned()),
         "hang" => Outcome::Hang,
-        _ => Outcome::OverAlloc { peak: 0, budget: 0 },
+        _ => {
+            let mut n = detail.split(" > ").map(|v| v.parse().unwrap_or(0));
+            Outcome::OverAlloc {
+                peak: n.next().unwrap_or(0),
+                budget: n.next().unwrap_or(0),
+            }
+        }
     }
 }
 
@@ -166,6 +185,14 @@ fn run_target(seed: u64, name: &str, n: usize) -> Result<Tally, BoxError> {
 
 fn main() -> Result<(), BoxError> {
     let o = options()?;
+    if let Some((name, index, file)) = &o.write {
+        let f = Fixtures::new()?;
+        let t = f.targets.iter().find(|t| t.name == *name).ok_or("no such target")?;
+        let m = runner::mutant(t, o.seed, *index);
+        std::fs::write(file, &m.bytes)?;
+        println!("{}: mutant {index} ({}) written to {file}", t.name, m.how);
+        return Ok(());
+    }
     if let Some((name, from, to)) = &o.child {
         return child(o.seed, name, *from, *to);
     }

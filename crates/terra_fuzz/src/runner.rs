@@ -131,7 +131,9 @@ pub fn parse_once(target: &Target, input_len: usize) -> std::io::Result<Outcome>
     Ok(match result {
         Ok(Ok(())) => Outcome::CleanRead,
         Ok(Err(message)) => {
-            if names_file(&message, &target.file) {
+            if names_file(&message, &target.file)
+                || target.also_named.iter().any(|f| names_file(&message, f))
+            {
                 Outcome::CleanError
             } else {
                 Outcome::Unnamed(message)

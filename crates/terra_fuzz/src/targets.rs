@@ -35,6 +35,11 @@ pub struct Target {
     pub seeds: Vec<Vec<u8>>,
     /// The parse, reading `file` (and the rest of its fixture).
     pub parse: ParseFn,
+    /// Other files an error may name instead of `file`: the import
+    /// mapping's parse also reads the CSV data, and a column the mutated
+    /// mapping asks for and the CSV lacks is reported at the CSV, with
+    /// the column's name.
+    pub also_named: Vec<PathBuf>,
 }
 
 impl std::fmt::Debug for Target {
@@ -81,6 +86,7 @@ fn target(name: String, kind: Kind, file: PathBuf, parse: ParseFn) -> Result<Tar
         file,
         seeds: vec![seed],
         parse,
+        also_named: Vec::new(),
     })
 }
 
@@ -369,12 +375,13 @@ fn import_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
         // A mapping that reads is also used on the data.
         import(&m, &d)
     });
-    let mapping_target = target(
+    let mut mapping_target = target(
         "import mapping toml".to_owned(),
         Kind::Toml,
         mapping_file.clone(),
         mapping_parse,
     )?;
+    mapping_target.also_named = vec![imu_file.clone(), pro_file.clone()];
     // The shipped BorealTC mapping, parsed alone (its data is not here).
     let borealtc_file = dir.join("borealtc.toml");
     std::fs::write(&borealtc_file, borealtc)?;

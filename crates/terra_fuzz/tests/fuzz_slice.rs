@@ -73,6 +73,7 @@ fn fake(name: &str, file: std::path::PathBuf, parse: ParseFn) -> Target {
         file,
         seeds: vec![b"1 2 3\n".to_vec()],
         parse,
+        also_named: Vec::new(),
     }
 }
 

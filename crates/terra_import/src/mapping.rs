@@ -204,6 +204,11 @@ impl FilePattern {
     }
 }
 
+/// Largest `rover.mass_kg` accepted (1000 t): a larger one is a typo, and
+/// 1e308 kg would make the static wheel loads infinite (found by the
+/// issue 16 fuzzer: the error then pointed at the written manifest).
+pub const MAX_MASS_KG: f64 = 1e6;
+
 impl Mapping {
     /// Read and check a mapping file.
     ///
@@ -275,8 +280,11 @@ impl Mapping {
         if !(r.grouser_height_m.is_finite() && r.grouser_height_m >= 0.0) {
             return bad("rover.grouser_height_m must be >= 0".into());
         }
-        if r.mass_kg.is_some_and(|m| !(m.is_finite() && m > 0.0)) {
-            return bad("rover.mass_kg must be positive".into());
+        if r.mass_kg.is_some_and(|m| !(m.is_finite() && m > 0.0 && m <= MAX_MASS_KG)) {
+            return bad(format!(
+                "rover.mass_kg must be positive and at most {MAX_MASS_KG} kg, got {}",
+                r.mass_kg.unwrap_or_default()
+            ));
         }
         for (name, v) in &self.parameters {
             if !v.is_finite() {

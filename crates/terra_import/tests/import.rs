@@ -251,3 +251,17 @@ fn shipped_borealtc_mapping_parses() -> TestResult {
     assert_eq!(m.streams[0].channels.len(), 6);
     Ok(())
 }
+
+/// Regression (issue 16 fuzzing): `mass_kg = 1e308` passed the mapping
+/// check and made the wheel loads infinite, an error only at the written
+/// manifest; now the mapping itself is refused, naming the file.
+#[test]
+fn absurd_mass_is_refused_by_the_mapping() -> TestResult {
+    let text = MAPPING.replace("mass_kg = 40.0", "mass_kg = 1e308");
+    let err = Mapping::from_toml(&text, Path::new("big.toml"))
+        .err()
+        .ok_or("1e308 kg accepted")?;
+    let shown = err.to_string();
+    assert!(shown.contains("big.toml") && shown.contains("mass_kg"), "{shown}");
+    Ok(())
+}

@@ -204,7 +204,34 @@ fn check_preamble(bytes: &[u8]) -> std::result::Result<usize, String> {
             bytes.len() - prefix
         ));
     }
+    check_header_nesting(&bytes[prefix..offset])?;
     Ok(offset)
+}
+
+/// Deepest bracket nesting a header may have. A NumPy header is a flat
+/// dict; a structured dtype with sub-array shapes nests 4 deep. The Python
+/// literal parser `ndarray_npy` uses backtracks exponentially on deep
+/// unclosed brackets (24 `[` took over 10 s), so deeper headers are refused
+/// before it sees them.
+const MAX_HEADER_NESTING: usize = 8;
+
+fn check_header_nesting(header: &[u8]) -> std::result::Result<(), String> {
+    let mut depth = 0usize;
+    for &b in header {
+        match b {
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_HEADER_NESTING {
+                    return Err(format!(
+                        "header nests brackets more than {MAX_HEADER_NESTING} deep; not a NumPy header"
+                    ));
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// Read a `.npy` file of any dtype `ndarray_npy` decodes and any rank,
@@ -327,6 +354,29 @@ mod tests {
         let huge = replace_in_header(&bytes, b"(2, 2)", b"(999999999999, 2)");
         std::fs::write(&p, huge).map_err(|e| LogError::io(&p, e))?;
         assert!(read_array2::<f64>(&p, Some(2)).is_err());
+        Ok(())
+    }
+
+    /// Regression (issue 16 fuzzing): 24 unclosed `[` in a header made the
+    /// header parser backtrack for more than 10 s.
+    #[test]
+    fn deeply_nested_header_is_refused_at_once() -> Result<()> {
+        let dir = tempfile::tempdir().map_err(|e| LogError::io("tmp", e))?;
+        let p = dir.path().join("nested.npy");
+        let a = rows_to_array([vec![1.0, 2.0], vec![3.0, 4.0]].into_iter(), 2);
+        write_array2(&p, &a)?;
+        let mut bytes = std::fs::read(&p).map_err(|e| LogError::io(&p, e))?;
+        // Overwrite the start of the dict, as the fuzzer's byte run did.
+        bytes[11..35].fill(b'[');
+        std::fs::write(&p, &bytes).map_err(|e| LogError::io(&p, e))?;
+        for result in [
+            read_array2::<f64>(&p, Some(2)).map(drop),
+            read_npy_checked::<f64, ndarray::Ix2>(&p).map(drop),
+            read_array_nd::<f64, ndarray::Ix2>(&p, &[None, None]).map(drop),
+        ] {
+            let text = result.err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(text.contains("nested.npy") && text.contains("nests"), "{text}");
+        }
         Ok(())
     }
 

@@ -125,7 +125,7 @@ pub(crate) fn validate_sensor_log_impl(
     // Per-stream content.
     let file = |kind: StreamKind| dir.join(kind.file_name());
     let t = |v: &[Timestamp], kind: StreamKind| {
-        check_times(&file(kind), v, span, m.sensor(kind).and_then(|s| s.rate_hz))
+        check_times(&file(kind), &mpath, v, span, m.sensor(kind).and_then(|s| s.rate_hz))
     };
     if let Some(s) = &log.torque {
         t(
@@ -210,7 +210,7 @@ pub(crate) fn validate_sensor_log_impl(
     }
     if let Some(b) = &log.behavior {
         let p = file(StreamKind::Behavior);
-        check_intervals(&p, b.iter().map(|r| (r.start, r.end)), span)?;
+        check_intervals(&p, &mpath, b.iter().map(|r| (r.start, r.end)), span)?;
         if let Some((k, r)) = b
             .iter()
             .enumerate()
@@ -237,15 +237,16 @@ pub(crate) fn validate_sensor_log_impl(
             return Err(LogError::invalid(
                 &p,
                 format!(
-                    "sample rate {} Hz differs from manifest rate_hz {rate}",
-                    v.sample_rate_hz
+                    "sample rate {} Hz differs from rate_hz {rate} in {}",
+                    v.sample_rate_hz,
+                    mpath.display()
                 ),
             ));
         }
         if v.start != span.start {
             return Err(LogError::invalid(
                 &p,
-                "vibration must start at time_span.start_s",
+                format!("vibration must start at time_span.start_s of {}", mpath.display()),
             ));
         }
         if info.full_scale != Some(v.full_scale)
@@ -284,7 +285,7 @@ pub(crate) fn validate_sensor_log_impl(
     }
     if let Some(labels) = &log.terrain_labels {
         let p = file(StreamKind::TerrainLabels);
-        check_intervals(&p, labels.iter().map(|a| (a.start, a.end)), span)?;
+        check_intervals(&p, &mpath, labels.iter().map(|a| (a.start, a.end)), span)?;
         let bad_name = |t: &str| t.is_empty() || t.contains([',', '\n', '\r']) || t.trim() != t;
         if let Some((k, a)) = labels
             .iter()
@@ -408,6 +409,7 @@ pub fn check_finite(path: &Path, values: impl Iterator<Item = f64>, name: &str) 
 /// time order without overlap, inside the time span.
 fn check_intervals(
     path: &Path,
+    manifest: &Path,
     intervals: impl Iterator<Item = (Timestamp, Timestamp)>,
     span: crate::TimeSpan,
 ) -> Result<()> {
@@ -415,11 +417,16 @@ fn check_intervals(
     for (k, (start, end)) in intervals.enumerate() {
         let row = k + 2; // line number in the CSV (header is line 1)
         let problem = if start >= end {
-            "t_start_s must be before t_end_s"
+            "t_start_s must be before t_end_s".to_owned()
         } else if prev_end.is_some_and(|e| start < e) {
-            "interval overlaps or precedes the previous one"
+            "interval overlaps or precedes the previous one".to_owned()
         } else if start < span.start || end > span.end {
-            "interval outside the manifest time_span"
+            format!(
+                "interval {start} .. {end} outside the time_span {} .. {} of {}",
+                span.start,
+                span.end,
+                manifest.display()
+            )
         } else {
             prev_end = Some(end);
             continue;
@@ -468,7 +475,7 @@ fn check_channel_stream(
             ),
         ));
     }
-    check_times(path, &c.times, span, None)?;
+    check_times(path, mpath, &c.times, span, None)?;
     if let (Some(nominal), Some(median), true) = (
         info.rate_hz,
         c.median_interval_s(),
@@ -479,7 +486,8 @@ fn check_channel_stream(
             return Err(LogError::invalid(
                 path,
                 format!(
-                    "rate from the median sample interval {measured:.3} Hz differs from the manifest rate_hz {nominal} by more than {:.0} %",
+                    "rate from the median sample interval {measured:.3} Hz differs from rate_hz {nominal} in {} by more than {:.0} %",
+                    mpath.display(),
                     RATE_TOLERANCE * 100.0
                 ),
             ));
@@ -498,9 +506,11 @@ fn check_channel_stream(
     Ok(())
 }
 
-/// Strictly increasing, inside the span, measured rate near the nominal one.
+/// Strictly increasing, inside the span, measured rate near the nominal one;
+/// `manifest` is the file the span and rate come from (errors name both).
 pub fn check_times(
     path: &Path,
+    manifest: &Path,
     times: &[Timestamp],
     span: crate::TimeSpan,
     rate_hz: Option<f64>,
@@ -524,8 +534,10 @@ pub fn check_times(
         return Err(LogError::invalid(
             path,
             format!(
-                "samples span {first} .. {last}, outside the manifest time_span {} .. {}",
-                span.start, span.end
+                "samples span {first} .. {last}, outside the time_span {} .. {} of {}",
+                span.start,
+                span.end,
+                manifest.display()
             ),
         ));
     }
@@ -537,7 +549,8 @@ pub fn check_times(
             return Err(LogError::invalid(
                 path,
                 format!(
-                    "measured rate {measured:.3} Hz differs from the manifest rate_hz {nominal} by more than {:.0} %",
+                    "measured rate {measured:.3} Hz differs from rate_hz {nominal} in {} by more than {:.0} %",
+                    manifest.display(),
                     RATE_TOLERANCE * 100.0
                 ),
             ));

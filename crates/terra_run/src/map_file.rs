@@ -420,9 +420,8 @@ pub fn read_map_data(dir: &Path) -> Result<MapData> {
             return Err(bad(format!("layers[{i}]: layer {:?} listed twice", layer.name)));
         }
         let want: Vec<usize> = match layer.shape.len() {
-            2 => index.shape.to_vec(),
             3 => vec![index.shape[0], index.shape[1], classes],
-            _ => layer.shape.clone(),
+            _ => index.shape.to_vec(),
         };
         if layer.shape != want {
             return Err(bad(format!(
@@ -433,6 +432,13 @@ pub fn read_map_data(dir: &Path) -> Result<MapData> {
             )));
         }
         let file = dir.join(&layer.file);
+        if !file.is_file() {
+            return Err(bad(format!(
+                "layers[{i}] ({}): file {} is missing",
+                layer.name,
+                file.display()
+            )));
+        }
         let array = match layer.dtype.as_str() {
             "<f4" => terra_log::io::read_npy_checked::<f32, IxDyn>(&file).map(MapLayer::F32),
             "|u1" => terra_log::io::read_npy_checked::<u8, IxDyn>(&file).map(MapLayer::U8),

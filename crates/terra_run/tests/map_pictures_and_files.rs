@@ -263,3 +263,51 @@ fn map_data_layers_and_json() -> TestResult {
     }
     Ok(())
 }
+
+/// `read_map_data` reads back what `write_map_data` wrote, and refuses a
+/// corrupt folder with an error naming the file (issue 16: the harness in
+/// crates/terra_fuzz attacks it; these are the cases it found).
+#[test]
+fn map_data_reads_back_and_corruptions_name_the_file() -> TestResult {
+    use terra_run::map_file::{MapLayer, read_map_data};
+    let map = sample_map()?;
+    let dir = tempfile::tempdir()?;
+    let out = dir.path().join("map");
+    let info = MapSnapshotInfo::default();
+    let index = write_map_data(&out, &map, &info)?;
+    let back = read_map_data(&out)?;
+    assert_eq!(back.index, index);
+    assert_eq!(back.layers.len(), index.layers.len());
+    let dpw = back
+        .layers
+        .iter()
+        .find(|(n, _)| n == "dpw")
+        .map(|(_, l)| l.clone())
+        .ok_or("no dpw layer")?;
+    let MapLayer::F32(dpw) = dpw else {
+        return Err("dpw is not f32".into());
+    };
+    assert_eq!(dpw[[1, 3]], 0.3);
+    let json = out.join(MAP_JSON);
+    let text = std::fs::read_to_string(&json)?;
+    // A layer whose shape in map.json lost a dimension: the error names
+    // map.json (it used to name the layer file, as if that were wrong).
+    let one_d = text.replacen("\"shape\": [\n        14,\n        6\n      ]", "\"shape\": [\n        6\n      ]", 1);
+    assert_ne!(one_d, text, "pattern not found");
+    // A layer file name corrupted in map.json: names map.json too.
+    let renamed = text.replacen("\"file\": \"dpw.npy\"", "\"file\": \"dpx.npy\"", 1);
+    let escaping = text.replacen("\"file\": \"dpw.npy\"", "\"file\": \"../dpw.npy\"", 1);
+    for bad in [one_d, renamed, escaping] {
+        std::fs::write(&json, &bad)?;
+        let err = read_map_data(&out).err().ok_or("corrupt map.json read")?;
+        assert!(err.to_string().contains(&json.display().to_string()), "{err}");
+    }
+    std::fs::write(&json, &text)?;
+    // A truncated layer names the layer.
+    let layer = out.join("dpw.npy");
+    let bytes = std::fs::read(&layer)?;
+    std::fs::write(&layer, &bytes[..bytes.len() - 4])?;
+    let err = read_map_data(&out).err().ok_or("truncated layer read")?;
+    assert!(err.to_string().contains(&layer.display().to_string()), "{err}");
+    Ok(())
+}

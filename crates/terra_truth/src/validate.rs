@@ -16,13 +16,14 @@ use crate::types::{GridGeometry, GroundTruth, NO_CLASS_CODE, files};
 pub fn validate_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
     let tdir = dir.join(TRUTH_DIR);
     let p = |name: &str| -> PathBuf { tdir.join(name) };
+    let manifest = dir.join(terra_log::MANIFEST_FILE);
     if let Some(poses) = &truth.poses {
         let times: Vec<Timestamp> = poses.iter().map(|s| s.t).collect();
         let span = TimeSpan {
             start: Timestamp(i64::MIN),
             end: Timestamp(i64::MAX),
         };
-        check_times(&p(files::POSES), &times, span, None)?;
+        check_times(&p(files::POSES), &manifest, &times, span, None)?;
         check_finite(
             &p(files::POSES),
             pose_values(poses.iter().map(|s| &s.pose)),
@@ -73,7 +74,7 @@ pub fn validate_ground_truth(dir: &Path, truth: &GroundTruth) -> Result<()> {
             start: Timestamp(i64::MIN),
             end: Timestamp(i64::MAX),
         };
-        check_times(&p(files::WHEEL_STATE), &times, span, None)?;
+        check_times(&p(files::WHEEL_STATE), &manifest, &times, span, None)?;
         let values = w
             .iter()
             .flat_map(|s| [s.slip, s.load_n, s.sinkage_m, s.drawbar_pull_n, s.torque_nm]);

@@ -319,14 +319,20 @@ pub fn run(command: FeaturesCommand) -> Result<()> {
                 match features_from_state(&times, &torque, *t0, *t1) {
                     Ok(f) => rows.extend(f.to_array()),
                     Err(e) => eprintln!(
-                        "warning: {} line {line}: state [{t0}, {t1}] s skipped: {e}",
-                        states.display()
+                        "warning: {} line {line}: state [{t0}, {t1}] s skipped: {e} (torque from {})",
+                        states.display(),
+                        input.display()
                     ),
                 }
             }
             let n = rows.len() / TORQUE_FEATURE_COUNT;
             if n == 0 {
-                bail!("{}: no state yielded torque features", states.display());
+                // Name both inputs: the states, or the torque inside them, may be at fault.
+                bail!(
+                    "{}: no state yielded torque features from {}",
+                    states.display(),
+                    input.display()
+                );
             }
             let array = Array2::from_shape_vec((n, TORQUE_FEATURE_COUNT), rows)
                 .context("assembling feature matrix")?;

@@ -395,6 +395,9 @@ fn predict(args: &[String]) -> Result<()> {
     {
         bail!("{} labels for {} rows", t.len(), x.nrows());
     }
+    // Name the file when a feature is NaN or infinite (found by the
+    // issue 16 harness: the predictor's error named no file).
+    terra_learn::check_finite(x.view()).with_context(|| format!("{test_file}: features"))?;
     if x.ncols() < model.n_features() && npy {
         bail!(
             "{test_file} has {} features but the model uses {}",
