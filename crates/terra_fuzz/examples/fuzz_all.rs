@@ -56,8 +56,14 @@ fn options() -> Result<Options, BoxError> {
                 i += 2;
             }
             "--write-mutant" => {
-                let index = args.get(i + 2).ok_or("--write-mutant NAME INDEX FILE")?.parse()?;
-                let file = args.get(i + 3).ok_or("--write-mutant NAME INDEX FILE")?.clone();
+                let index = args
+                    .get(i + 2)
+                    .ok_or("--write-mutant NAME INDEX FILE")?
+                    .parse()?;
+                let file = args
+                    .get(i + 3)
+                    .ok_or("--write-mutant NAME INDEX FILE")?
+                    .clone();
                 o.write = Some((value(i)?, index, file));
                 i += 2;
             }
@@ -187,7 +193,11 @@ fn main() -> Result<(), BoxError> {
     let o = options()?;
     if let Some((name, index, file)) = &o.write {
         let f = Fixtures::new()?;
-        let t = f.targets.iter().find(|t| t.name == *name).ok_or("no such target")?;
+        let t = f
+            .targets
+            .iter()
+            .find(|t| t.name == *name)
+            .ok_or("no such target")?;
         let m = runner::mutant(t, o.seed, *index);
         std::fs::write(file, &m.bytes)?;
         println!("{}: mutant {index} ({}) written to {file}", t.name, m.how);

@@ -100,8 +100,22 @@ const EVIL_SHAPES: &[&str] = &[
 
 /// Replacement `descr` values for `.npy` headers.
 const EVIL_DESCRS: &[&str] = &[
-    "'>f8'", "'<f4'", "'<i8'", "'|u1'", "'|O'", "'<U100000000000'", "'<f16'", "'<V99999999999'",
-    "'<c16'", "'|b1'", "'<f0'", "'f8'", "''", "[('a', '<f8')]", "'<M8[ns]'", "None",
+    "'>f8'",
+    "'<f4'",
+    "'<i8'",
+    "'|u1'",
+    "'|O'",
+    "'<U100000000000'",
+    "'<f16'",
+    "'<V99999999999'",
+    "'<c16'",
+    "'|b1'",
+    "'<f0'",
+    "'f8'",
+    "''",
+    "[('a', '<f8')]",
+    "'<M8[ns]'",
+    "None",
 ];
 
 /// Bytes that are never valid UTF-8 at the place they are put.
@@ -401,7 +415,14 @@ fn npy_special_floats(b: &mut [u8], rng: &mut ChaCha8Rng) -> String {
         return bit_flips(b, rng);
     }
     let f8 = b[10..data].windows(3).any(|w| w == b"<f8");
-    let values: [f64; 6] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 1e308, -1e308];
+    let values: [f64; 6] = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        -0.0,
+        1e308,
+        -1e308,
+    ];
     let n = rng.random_range(1..=4);
     for _ in 0..n {
         let v = values[rng.random_range(0..values.len())];
@@ -463,7 +484,9 @@ fn wav_field(b: &mut [u8], rng: &mut ChaCha8Rng) -> String {
             format!("chunk at {off} size {v:#x}")
         }
         _ => {
-            let Some(&(off, _)) = chunks.iter().find(|(o, _)| b.get(*o..*o + 4) == Some(b"fmt "))
+            let Some(&(off, _)) = chunks
+                .iter()
+                .find(|(o, _)| b.get(*o..*o + 4) == Some(b"fmt "))
             else {
                 return bit_flips(b, rng);
             };
@@ -556,8 +579,8 @@ fn number_spans(b: &[u8]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
-        let starts = b[i].is_ascii_digit()
-            || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit));
+        let starts =
+            b[i].is_ascii_digit() || (b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit));
         let after_word = i > 0 && (b[i - 1].is_ascii_alphabetic() || b[i - 1] == b'_');
         if starts && !after_word {
             let mut j = i + 1;
@@ -610,7 +633,10 @@ fn json_nesting(b: &mut Vec<u8>, rng: &mut ChaCha8Rng) -> String {
 fn toml_nesting(b: &mut Vec<u8>, rng: &mut ChaCha8Rng) -> String {
     let n = nesting_depth(rng);
     let (line, what) = match rng.random_range(0..3) {
-        0 => (format!("deep = {}{}\n", "[".repeat(n), "]".repeat(n)), "array"),
+        0 => (
+            format!("deep = {}{}\n", "[".repeat(n), "]".repeat(n)),
+            "array",
+        ),
         1 => (
             format!("deep = {}1{}\n", "{a = ".repeat(n), "}".repeat(n)),
             "inline table",
@@ -632,7 +658,12 @@ fn long_line(b: &mut Vec<u8>, rng: &mut ChaCha8Rng) -> String {
     let n = [1_000, 100_000][rng.random_range(0..2)];
     let piece: &[u8] = [&b"1:1 "[..], b"9,", b"\"", b" "][rng.random_range(0..4)];
     let at = rng.random_range(0..=b.len());
-    let run: Vec<u8> = piece.iter().copied().cycle().take(piece.len() * n).collect();
+    let run: Vec<u8> = piece
+        .iter()
+        .copied()
+        .cycle()
+        .take(piece.len() * n)
+        .collect();
     b.splice(at..at, run);
     format!("{n} x {:?} at {at}", String::from_utf8_lossy(piece))
 }

@@ -239,7 +239,15 @@ pub fn run_target(
 pub fn table(rows: &[(String, Tally)]) -> String {
     let mut out = format!(
         "{:<34} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>6} {:>8}\n",
-        "format", "mutants", "reads", "errors", "unnamed", "panics", "aborts", "hangs", "alloc",
+        "format",
+        "mutants",
+        "reads",
+        "errors",
+        "unnamed",
+        "panics",
+        "aborts",
+        "hangs",
+        "alloc",
         "time_s"
     );
     let mut total = Tally::default();

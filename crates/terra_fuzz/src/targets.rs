@@ -152,7 +152,9 @@ fn write_camera_log(dir: &Path) -> Result<(), BoxError> {
     write_sensor_log(dir, &log)?;
     for k in 0..2 {
         let frame = StereoFrame {
-            left_rgb: Array3::from_shape_fn((6, 8, 3), |(r, c, ch)| (r * 40 + c * 5 + ch + k) as u8),
+            left_rgb: Array3::from_shape_fn((6, 8, 3), |(r, c, ch)| {
+                (r * 40 + c * 5 + ch + k) as u8
+            }),
             points_in_camera_m: Array3::from_shape_fn((6, 8, 3), |(r, c, ch)| {
                 if r == 0 {
                     f32::NAN
@@ -188,10 +190,7 @@ fn read_log_and_frames(dir: &Path) -> Result<(), String> {
 fn log_targets(name: &str, dir: &Path) -> Result<Vec<Target>, BoxError> {
     let mut out = Vec::new();
     for file in files_in(dir, &["stereo", "belly"])? {
-        let rel = file
-            .strip_prefix(dir)?
-            .to_string_lossy()
-            .replace('\\', "/");
+        let rel = file.strip_prefix(dir)?.to_string_lossy().replace('\\', "/");
         let kind = kind_of(&file);
         let what = match kind {
             Kind::Npy if rel.ends_with("_range.npy") => "range npy",
@@ -306,7 +305,12 @@ fn svm_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
     let mut model_target = target("svm model".to_owned(), Kind::Text, model_file, model_parse)?;
     model_target.seeds = model_seeds;
     Ok(vec![
-        target("svm libsvm data".to_owned(), Kind::Text, data_file, data_parse)?,
+        target(
+            "svm libsvm data".to_owned(),
+            Kind::Text,
+            data_file,
+            data_parse,
+        )?,
         model_target,
     ])
 }
@@ -402,9 +406,15 @@ fn import_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
         let (m, d) = (mapping_file.clone(), data.clone());
         let name = format!(
             "import csv {}",
-            file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            file.file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         );
-        out.push(target(name, Kind::Text, file, Arc::new(move || import(&m, &d)))?);
+        out.push(target(
+            name,
+            Kind::Text,
+            file,
+            Arc::new(move || import(&m, &d)),
+        )?);
     }
     Ok(out)
 }
@@ -416,7 +426,10 @@ fn map_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
     let mut obs = Vec::new();
     for f in 2..7 {
         for r in -2..2 {
-            let p = PatchIndex { forward: f, right: r };
+            let p = PatchIndex {
+                forward: f,
+                right: r,
+            };
             let h = 0.01 * f64::from(f + r);
             obs.push(FrameObservation {
                 patch: p,

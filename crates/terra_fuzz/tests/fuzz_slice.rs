@@ -49,8 +49,19 @@ fn every_parser_survives_a_slice_of_mutants() -> TestResult {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     // Every format is covered, and the mutants do reach the error paths.
     for needle in [
-        "manifest", " npy ", "range npy", " wav ", " png ", " csv ", "scenario", "svm libsvm",
-        "svm model", "import mapping", "import csv", "map map.json", "map dpw.npy",
+        "manifest",
+        " npy ",
+        "range npy",
+        " wav ",
+        " png ",
+        " csv ",
+        "scenario",
+        "svm libsvm",
+        "svm model",
+        "import mapping",
+        "import csv",
+        "map map.json",
+        "map dpw.npy",
     ] {
         let hit: Vec<&Tally> = rows
             .iter()
@@ -83,7 +94,8 @@ fn the_runner_catches_panics_big_allocations_and_unnamed_errors() -> TestResult 
     let dir = tempfile::tempdir()?;
     let file = dir.path().join("input.txt");
     let shown = file.display().to_string();
-    let cases: Vec<(Target, fn(&Outcome) -> bool)> = vec![
+    type Expect = fn(&Outcome) -> bool;
+    let cases: Vec<(Target, Expect)> = vec![
         (
             fake("panics", file.clone(), Arc::new(|| panic!("boom"))),
             |o| matches!(o, Outcome::Panic(m) if m == "boom"),
@@ -104,7 +116,11 @@ fn the_runner_catches_panics_big_allocations_and_unnamed_errors() -> TestResult 
             |o| matches!(o, Outcome::Unnamed(_)),
         ),
         (
-            fake("named", file.clone(), Arc::new(move || Err(format!("{shown}: bad")))),
+            fake(
+                "named",
+                file.clone(),
+                Arc::new(move || Err(format!("{shown}: bad"))),
+            ),
             |o| *o == Outcome::CleanError,
         ),
     ];

@@ -280,7 +280,9 @@ impl Mapping {
         if !(r.grouser_height_m.is_finite() && r.grouser_height_m >= 0.0) {
             return bad("rover.grouser_height_m must be >= 0".into());
         }
-        if r.mass_kg.is_some_and(|m| !(m.is_finite() && m > 0.0 && m <= MAX_MASS_KG)) {
+        if r.mass_kg
+            .is_some_and(|m| !(m.is_finite() && m > 0.0 && m <= MAX_MASS_KG))
+        {
             return bad(format!(
                 "rover.mass_kg must be positive and at most {MAX_MASS_KG} kg, got {}",
                 r.mass_kg.unwrap_or_default()

@@ -262,6 +262,9 @@ fn absurd_mass_is_refused_by_the_mapping() -> TestResult {
         .err()
         .ok_or("1e308 kg accepted")?;
     let shown = err.to_string();
-    assert!(shown.contains("big.toml") && shown.contains("mass_kg"), "{shown}");
+    assert!(
+        shown.contains("big.toml") && shown.contains("mass_kg"),
+        "{shown}"
+    );
     Ok(())
 }

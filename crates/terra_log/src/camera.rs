@@ -109,6 +109,27 @@ fn check_size(path: &Path, shape: &[usize], info: &CameraInfo) -> Result<()> {
     Ok(())
 }
 
+/// A size mismatch of a frame is as much the manifest's fault as the
+/// frame's: name the manifest the size came from too (found by the issue
+/// 16 harness: a corrupt camera height gave an error naming only the PNG).
+fn sized_by_manifest<T>(dir: &Path, name: &str, r: Result<T>) -> Result<T> {
+    r.map_err(|e| match e {
+        LogError::Shape {
+            path,
+            found,
+            expected,
+        } => LogError::Shape {
+            path,
+            found,
+            expected: format!(
+                "{expected} as camera {name:?} in {} says",
+                dir.join(crate::MANIFEST_FILE).display()
+            ),
+        },
+        e => e,
+    })
+}
+
 /// Create the parent folder of `path`.
 pub fn create_parent(path: &Path) -> Result<()> {
     if let Some(parent) = path.parent() {
@@ -186,7 +207,7 @@ pub fn read_png_rgb(path: &Path, expected_hw: Option<(usize, usize)>) -> Result<
         return Err(LogError::Shape {
             path: path.to_owned(),
             found: vec![h, w, 3],
-            expected: format!("({eh}, {ew}, 3) as manifest.json's camera entry says"),
+            expected: format!("({eh}, {ew}, 3)"),
         });
     }
     let mut buf = vec![0u8; h * w * 3];
@@ -234,10 +255,18 @@ pub fn write_stereo_frame(
 pub fn read_stereo_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<StereoFrame> {
     let info = camera(dir, manifest, STEREO_CAMERA)?;
     let (h, w) = (info.height_px as usize, info.width_px as usize);
-    let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
-    let points_in_camera_m = read_array_nd::<f32, ndarray::Ix3>(
-        &stereo_range_path(dir, k),
-        &[Some(h), Some(w), Some(3)],
+    let left_rgb = sized_by_manifest(
+        dir,
+        STEREO_CAMERA,
+        read_png_rgb(&stereo_left_path(dir, k), Some((h, w))),
+    )?;
+    let points_in_camera_m = sized_by_manifest(
+        dir,
+        STEREO_CAMERA,
+        read_array_nd::<f32, ndarray::Ix3>(
+            &stereo_range_path(dir, k),
+            &[Some(h), Some(w), Some(3)],
+        ),
     )?;
     Ok(StereoFrame {
         left_rgb,
@@ -294,10 +323,11 @@ pub fn write_stereo_right(
 pub fn read_stereo_pair(dir: &Path, manifest: &Manifest, k: usize) -> Result<StereoPairFrame> {
     let info = camera(dir, manifest, STEREO_CAMERA)?;
     let (h, w) = (info.height_px as usize, info.width_px as usize);
-    let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
+    let sized = |r| sized_by_manifest(dir, STEREO_CAMERA, r);
+    let left_rgb = sized(read_png_rgb(&stereo_left_path(dir, k), Some((h, w))))?;
     let rpath = stereo_right_path(dir, k);
     let right_rgb = if info.stereo_baseline_m.is_some() && rpath.exists() {
-        Some(read_png_rgb(&rpath, Some((h, w)))?)
+        Some(sized(read_png_rgb(&rpath, Some((h, w))))?)
     } else {
         None
     };
@@ -305,9 +335,10 @@ pub fn read_stereo_pair(dir: &Path, manifest: &Manifest, k: usize) -> Result<Ste
     let points_in_camera_m = if range_path.exists() || right_rgb.is_none() {
         // Without a right image the range is required: reading it names
         // the missing file.
-        Some(read_array_nd::<f32, ndarray::Ix3>(
-            &range_path,
-            &[Some(h), Some(w), Some(3)],
+        Some(sized_by_manifest(
+            dir,
+            STEREO_CAMERA,
+            read_array_nd::<f32, ndarray::Ix3>(&range_path, &[Some(h), Some(w), Some(3)]),
         )?)
     } else {
         None
@@ -341,9 +372,13 @@ pub fn write_belly_frame(
 /// As [`read_stereo_frame`].
 pub fn read_belly_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<Array3<u8>> {
     let info = camera(dir, manifest, BELLY_CAMERA)?;
-    read_png_rgb(
-        &belly_path(dir, k),
-        Some((info.height_px as usize, info.width_px as usize)),
+    sized_by_manifest(
+        dir,
+        BELLY_CAMERA,
+        read_png_rgb(
+            &belly_path(dir, k),
+            Some((info.height_px as usize, info.width_px as usize)),
+        ),
     )
 }
 

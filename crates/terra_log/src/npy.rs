@@ -375,7 +375,10 @@ mod tests {
             read_array_nd::<f64, ndarray::Ix2>(&p, &[None, None]).map(drop),
         ] {
             let text = result.err().map(|e| e.to_string()).unwrap_or_default();
-            assert!(text.contains("nested.npy") && text.contains("nests"), "{text}");
+            assert!(
+                text.contains("nested.npy") && text.contains("nests"),
+                "{text}"
+            );
         }
         Ok(())
     }

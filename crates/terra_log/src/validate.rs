@@ -125,7 +125,13 @@ pub(crate) fn validate_sensor_log_impl(
     // Per-stream content.
     let file = |kind: StreamKind| dir.join(kind.file_name());
     let t = |v: &[Timestamp], kind: StreamKind| {
-        check_times(&file(kind), &mpath, v, span, m.sensor(kind).and_then(|s| s.rate_hz))
+        check_times(
+            &file(kind),
+            &mpath,
+            v,
+            span,
+            m.sensor(kind).and_then(|s| s.rate_hz),
+        )
     };
     if let Some(s) = &log.torque {
         t(
@@ -246,7 +252,10 @@ pub(crate) fn validate_sensor_log_impl(
         if v.start != span.start {
             return Err(LogError::invalid(
                 &p,
-                format!("vibration must start at time_span.start_s of {}", mpath.display()),
+                format!(
+                    "vibration must start at time_span.start_s of {}",
+                    mpath.display()
+                ),
             ));
         }
         if info.full_scale != Some(v.full_scale)

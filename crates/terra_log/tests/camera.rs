@@ -268,3 +268,31 @@ fn stereo_pairs_need_a_baseline_and_round_trip_as_version_3()
     assert!(write_sensor_log(dir.path(), &bad).is_err());
     Ok(())
 }
+
+/// Regression (issue 16 fuzzing): a corrupt camera height in the manifest
+/// gave a size error naming only the frame; it names the manifest too.
+#[test]
+fn frame_size_mismatch_names_the_manifest() -> Result<(), Box<dyn std::error::Error>> {
+    let mut log = log_with_cameras();
+    let dir = tempfile::tempdir()?;
+    write_sensor_log(dir.path(), &log)?;
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    write_belly_frame(
+        dir.path(),
+        &log.manifest,
+        0,
+        &Array3::from_elem((3, 4, 3), 7u8),
+    )?;
+    log.manifest.cameras[0].height_px = 2_147_483_648;
+    log.manifest.cameras[1].height_px = 5;
+    let manifest = dir.path().join(MANIFEST_FILE).display().to_string();
+    for err in [
+        read_stereo_frame(dir.path(), &log.manifest, 0).err(),
+        read_stereo_pair(dir.path(), &log.manifest, 0).err(),
+        read_belly_frame(dir.path(), &log.manifest, 0).err(),
+    ] {
+        let shown = err.map(|e| e.to_string()).unwrap_or_default();
+        assert!(shown.contains(&manifest), "{shown}");
+    }
+    Ok(())
+}

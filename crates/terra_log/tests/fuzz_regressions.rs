@@ -32,7 +32,9 @@ fn rate_and_span_mismatches_name_the_manifest_too() -> TestResult {
         let dir = written_sample()?;
         let manifest = dir.path().join(MANIFEST_FILE);
         edit(&manifest, from, to)?;
-        let err = read_sensor_log(dir.path()).err().ok_or("corrupt manifest read")?;
+        let err = read_sensor_log(dir.path())
+            .err()
+            .ok_or("corrupt manifest read")?;
         let shown = err.to_string();
         assert!(
             shown.contains(&manifest.display().to_string()),

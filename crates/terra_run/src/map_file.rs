@@ -417,7 +417,10 @@ pub fn read_map_data(dir: &Path) -> Result<MapData> {
             )));
         }
         if layers.iter().any(|(n, _)| *n == layer.name) {
-            return Err(bad(format!("layers[{i}]: layer {:?} listed twice", layer.name)));
+            return Err(bad(format!(
+                "layers[{i}]: layer {:?} listed twice",
+                layer.name
+            )));
         }
         let want: Vec<usize> = match layer.shape.len() {
             3 => vec![index.shape[0], index.shape[1], classes],
@@ -428,7 +431,11 @@ pub fn read_map_data(dir: &Path) -> Result<MapData> {
                 "layers[{i}] ({}): shape {:?}, expected {want:?} (the map's shape{})",
                 layer.name,
                 layer.shape,
-                if want.len() == 3 { " and class count" } else { "" }
+                if want.len() == 3 {
+                    " and class count"
+                } else {
+                    ""
+                }
             )));
         }
         let file = dir.join(&layer.file);

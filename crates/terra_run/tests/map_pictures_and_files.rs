@@ -292,7 +292,11 @@ fn map_data_reads_back_and_corruptions_name_the_file() -> TestResult {
     let text = std::fs::read_to_string(&json)?;
     // A layer whose shape in map.json lost a dimension: the error names
     // map.json (it used to name the layer file, as if that were wrong).
-    let one_d = text.replacen("\"shape\": [\n        14,\n        6\n      ]", "\"shape\": [\n        6\n      ]", 1);
+    let one_d = text.replacen(
+        "\"shape\": [\n        14,\n        6\n      ]",
+        "\"shape\": [\n        6\n      ]",
+        1,
+    );
     assert_ne!(one_d, text, "pattern not found");
     // A layer file name corrupted in map.json: names map.json too.
     let renamed = text.replacen("\"file\": \"dpw.npy\"", "\"file\": \"dpx.npy\"", 1);
@@ -300,7 +304,10 @@ fn map_data_reads_back_and_corruptions_name_the_file() -> TestResult {
     for bad in [one_d, renamed, escaping] {
         std::fs::write(&json, &bad)?;
         let err = read_map_data(&out).err().ok_or("corrupt map.json read")?;
-        assert!(err.to_string().contains(&json.display().to_string()), "{err}");
+        assert!(
+            err.to_string().contains(&json.display().to_string()),
+            "{err}"
+        );
     }
     std::fs::write(&json, &text)?;
     // A truncated layer names the layer.
@@ -308,6 +315,9 @@ fn map_data_reads_back_and_corruptions_name_the_file() -> TestResult {
     let bytes = std::fs::read(&layer)?;
     std::fs::write(&layer, &bytes[..bytes.len() - 4])?;
     let err = read_map_data(&out).err().ok_or("truncated layer read")?;
-    assert!(err.to_string().contains(&layer.display().to_string()), "{err}");
+    assert!(
+        err.to_string().contains(&layer.display().to_string()),
+        "{err}"
+    );
     Ok(())
 }

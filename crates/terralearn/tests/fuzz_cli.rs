@@ -112,33 +112,159 @@ fn cases(fx: &Fixtures, dir: &Path) -> Result<Vec<Case>, Box<dyn std::error::Err
         );
     }
     let npy_seed = std::fs::read(&features)?;
-    let predict_npy = args(&["svm", "predict", "--npy", &s(&features), &s(&model), &out("p.txt")]);
-    add("svm predict --npy", &features, Kind::Npy, npy_seed, predict_npy, Where::Stderr);
+    let predict_npy = args(&[
+        "svm",
+        "predict",
+        "--npy",
+        &s(&features),
+        &s(&model),
+        &out("p.txt"),
+    ]);
+    add(
+        "svm predict --npy",
+        &features,
+        Kind::Npy,
+        npy_seed,
+        predict_npy,
+        Where::Stderr,
+    );
     let predict = args(&["svm", "predict", &s(&data), &s(&model), &out("p.txt")]);
-    add("svm predict (model)", &model, Kind::Text, model_seed, predict.clone(), Where::Stderr);
-    add("svm predict (data)", &data, Kind::Text, data_seed, predict, Where::Stderr);
+    add(
+        "svm predict (model)",
+        &model,
+        Kind::Text,
+        model_seed,
+        predict.clone(),
+        Where::Stderr,
+    );
+    add(
+        "svm predict (data)",
+        &data,
+        Kind::Text,
+        data_seed,
+        predict,
+        Where::Stderr,
+    );
     let vib = |input: &Path| {
         args(&[
-            "features", "vibration", "--in", &s(input), "--out", &out("v.npy"),
-            "--sample-rate-hz", "1000", "--max-freq-hz", "400",
+            "features",
+            "vibration",
+            "--in",
+            &s(input),
+            "--out",
+            &out("v.npy"),
+            "--sample-rate-hz",
+            "1000",
+            "--max-freq-hz",
+            "400",
         ])
     };
-    add("features vibration --in .npy", &signal, Kind::Npy, std::fs::read(&signal)?, vib(&signal), Where::Stderr);
+    add(
+        "features vibration --in .npy",
+        &signal,
+        Kind::Npy,
+        std::fs::read(&signal)?,
+        vib(&signal),
+        Where::Stderr,
+    );
     let wav = log.join("vibration.wav");
-    add("features vibration --in .wav", &wav, Kind::Wav, std::fs::read(&wav)?, vib(&wav), Where::Stderr);
-    let tq_args = args(&["features", "torque", "--in", &s(&torque), "--states", &s(&states), "--out", &out("t.npy")]);
-    add("features torque", &torque, Kind::Npy, std::fs::read(&torque)?, tq_args, Where::Stderr);
-    let color = args(&["features", "color", "--in", &s(&left), "--out", &out("c.npy")]);
-    add("features color (png)", &left, Kind::Png, std::fs::read(&left)?, color, Where::Stderr);
-    let stereo = args(&[
-        "stereo", "--left", &s(&left), "--right", &s(&right), "--out", &out("d.npy"),
-        "--max-disparity", "16", "--truth", &s(&truth),
+    add(
+        "features vibration --in .wav",
+        &wav,
+        Kind::Wav,
+        std::fs::read(&wav)?,
+        vib(&wav),
+        Where::Stderr,
+    );
+    let tq_args = args(&[
+        "features",
+        "torque",
+        "--in",
+        &s(&torque),
+        "--states",
+        &s(&states),
+        "--out",
+        &out("t.npy"),
     ]);
-    add("stereo (right png)", &right, Kind::Png, std::fs::read(&right)?, stereo.clone(), Where::Stderr);
-    add("stereo --truth", &truth, Kind::Npy, std::fs::read(&truth)?, stereo, Where::Stderr);
-    let import = args(&["import", "csv", "--mapping", &s(&mapping), "--out", &out("imported"), "--dry-run", &s(&import_data)]);
-    add("import csv (mapping)", &mapping, Kind::Toml, mapping_seed, import.clone(), Where::Either);
-    add("import csv (data)", &imu, Kind::Text, imu_seed, import, Where::Either);
+    add(
+        "features torque",
+        &torque,
+        Kind::Npy,
+        std::fs::read(&torque)?,
+        tq_args,
+        Where::Stderr,
+    );
+    let color = args(&[
+        "features",
+        "color",
+        "--in",
+        &s(&left),
+        "--out",
+        &out("c.npy"),
+    ]);
+    add(
+        "features color (png)",
+        &left,
+        Kind::Png,
+        std::fs::read(&left)?,
+        color,
+        Where::Stderr,
+    );
+    let stereo = args(&[
+        "stereo",
+        "--left",
+        &s(&left),
+        "--right",
+        &s(&right),
+        "--out",
+        &out("d.npy"),
+        "--max-disparity",
+        "16",
+        "--truth",
+        &s(&truth),
+    ]);
+    add(
+        "stereo (right png)",
+        &right,
+        Kind::Png,
+        std::fs::read(&right)?,
+        stereo.clone(),
+        Where::Stderr,
+    );
+    add(
+        "stereo --truth",
+        &truth,
+        Kind::Npy,
+        std::fs::read(&truth)?,
+        stereo,
+        Where::Stderr,
+    );
+    let import = args(&[
+        "import",
+        "csv",
+        "--mapping",
+        &s(&mapping),
+        "--out",
+        &out("imported"),
+        "--dry-run",
+        &s(&import_data),
+    ]);
+    add(
+        "import csv (mapping)",
+        &mapping,
+        Kind::Toml,
+        mapping_seed,
+        import.clone(),
+        Where::Either,
+    );
+    add(
+        "import csv (data)",
+        &imu,
+        Kind::Text,
+        imu_seed,
+        import,
+        Where::Either,
+    );
     Ok(c)
 }
 
@@ -177,7 +303,10 @@ fn attack(per_case: usize) -> Result<(usize, Vec<String>), Box<dyn std::error::E
                 None => Some(format!("killed by a signal ({})", o.status)),
             };
             if let Some(p) = problem {
-                failures.push(format!("{} mutant {i} ({}): {p}\n{stderr}", case.name, m.how));
+                failures.push(format!(
+                    "{} mutant {i} ({}): {p}\n{stderr}",
+                    case.name, m.how
+                ));
             }
         }
         std::fs::write(&case.file, &case.seed)?;
@@ -197,7 +326,10 @@ fn cli_gives_clean_errors_on_corrupted_files() -> TestResult {
 #[ignore = "about 800 runs of the binary; run with --ignored"]
 fn cli_gives_clean_errors_on_many_corrupted_files() -> TestResult {
     let (runs, failures) = attack(36)?;
-    eprintln!("{runs} runs of terralearn on corrupted files, {} failures", failures.len());
+    eprintln!(
+        "{runs} runs of terralearn on corrupted files, {} failures",
+        failures.len()
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     Ok(())
 }
@@ -233,22 +365,73 @@ fn every_npy_reading_subcommand_refuses_a_header_claiming_1e11_rows() -> TestRes
         .ok_or("no stereo case")?;
     let stereo: Vec<String> = stereo
         .iter()
-        .map(|a| if a.ends_with("truth.npy") { h.clone() } else { a.clone() })
+        .map(|a| {
+            if a.ends_with("truth.npy") {
+                h.clone()
+            } else {
+                a.clone()
+            }
+        })
         .collect();
     // A log whose torque stream is the huge file.
     let log = fx.dir.path().join("camera_log");
     std::fs::copy(&huge, log.join("torque.npy"))?;
     let log_torque = s(&log.join("torque.npy"));
     let commands: Vec<(Vec<String>, String)> = vec![
-        (args(&["svm", "train", "--npy", &h, &labels, &o("m")]), h.clone()),
-        (args(&["svm", "train", "--npy", &features, &h, &o("m")]), h.clone()),
-        (args(&["svm", "predict", "--npy", &h, &model, &o("p")]), h.clone()),
-        (args(&["svm", "predict", "--npy", &features, &model, &o("p"), "--labels", &h]), h.clone()),
-        (args(&["features", "vibration", "--in", &h, "--out", &o("v.npy")]), h.clone()),
-        (args(&["features", "torque", "--in", &h, "--states", &o("s.csv"), "--out", &o("t.npy")]), h.clone()),
-        (args(&["features", "color", "--in", &h, "--out", &o("c.npy")]), h.clone()),
-        (args(&["features", "texture", "--in", &h, "--out", &o("x.npy")]), h.clone()),
-        (args(&["features", "geometry", "--in", &h, "--out", &o("g.npy")]), h.clone()),
+        (
+            args(&["svm", "train", "--npy", &h, &labels, &o("m")]),
+            h.clone(),
+        ),
+        (
+            args(&["svm", "train", "--npy", &features, &h, &o("m")]),
+            h.clone(),
+        ),
+        (
+            args(&["svm", "predict", "--npy", &h, &model, &o("p")]),
+            h.clone(),
+        ),
+        (
+            args(&[
+                "svm",
+                "predict",
+                "--npy",
+                &features,
+                &model,
+                &o("p"),
+                "--labels",
+                &h,
+            ]),
+            h.clone(),
+        ),
+        (
+            args(&["features", "vibration", "--in", &h, "--out", &o("v.npy")]),
+            h.clone(),
+        ),
+        (
+            args(&[
+                "features",
+                "torque",
+                "--in",
+                &h,
+                "--states",
+                &o("s.csv"),
+                "--out",
+                &o("t.npy"),
+            ]),
+            h.clone(),
+        ),
+        (
+            args(&["features", "color", "--in", &h, "--out", &o("c.npy")]),
+            h.clone(),
+        ),
+        (
+            args(&["features", "texture", "--in", &h, "--out", &o("x.npy")]),
+            h.clone(),
+        ),
+        (
+            args(&["features", "geometry", "--in", &h, "--out", &o("g.npy")]),
+            h.clone(),
+        ),
         (stereo, h.clone()),
         (args(&["log", "info", &s(&log)]), log_torque),
     ];
@@ -257,7 +440,10 @@ fn every_npy_reading_subcommand_refuses_a_header_claiming_1e11_rows() -> TestRes
         let out = Command::new(BIN).args(a).output()?;
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{a:?}: {stderr}");
-        assert!(stderr.contains(file.as_str()), "{a:?} does not name {file}: {stderr}");
+        assert!(
+            stderr.contains(file.as_str()),
+            "{a:?} does not name {file}: {stderr}"
+        );
         assert!(!stderr.contains("memory allocation"), "{a:?}: {stderr}");
     }
     Ok(())
