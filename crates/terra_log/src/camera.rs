@@ -176,6 +176,71 @@ fn write_png(path: &Path, rgb: &Array3<u8>) -> Result<()> {
     std::fs::write(path, bytes).map_err(|e| LogError::io(path, e))
 }
 
+/// Most a deflate stream can expand: 1032 output bytes per input byte
+/// (RFC 1951's longest match, 258 bytes, from a 2-bit code, bounded in
+/// practice by zlib at 1032:1).
+const MAX_DEFLATE_RATIO: u64 = 1032;
+
+/// Check that the pixels a PNG's header announces fit in the compressed
+/// data it holds, so decoding never allocates for pixels that are not
+/// there (a 100-byte file claiming 20000 x 20000 pixels is an error, not a
+/// 1.2 GB buffer). `bytes` is the whole file; files that are not PNG pass
+/// (the decoder reports them).
+///
+/// # Errors
+/// [`LogError::Invalid`] naming `path` when the announced raw image
+/// (rows with their filter byte) exceeds [`MAX_DEFLATE_RATIO`] times the
+/// `IDAT` bytes present.
+///
+/// ```
+/// let path = std::path::Path::new("frame.png");
+/// let rgb = ndarray::Array3::<u8>::zeros((4, 5, 3));
+/// let mut png = terra_log::camera::encode_png_rgb(path, &rgb)?;
+/// terra_log::camera::check_png_size(path, &png)?;
+/// png[16..20].copy_from_slice(&100_000u32.to_be_bytes()); // IHDR width
+/// let err = terra_log::camera::check_png_size(path, &png).unwrap_err();
+/// assert!(err.to_string().contains("frame.png"), "{err}");
+/// # Ok::<(), terra_log::LogError>(())
+/// ```
+pub fn check_png_size(path: &Path, bytes: &[u8]) -> Result<()> {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    if bytes.len() < 33 || &bytes[..8] != SIGNATURE || &bytes[12..16] != b"IHDR" {
+        return Ok(());
+    }
+    let be =
+        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let (w, h) = (u64::from(be(16)), u64::from(be(20)));
+    let (depth, colour) = (u64::from(bytes[24]), bytes[25]);
+    let channels: u64 = match colour {
+        0 | 3 => 1,
+        4 => 2,
+        2 => 3,
+        6 => 4,
+        _ => 4,
+    };
+    let raw =
+        h.saturating_mul(1 + (w.saturating_mul(channels).saturating_mul(depth.max(1)) + 7) / 8);
+    let mut idat = 0u64;
+    let mut off = 8usize;
+    while off + 8 <= bytes.len() {
+        let len = be(off) as usize;
+        if &bytes[off + 4..off + 8] == b"IDAT" {
+            idat += len.min(bytes.len() - off - 8) as u64;
+        }
+        off = off.saturating_add(12).saturating_add(len);
+    }
+    if raw > MAX_DEFLATE_RATIO.saturating_mul(idat) {
+        return Err(LogError::invalid(
+            path,
+            format!(
+                "PNG header announces {w} x {h} pixels ({raw} bytes raw), more than the \
+                 {idat} compressed bytes present can hold: truncated or corrupt"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Read an 8-bit RGB PNG of exactly `(height, width)`.
 ///
 /// # Errors
@@ -189,6 +254,7 @@ pub fn read_png_rgb(path: &Path, expected_hw: Option<(usize, usize)>) -> Result<
         },
         _ => LogError::io(path, e),
     })?;
+    check_png_size(path, &bytes)?;
     let decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(&bytes))
         .map_err(|e| LogError::invalid(path, format!("not a valid PNG: {e}")))?;
     use image::ImageDecoder;

@@ -448,3 +448,41 @@ fn every_npy_reading_subcommand_refuses_a_header_claiming_1e11_rows() -> TestRes
     }
     Ok(())
 }
+
+/// A PNG whose header claims 20000 x 20000 pixels with a few bytes of data
+/// is refused before decoding (the image crate's own limit would have let
+/// it allocate up to 512 MiB), naming the file.
+#[test]
+fn png_claiming_more_pixels_than_its_data_is_refused() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let png = dir.path().join("big.png");
+    let good = dir.path().join("good.png");
+    let rgb = Array3::<u8>::from_elem((32, 48, 3), 9);
+    let mut bytes = terra_log::camera::encode_png_rgb(&png, &rgb)?;
+    std::fs::write(&good, &bytes)?;
+    bytes[16..20].copy_from_slice(&20_000u32.to_be_bytes());
+    bytes[20..24].copy_from_slice(&20_000u32.to_be_bytes());
+    std::fs::write(&png, &bytes)?;
+    let o = |n: &str| s(&dir.path().join(n));
+    for a in [
+        args(&["features", "color", "--in", &s(&png), "--out", &o("c.npy")]),
+        args(&[
+            "stereo",
+            "--left",
+            &s(&png),
+            "--right",
+            &s(&good),
+            "--out",
+            &o("d.npy"),
+        ]),
+    ] {
+        let out = Command::new(BIN).args(&a).output()?;
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{a:?}: {stderr}");
+        assert!(
+            stderr.contains(&s(&png)) && stderr.contains("20000 x 20000"),
+            "{stderr}"
+        );
+    }
+    Ok(())
+}

@@ -523,8 +523,10 @@ fn read_rgb(path: &Path, allow_gray: bool) -> Result<Picture> {
             .with_context(|| format!("{}: image size", path.display()))?;
         return Ok(Picture::Rgb(rgb));
     }
-    let decoded = image::ImageReader::open(path)
-        .with_context(|| format!("opening {}", path.display()))?
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    // Pixels the header announces must fit in the data present.
+    terra_log::camera::check_png_size(path, &bytes)?;
+    let decoded = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .with_context(|| format!("reading {}", path.display()))?
         .decode()

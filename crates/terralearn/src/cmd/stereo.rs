@@ -212,6 +212,7 @@ fn create_parent(path: &Path) -> anyhow::Result<()> {
 /// A PNG (any 8-bit colour type) as gray.
 fn read_gray(path: &Path) -> anyhow::Result<GrayImage> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    terra_log::camera::check_png_size(path, &bytes)?;
     let image = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .with_context(|| format!("{} is not a valid PNG", path.display()))?;
     let rgb = image.to_rgb8();
