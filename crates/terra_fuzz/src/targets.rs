@@ -10,9 +10,9 @@ use terra_core::Timestamp;
 use terra_core::learn::Fit;
 use terra_learn::svm::{self, Kernel, SvmParams};
 use terra_log::{
-    BELLY_CAMERA, CameraInfo, RigidTransform, STEREO_CAMERA, StereoFrame, read_belly_frame,
-    read_manifest, read_sensor_log, read_stereo_frame, read_stereo_pair, write_belly_frame,
-    write_sensor_log, write_stereo_frame, write_stereo_right,
+    BELLY_CAMERA, CameraInfo, STEREO_CAMERA, StereoFrame, read_belly_frame, read_manifest,
+    read_sensor_log, read_stereo_frame, read_stereo_pair, write_belly_frame, write_sensor_log,
+    write_stereo_frame, write_stereo_right,
 };
 
 use crate::mutate::Kind;
@@ -120,23 +120,9 @@ fn files_in(dir: &Path, subs: &[&str]) -> Result<Vec<PathBuf>, BoxError> {
 }
 
 fn camera_info(name: &str, folder: &str, w: u32, h: u32, baseline: Option<f64>) -> CameraInfo {
-    CameraInfo {
-        name: name.to_owned(),
-        folder: folder.to_owned(),
-        rate_hz: 1.0,
-        width_px: w,
-        height_px: h,
-        fx_px: 50.0,
-        fy_px: 50.0,
-        cx_px: (f64::from(w) - 1.0) / 2.0,
-        cy_px: (f64::from(h) - 1.0) / 2.0,
-        body_from_camera: RigidTransform {
-            translation_m: [0.1, -0.095, -0.8],
-            rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
-        },
-        description: String::new(),
-        stereo_baseline_m: baseline,
-    }
+    let mut c = terra_log::sample::camera_info(name, folder, w, h);
+    c.stereo_baseline_m = baseline;
+    c
 }
 
 /// The sample rover log with a stereo rig (8x6 pairs with range) and a
@@ -315,55 +301,16 @@ fn svm_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
     ])
 }
 
-/// The mapping of terra_import's tests: IMU channels and a motor current.
-const IMPORT_MAPPING: &str = r#"label = { from = "folder" }
-[dataset]
-name = "fuzz"
-[rover]
-name = "test robot"
-wheel_radius_m = 0.165
-wheel_width_m = 0.1
-wheelbase_m = 0.5
-track_m = 0.55
-mass_kg = 40.0
-[parameters]
-k_t = 2.0
-[[streams]]
-name = "imu"
-kind = "vibration_channels"
-file = "imu_{run}.csv"
-time_column = "time"
-channels = [
-  { name = "accel_x", column = "ax", unit = "m/s^2" },
-  { name = "accel_z", column = "az", unit = "m/s^2", offset = -9.81 },
-]
-[[streams]]
-name = "motor"
-kind = "wheel_torque"
-file = "pro_{run}.csv"
-time_column = "t_ms"
-time_unit = "ms"
-channels = [{ name = "left", column = "curL", unit = "N m", scale = "k_t" }]
-"#;
-
 fn import_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
     let data = dir.join("import_data");
     let run_dir = data.join("SNOW");
     std::fs::create_dir_all(&run_dir)?;
-    let mut imu = String::from("time,ax,az\n");
-    for k in 0..200 {
-        imu += &format!("{},{},{}\n", k as f64 * 0.01, (k as f64).sin(), 9.8);
-    }
-    let mut pro = String::from("t_ms,curL\n");
-    for k in 0..20 {
-        pro += &format!("{},{}\n", k as f64 * 100.0, 1.5);
-    }
     let imu_file = run_dir.join("imu_00.csv");
     let pro_file = run_dir.join("pro_00.csv");
-    std::fs::write(&imu_file, imu)?;
-    std::fs::write(&pro_file, pro)?;
+    std::fs::write(&imu_file, terra_import::sample::imu_csv(200, 0.01))?;
+    std::fs::write(&pro_file, terra_import::sample::pro_csv(20))?;
     let mapping_file = dir.join("mapping.toml");
-    std::fs::write(&mapping_file, IMPORT_MAPPING)?;
+    std::fs::write(&mapping_file, terra_import::sample::MAPPING)?;
     let borealtc = include_str!("../../../examples/mappings/borealtc.toml");
     let import = move |mapping_file: &Path, data: &Path| -> Result<(), String> {
         let mapping = terra_import::Mapping::from_file(mapping_file).map_err(err_string)?;

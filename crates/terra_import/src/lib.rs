@@ -58,6 +58,7 @@
 
 mod import;
 mod mapping;
+pub mod sample;
 
 use std::path::PathBuf;
 

@@ -3,59 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
+use terra_import::sample::{MAPPING, imu_csv, pro_csv};
 use terra_import::{ImportError, Mapping, discover_runs, import_runs};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
 
-const MAPPING: &str = r#"
-label = { from = "folder" }
-[dataset]
-name = "test"
-[rover]
-name = "test robot"
-wheel_radius_m = 0.165
-wheel_width_m = 0.1
-wheelbase_m = 0.5
-track_m = 0.55
-mass_kg = 40.0
-[parameters]
-k_t = 2.0
-[[streams]]
-name = "imu"
-kind = "vibration_channels"
-file = "imu_{run}.csv"
-time_column = "time"
-channels = [
-  { name = "accel_x", column = "ax", unit = "m/s^2" },
-  { name = "accel_z", column = "az", unit = "m/s^2" },
-]
-[[streams]]
-name = "motor"
-kind = "wheel_torque"
-file = "pro_{run}.csv"
-time_column = "t_ms"
-time_unit = "ms"
-channels = [{ name = "left", column = "curL", unit = "N m", scale = "k_t" }]
-"#;
-
 fn mapping() -> Mapping {
     Mapping::from_toml(MAPPING, Path::new("test.toml")).expect("the test mapping is valid")
-}
-
-fn imu_csv(rows: usize, dt: f64) -> String {
-    let mut s = String::from("time,ax,az\n");
-    for k in 0..rows {
-        s += &format!("{},{},{}\n", k as f64 * dt, (k as f64).sin(), 9.8);
-    }
-    s
-}
-
-fn pro_csv(rows: usize) -> String {
-    let mut s = String::from("t_ms,curL\n");
-    for k in 0..rows {
-        s += &format!("{},{}\n", k as f64 * 100.0, 1.5);
-    }
-    s
 }
 
 /// A data folder with terrains `SNOW` (runs 00, 01) and `ICE` (run 00, no

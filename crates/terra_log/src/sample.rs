@@ -5,8 +5,8 @@
 use terra_core::{Timestamp, frames::Pose};
 
 use crate::manifest::{
-    BELLY_CAMERA_RATE_HZ, Manifest, PROPRIO_RATE_HZ, Platform, RoverGeometry, SensorInfo,
-    StreamKind, TimeSpan,
+    BELLY_CAMERA_RATE_HZ, CameraInfo, Manifest, PROPRIO_RATE_HZ, Platform, RigidTransform,
+    RoverGeometry, SensorInfo, StreamKind, TimeSpan,
 };
 use crate::streams::*;
 
@@ -257,4 +257,32 @@ pub fn channel_log(duration_s: f64) -> SensorLog {
         },
     ]);
     log
+}
+
+/// A small pinhole camera entry of `w` x `h` pixels (focal length 50 px,
+/// centred, 1 Hz, looking down and ahead from 0.8 m), no stereo baseline:
+/// for tests that write frames.
+///
+/// ```
+/// let c = terra_log::sample::camera_info(terra_log::STEREO_CAMERA, "stereo", 8, 6);
+/// assert_eq!((c.width_px, c.height_px), (8, 6));
+/// ```
+pub fn camera_info(name: &str, folder: &str, w: u32, h: u32) -> CameraInfo {
+    CameraInfo {
+        name: name.to_owned(),
+        folder: folder.to_owned(),
+        rate_hz: 1.0,
+        width_px: w,
+        height_px: h,
+        fx_px: 50.0,
+        fy_px: 50.0,
+        cx_px: (f64::from(w) - 1.0) / 2.0,
+        cy_px: (f64::from(h) - 1.0) / 2.0,
+        body_from_camera: RigidTransform {
+            translation_m: [0.1, -0.095, -0.8],
+            rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
+        },
+        description: String::new(),
+        stereo_baseline_m: None,
+    }
 }

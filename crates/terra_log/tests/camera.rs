@@ -5,23 +5,7 @@ use terra_core::Timestamp;
 use terra_log::*;
 
 fn camera_info(name: &str, folder: &str, w: u32, h: u32) -> CameraInfo {
-    CameraInfo {
-        name: name.to_owned(),
-        folder: folder.to_owned(),
-        rate_hz: 1.0,
-        width_px: w,
-        height_px: h,
-        fx_px: 50.0,
-        fy_px: 50.0,
-        cx_px: (f64::from(w) - 1.0) / 2.0,
-        cy_px: (f64::from(h) - 1.0) / 2.0,
-        body_from_camera: RigidTransform {
-            translation_m: [0.1, -0.095, -0.8],
-            rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
-        },
-        description: String::new(),
-        stereo_baseline_m: None,
-    }
+    sample::camera_info(name, folder, w, h)
 }
 
 fn log_with_cameras() -> SensorLog {
