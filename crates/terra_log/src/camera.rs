@@ -215,11 +215,15 @@ pub fn check_png_size(path: &Path, bytes: &[u8]) -> Result<()> {
         0 | 3 => 1,
         4 => 2,
         2 => 3,
-        6 => 4,
+        // 6 (RGBA), and unknown types at the widest.
         _ => 4,
     };
-    let raw =
-        h.saturating_mul(1 + (w.saturating_mul(channels).saturating_mul(depth.max(1)) + 7) / 8);
+    let raw = h.saturating_mul(
+        1 + w
+            .saturating_mul(channels)
+            .saturating_mul(depth.max(1))
+            .div_ceil(8),
+    );
     let mut idat = 0u64;
     let mut off = 8usize;
     while off + 8 <= bytes.len() {
