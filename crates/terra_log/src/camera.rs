@@ -179,7 +179,7 @@ fn write_png(path: &Path, rgb: &Array3<u8>) -> Result<()> {
 /// Most a deflate stream can expand: 1032 output bytes per input byte
 /// (RFC 1951's longest match, 258 bytes, from a 2-bit code, bounded in
 /// practice by zlib at 1032:1).
-const MAX_DEFLATE_RATIO: u64 = 1032;
+pub const MAX_DEFLATE_RATIO: u64 = 1032;
 
 /// Check that the pixels a PNG's header announces fit in the compressed
 /// data it holds, so decoding never allocates for pixels that are not
