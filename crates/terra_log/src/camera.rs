@@ -109,6 +109,27 @@ fn check_size(path: &Path, shape: &[usize], info: &CameraInfo) -> Result<()> {
     Ok(())
 }
 
+/// A size mismatch of a frame is as much the manifest's fault as the
+/// frame's: name the manifest the size came from too (found by the issue
+/// 16 harness: a corrupt camera height gave an error naming only the PNG).
+fn sized_by_manifest<T>(dir: &Path, name: &str, r: Result<T>) -> Result<T> {
+    r.map_err(|e| match e {
+        LogError::Shape {
+            path,
+            found,
+            expected,
+        } => LogError::Shape {
+            path,
+            found,
+            expected: format!(
+                "{expected} as camera {name:?} in {} says",
+                dir.join(crate::MANIFEST_FILE).display()
+            ),
+        },
+        e => e,
+    })
+}
+
 /// Create the parent folder of `path`.
 pub fn create_parent(path: &Path) -> Result<()> {
     if let Some(parent) = path.parent() {
@@ -155,6 +176,75 @@ fn write_png(path: &Path, rgb: &Array3<u8>) -> Result<()> {
     std::fs::write(path, bytes).map_err(|e| LogError::io(path, e))
 }
 
+/// Most a deflate stream can expand: 1032 output bytes per input byte
+/// (RFC 1951's longest match, 258 bytes, from a 2-bit code, bounded in
+/// practice by zlib at 1032:1).
+pub const MAX_DEFLATE_RATIO: u64 = 1032;
+
+/// Check that the pixels a PNG's header announces fit in the compressed
+/// data it holds, so decoding never allocates for pixels that are not
+/// there (a 100-byte file claiming 20000 x 20000 pixels is an error, not a
+/// 1.2 GB buffer). `bytes` is the whole file; files that are not PNG pass
+/// (the decoder reports them).
+///
+/// # Errors
+/// [`LogError::Invalid`] naming `path` when the announced raw image
+/// (rows with their filter byte) exceeds [`MAX_DEFLATE_RATIO`] times the
+/// `IDAT` bytes present.
+///
+/// ```
+/// let path = std::path::Path::new("frame.png");
+/// let rgb = ndarray::Array3::<u8>::zeros((4, 5, 3));
+/// let mut png = terra_log::camera::encode_png_rgb(path, &rgb)?;
+/// terra_log::camera::check_png_size(path, &png)?;
+/// png[16..20].copy_from_slice(&100_000u32.to_be_bytes()); // IHDR width
+/// let err = terra_log::camera::check_png_size(path, &png).unwrap_err();
+/// assert!(err.to_string().contains("frame.png"), "{err}");
+/// # Ok::<(), terra_log::LogError>(())
+/// ```
+pub fn check_png_size(path: &Path, bytes: &[u8]) -> Result<()> {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    if bytes.len() < 33 || &bytes[..8] != SIGNATURE || &bytes[12..16] != b"IHDR" {
+        return Ok(());
+    }
+    let be =
+        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let (w, h) = (u64::from(be(16)), u64::from(be(20)));
+    let (depth, colour) = (u64::from(bytes[24]), bytes[25]);
+    let channels: u64 = match colour {
+        0 | 3 => 1,
+        4 => 2,
+        2 => 3,
+        // 6 (RGBA), and unknown types at the widest.
+        _ => 4,
+    };
+    let raw = h.saturating_mul(
+        1 + w
+            .saturating_mul(channels)
+            .saturating_mul(depth.max(1))
+            .div_ceil(8),
+    );
+    let mut idat = 0u64;
+    let mut off = 8usize;
+    while off + 8 <= bytes.len() {
+        let len = be(off) as usize;
+        if &bytes[off + 4..off + 8] == b"IDAT" {
+            idat += len.min(bytes.len() - off - 8) as u64;
+        }
+        off = off.saturating_add(12).saturating_add(len);
+    }
+    if raw > MAX_DEFLATE_RATIO.saturating_mul(idat) {
+        return Err(LogError::invalid(
+            path,
+            format!(
+                "PNG header announces {w} x {h} pixels ({raw} bytes raw), more than the \
+                 {idat} compressed bytes present can hold: truncated or corrupt"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Read an 8-bit RGB PNG of exactly `(height, width)`.
 ///
 /// # Errors
@@ -168,6 +258,7 @@ pub fn read_png_rgb(path: &Path, expected_hw: Option<(usize, usize)>) -> Result<
         },
         _ => LogError::io(path, e),
     })?;
+    check_png_size(path, &bytes)?;
     let decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(&bytes))
         .map_err(|e| LogError::invalid(path, format!("not a valid PNG: {e}")))?;
     use image::ImageDecoder;
@@ -186,7 +277,7 @@ pub fn read_png_rgb(path: &Path, expected_hw: Option<(usize, usize)>) -> Result<
         return Err(LogError::Shape {
             path: path.to_owned(),
             found: vec![h, w, 3],
-            expected: format!("({eh}, {ew}, 3) as manifest.json's camera entry says"),
+            expected: format!("({eh}, {ew}, 3)"),
         });
     }
     let mut buf = vec![0u8; h * w * 3];
@@ -234,10 +325,18 @@ pub fn write_stereo_frame(
 pub fn read_stereo_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<StereoFrame> {
     let info = camera(dir, manifest, STEREO_CAMERA)?;
     let (h, w) = (info.height_px as usize, info.width_px as usize);
-    let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
-    let points_in_camera_m = read_array_nd::<f32, ndarray::Ix3>(
-        &stereo_range_path(dir, k),
-        &[Some(h), Some(w), Some(3)],
+    let left_rgb = sized_by_manifest(
+        dir,
+        STEREO_CAMERA,
+        read_png_rgb(&stereo_left_path(dir, k), Some((h, w))),
+    )?;
+    let points_in_camera_m = sized_by_manifest(
+        dir,
+        STEREO_CAMERA,
+        read_array_nd::<f32, ndarray::Ix3>(
+            &stereo_range_path(dir, k),
+            &[Some(h), Some(w), Some(3)],
+        ),
     )?;
     Ok(StereoFrame {
         left_rgb,
@@ -294,10 +393,11 @@ pub fn write_stereo_right(
 pub fn read_stereo_pair(dir: &Path, manifest: &Manifest, k: usize) -> Result<StereoPairFrame> {
     let info = camera(dir, manifest, STEREO_CAMERA)?;
     let (h, w) = (info.height_px as usize, info.width_px as usize);
-    let left_rgb = read_png_rgb(&stereo_left_path(dir, k), Some((h, w)))?;
+    let sized = |r| sized_by_manifest(dir, STEREO_CAMERA, r);
+    let left_rgb = sized(read_png_rgb(&stereo_left_path(dir, k), Some((h, w))))?;
     let rpath = stereo_right_path(dir, k);
     let right_rgb = if info.stereo_baseline_m.is_some() && rpath.exists() {
-        Some(read_png_rgb(&rpath, Some((h, w)))?)
+        Some(sized(read_png_rgb(&rpath, Some((h, w))))?)
     } else {
         None
     };
@@ -305,9 +405,10 @@ pub fn read_stereo_pair(dir: &Path, manifest: &Manifest, k: usize) -> Result<Ste
     let points_in_camera_m = if range_path.exists() || right_rgb.is_none() {
         // Without a right image the range is required: reading it names
         // the missing file.
-        Some(read_array_nd::<f32, ndarray::Ix3>(
-            &range_path,
-            &[Some(h), Some(w), Some(3)],
+        Some(sized_by_manifest(
+            dir,
+            STEREO_CAMERA,
+            read_array_nd::<f32, ndarray::Ix3>(&range_path, &[Some(h), Some(w), Some(3)]),
         )?)
     } else {
         None
@@ -341,9 +442,13 @@ pub fn write_belly_frame(
 /// As [`read_stereo_frame`].
 pub fn read_belly_frame(dir: &Path, manifest: &Manifest, k: usize) -> Result<Array3<u8>> {
     let info = camera(dir, manifest, BELLY_CAMERA)?;
-    read_png_rgb(
-        &belly_path(dir, k),
-        Some((info.height_px as usize, info.width_px as usize)),
+    sized_by_manifest(
+        dir,
+        BELLY_CAMERA,
+        read_png_rgb(
+            &belly_path(dir, k),
+            Some((info.height_px as usize, info.width_px as usize)),
+        ),
     )
 }
 

@@ -5,23 +5,7 @@ use terra_core::Timestamp;
 use terra_log::*;
 
 fn camera_info(name: &str, folder: &str, w: u32, h: u32) -> CameraInfo {
-    CameraInfo {
-        name: name.to_owned(),
-        folder: folder.to_owned(),
-        rate_hz: 1.0,
-        width_px: w,
-        height_px: h,
-        fx_px: 50.0,
-        fy_px: 50.0,
-        cx_px: (f64::from(w) - 1.0) / 2.0,
-        cy_px: (f64::from(h) - 1.0) / 2.0,
-        body_from_camera: RigidTransform {
-            translation_m: [0.1, -0.095, -0.8],
-            rotation_wxyz: [0.5, 0.5, 0.5, 0.5],
-        },
-        description: String::new(),
-        stereo_baseline_m: None,
-    }
+    sample::camera_info(name, folder, w, h)
 }
 
 fn log_with_cameras() -> SensorLog {
@@ -266,5 +250,33 @@ fn stereo_pairs_need_a_baseline_and_round_trip_as_version_3()
     bad.manifest.cameras[0].stereo_baseline_m = Some(-1.0);
     let dir = tempfile::tempdir()?;
     assert!(write_sensor_log(dir.path(), &bad).is_err());
+    Ok(())
+}
+
+/// Regression (issue 16 fuzzing): a corrupt camera height in the manifest
+/// gave a size error naming only the frame; it names the manifest too.
+#[test]
+fn frame_size_mismatch_names_the_manifest() -> Result<(), Box<dyn std::error::Error>> {
+    let mut log = log_with_cameras();
+    let dir = tempfile::tempdir()?;
+    write_sensor_log(dir.path(), &log)?;
+    write_stereo_frame(dir.path(), &log.manifest, 0, &stereo_frame(0))?;
+    write_belly_frame(
+        dir.path(),
+        &log.manifest,
+        0,
+        &Array3::from_elem((3, 4, 3), 7u8),
+    )?;
+    log.manifest.cameras[0].height_px = 2_147_483_648;
+    log.manifest.cameras[1].height_px = 5;
+    let manifest = dir.path().join(MANIFEST_FILE).display().to_string();
+    for err in [
+        read_stereo_frame(dir.path(), &log.manifest, 0).err(),
+        read_stereo_pair(dir.path(), &log.manifest, 0).err(),
+        read_belly_frame(dir.path(), &log.manifest, 0).err(),
+    ] {
+        let shown = err.map(|e| e.to_string()).unwrap_or_default();
+        assert!(shown.contains(&manifest), "{shown}");
+    }
     Ok(())
 }

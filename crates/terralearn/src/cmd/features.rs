@@ -324,14 +324,20 @@ pub fn run(command: FeaturesCommand) -> Result<()> {
                 match features_from_state(&times, &torque, *t0, *t1) {
                     Ok(f) => rows.extend(f.to_array()),
                     Err(e) => eprintln!(
-                        "warning: {} line {line}: state [{t0}, {t1}] s skipped: {e}",
-                        states.display()
+                        "warning: {} line {line}: state [{t0}, {t1}] s skipped: {e} (torque from {})",
+                        states.display(),
+                        input.display()
                     ),
                 }
             }
             let n = rows.len() / TORQUE_FEATURE_COUNT;
             if n == 0 {
-                bail!("{}: no state yielded torque features", states.display());
+                // Name both inputs: the states, or the torque inside them, may be at fault.
+                bail!(
+                    "{}: no state yielded torque features from {}",
+                    states.display(),
+                    input.display()
+                );
             }
             let array = Array2::from_shape_vec((n, TORQUE_FEATURE_COUNT), rows)
                 .context("assembling feature matrix")?;
@@ -522,8 +528,10 @@ fn read_rgb(path: &Path, allow_gray: bool) -> Result<Picture> {
             .with_context(|| format!("{}: image size", path.display()))?;
         return Ok(Picture::Rgb(rgb));
     }
-    let decoded = image::ImageReader::open(path)
-        .with_context(|| format!("opening {}", path.display()))?
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    // Pixels the header announces must fit in the data present.
+    terra_log::camera::check_png_size(path, &bytes)?;
+    let decoded = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .with_context(|| format!("reading {}", path.display()))?
         .decode()
