@@ -1459,6 +1459,11 @@ fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
     out
 }
 
+/// Whether a count is zero (serde: omit zero counts).
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1516,9 +1521,4 @@ mod tests {
             Err(LearnerError::Camera(_))
         ));
     }
-}
-
-/// Whether a count is zero (serde: omit zero counts).
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
