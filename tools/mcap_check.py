@@ -12,9 +12,11 @@ Python packages (PyPI `mcap`, `mcap-ros2-support`; issue 17).
   tools/mcap_check.py verify-log BAG LOG_DIR
       Decode a bag terralearn wrote (`simulate --format mcap`) with the
       official decoder and compare it with the log's own files.
-  tools/mcap_check.py verify-run RUN_MCAP
+  tools/mcap_check.py verify-run RUN_MCAP [PNG]
       Decode `run --mcap-out` output and check the map grids, path and
-      frames parse into the expected messages.
+      notes parse into the expected messages; with PNG, draw the last grid
+      (its red/green/blue/alpha fields, as Foxglove's "RGBA fields" mode
+      shows them, forward to the right) and the path into that image.
 
 Prints what it checked; exits non-zero on any mismatch.
 """
@@ -321,7 +323,29 @@ def verify_log(bag, log_dir):
         print(f"  {topic}: {schema}")
 
 
-def verify_run(path):
+def render_grid(g, poses, png):
+    import cv2
+
+    rows = len(g.data) // g.row_stride
+    cells = np.frombuffer(bytes(g.data), np.uint8).reshape(rows, g.column_count, g.cell_stride)
+    off = {f.name: f.offset for f in g.fields}
+    rgb = np.stack([cells[:, :, off[c]] for c in ("red", "green", "blue")], axis=-1)
+    alpha = cells[:, :, off["alpha"]]
+    rgb[alpha == 0] = 255
+    scale = 12
+    img = np.kron(rgb, np.ones((scale, scale, 1), np.uint8))  # row = right, column = forward
+    cs, ox, oy = g.cell_size.x, g.pose.position.x, g.pose.position.y
+    for p in poses.poses:
+        # grid frame: x forward from the corner, y (rotated half a turn) to the right
+        c = (p.position.x - ox) / cs * scale
+        r = (oy - p.position.y) / cs * scale
+        if 0 <= r < img.shape[0] and 0 <= c < img.shape[1]:
+            img[int(r), int(c)] = (0, 0, 0)
+    cv2.imwrite(str(png), img[:, :, ::-1])
+    print(f"drew {png}: {g.column_count} x {rows} cells, forward to the right, right downward")
+
+
+def verify_run(path, png=None):
     counts, grids, poses = {}, [], None
     for topic, schema, message, ros in decoded(path):
         counts[(topic, schema)] = counts.get((topic, schema), 0) + 1
@@ -350,6 +374,8 @@ def verify_run(path):
     if poses is None or not poses.poses:
         fail("no rover path (foxglove_msgs/msg/PosesInFrame)")
     print(f"path: {len(poses.poses)} poses in frame {poses.frame_id}")
+    if png:
+        render_grid(g, poses, png)
     for (t, s), n in sorted(counts.items()):
         print(f"  {t} ({s}): {n}")
 
@@ -359,8 +385,8 @@ if __name__ == "__main__":
         fixtures(sys.argv[2])
     elif len(sys.argv) == 4 and sys.argv[1] == "verify-log":
         verify_log(sys.argv[2], sys.argv[3])
-    elif len(sys.argv) == 3 and sys.argv[1] == "verify-run":
-        verify_run(sys.argv[2])
+    elif len(sys.argv) in (3, 4) and sys.argv[1] == "verify-run":
+        verify_run(sys.argv[2], sys.argv[3] if len(sys.argv) == 4 else None)
     else:
         print(__doc__)
         sys.exit(2)

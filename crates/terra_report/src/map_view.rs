@@ -209,6 +209,13 @@ fn cell_fill(layers: &MapLayers, k: usize, range: (f64, f64)) -> Option<RGBColor
     (layers.point_count[k] > 0).then_some(SEEN_FILL)
 }
 
+/// The plan view's colour of cell `k` (flat index) as RGB, with the plan
+/// view's default DP/W range; `None` for a cell with nothing to show. Used
+/// where the map leaves terralearn (the MCAP grid's colour fields).
+pub fn cell_rgb(layers: &MapLayers, k: usize) -> Option<[u8; 3]> {
+    cell_fill(layers, k, PlanViewOptions::default().dpw_range).map(|c| [c.0, c.1, c.2])
+}
+
 fn text_color(fill: RGBColor) -> &'static RGBColor {
     let lum = 0.299 * f64::from(fill.0) + 0.587 * f64::from(fill.1) + 0.114 * f64::from(fill.2);
     if lum < 110.0 { &WHITE } else { &BLACK }

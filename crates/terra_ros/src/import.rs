@@ -115,7 +115,10 @@ impl CameraState {
         (self.spec.sync_tolerance_s.unwrap_or(0.005) * 1e9).round() as i64
     }
     fn complete(&self, f: &PendingFrame) -> bool {
-        f.left.is_some()
+        // Intrinsics first: the frame is written with them.
+        self.info.is_some()
+            && (self.spec.right_info.is_none() || self.right_info.is_some())
+            && f.left.is_some()
             && (self.spec.right_image.is_none() || f.right.is_some())
             && (self.spec.range.is_none() || f.points.is_some())
     }

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::error::Result;
+use crate::error::{Result, RunError};
 use crate::folder::RunFolder;
 use crate::map_eval::{MapQuality, MapScore, MapScoreSeries, plot_series};
 use crate::map_file::{MapSnapshotInfo, write_map_data};
@@ -124,6 +124,21 @@ pub fn snapshot_pngs(view: &SnapshotView<'_>) -> Result<(Vec<u8>, Vec<u8>)> {
 /// [`crate::RunError`] naming the input or the file that failed; the
 /// folder then has no `run.json`.
 pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Result<RunSummary> {
+    run_to_folder_with(input, options, out, None)
+}
+
+/// [`run_to_folder`], and with `mcap_out` also the learner's output over
+/// time as a ROS 2 bag ([`crate::mcap_out`]): written beside as
+/// `<name>.partial` and renamed into place when the run is complete.
+///
+/// # Errors
+/// As [`run_to_folder`]; also when the bag cannot be written.
+pub fn run_to_folder_with(
+    input: &RunInput,
+    options: &RunOptions,
+    out: &Path,
+    mcap_out: Option<&Path>,
+) -> Result<RunSummary> {
     // A bad log fails before the output folder is touched; a simulation
     // (its scenario validated by the caller) keeps its scratch WAV inside
     // the folder, where the next run over it clears what a kill left.
@@ -142,7 +157,19 @@ pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Resu
         }
     };
     let info = prepared.info.clone();
+    let partial = mcap_out.map(|p| {
+        let mut name = p.file_name().unwrap_or_default().to_os_string();
+        name.push(".partial");
+        p.with_file_name(name)
+    });
+    let mut bag = match &partial {
+        Some(p) => Some(crate::mcap_out::McapOut::create(p)?),
+        None => None,
+    };
     let mut on_snapshot = |view: &SnapshotView<'_>| -> Result<Vec<String>> {
+        if let Some(b) = bag.as_mut() {
+            b.snapshot(view)?;
+        }
         let (plan, oblique) = snapshot_pngs(view)?;
         let (plan_name, oblique_name) = if view.is_final {
             ("final/plan.png".to_string(), "final/3d.png".to_string())
@@ -172,6 +199,13 @@ pub fn run_to_folder(input: &RunInput, options: &RunOptions, out: &Path) -> Resu
         Ok(files)
     };
     let outcome = drive(prepared, options, &mut on_snapshot)?;
+    if let (Some(b), Some(partial), Some(path)) = (bag, &partial, mcap_out) {
+        b.finish()?;
+        std::fs::rename(partial, path).map_err(|source| RunError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
     if !outcome.series.points.is_empty() {
         folder.write_with("map_scores.png", |p| {
             plot_series(

@@ -64,13 +64,16 @@ pub mod folder;
 pub mod job;
 pub mod map_eval;
 pub mod map_file;
+pub mod mcap_out;
 pub mod moments;
 pub mod seeds;
 pub mod session;
 pub mod source;
 
 pub use error::{Result, RunError};
-pub use job::{RunSummary, run_to_folder, summary_brief, summary_markdown, timing_brief};
+pub use job::{
+    RunSummary, run_to_folder, run_to_folder_with, summary_brief, summary_markdown, timing_brief,
+};
 pub use session::{RunInput, RunOptions};
 /// How the learner's map treats patches out of view after a retrain (`RunOptions::reclassify`).
 pub use terra_system::learner::Reclassify;

@@ -17,6 +17,26 @@ use terra_import::{ImportOutcome, Mapping, import_runs};
 pub enum ImportCommand {
     /// Import CSV recordings with a TOML mapping.
     Csv(CsvArgs),
+    /// Import a ROS 2 MCAP bag with a TOML mapping (docs/ros2-mcap.md).
+    Mcap(McapArgs),
+}
+
+/// Flags of `terralearn import mcap`.
+#[derive(Debug, clap::Args)]
+pub struct McapArgs {
+    /// The bag (`.mcap`, rosbag2's default storage).
+    pub bag: PathBuf,
+    /// The mapping file: which topic is which stream, joints, camera
+    /// mounting, rover (docs/ros2-mcap.md). Default: the topics terralearn
+    /// itself writes (`simulate --format mcap`, `log export`).
+    #[arg(long)]
+    pub mapping: Option<PathBuf>,
+    /// Output log folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Only list the bag's topics, types and rates.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// Flags of `terralearn import csv`.
@@ -40,7 +60,30 @@ pub struct CsvArgs {
 pub fn run(command: ImportCommand) -> anyhow::Result<()> {
     match command {
         ImportCommand::Csv(args) => csv(args),
+        ImportCommand::Mcap(args) => mcap(args),
     }
+}
+
+fn mcap(args: McapArgs) -> anyhow::Result<()> {
+    let mapping = match &args.mapping {
+        Some(p) => terra_ros::McapMapping::from_file(p)?,
+        None => terra_ros::McapMapping::terralearn(),
+    };
+    let started = std::time::Instant::now();
+    if args.dry_run {
+        print!("{}", terra_ros::summarize(&args.bag)?);
+        return Ok(());
+    }
+    let report = terra_ros::import_bag(&args.bag, &mapping, &args.out)?;
+    print!("{report}");
+    let secs = started.elapsed().as_secs_f64();
+    let mb = std::fs::metadata(&args.bag).map_or(0.0, |m| m.len() as f64 / 1e6);
+    println!(
+        "imported {} ({mb:.1} MB) in {secs:.2} s ({:.0} MB/s)",
+        args.bag.display(),
+        mb / secs.max(1e-9)
+    );
+    Ok(())
 }
 
 fn csv(args: CsvArgs) -> anyhow::Result<()> {

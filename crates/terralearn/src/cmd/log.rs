@@ -20,19 +20,95 @@ use terra_truth::GroundTruth;
 /// Subcommands of `terralearn log`.
 #[derive(Debug, clap::Subcommand)]
 pub enum LogCommand {
-    /// Summarize what a sensor log holds.
+    /// Summarize what a sensor log holds (or list an MCAP bag's topics,
+    /// types and rates).
     Info {
-        /// Log directory.
+        /// Log directory, or a `.mcap` bag.
         dir: PathBuf,
         /// Print machine-readable JSON instead of text.
         #[arg(long)]
         json: bool,
     },
+    /// Write a log as a ROS 2 MCAP bag (docs/ros2-mcap.md; opens in Foxglove).
+    Export {
+        /// Log directory.
+        dir: PathBuf,
+        /// The bag to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Chunk compression: zstd, lz4 or none.
+        #[arg(long, default_value = "zstd")]
+        compression: String,
+    },
+}
+
+/// `--compression` of `log export` and `simulate --format mcap`.
+pub fn parse_compression(name: &str) -> anyhow::Result<terra_ros::Compression> {
+    terra_ros::Compression::from_name(name)
+        .with_context(|| format!("--compression {name:?}: expected zstd, lz4 or none"))
+}
+
+/// Export a log to a bag and print what was written.
+pub fn export(
+    dir: &std::path::Path,
+    out: &std::path::Path,
+    compression: terra_ros::Compression,
+) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let report = terra_ros::export_log(dir, out, compression)
+        .with_context(|| format!("exporting {} to {}", dir.display(), out.display()))?;
+    let n: u64 = report.messages.values().sum();
+    println!(
+        "wrote {} ({:.1} MB, {n} messages on {} topics) in {:.1} s",
+        out.display(),
+        report.bytes as f64 / 1e6,
+        report.messages.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if !report.not_exported.is_empty() {
+        println!(
+            "note: not exported (no ROS counterpart here): {}",
+            report.not_exported.join(", ")
+        );
+    }
+    Ok(())
 }
 
 /// Run the subcommand.
 pub fn run(command: LogCommand) -> anyhow::Result<()> {
     match command {
+        LogCommand::Export {
+            dir,
+            out,
+            compression,
+        } => export(&dir, &out, parse_compression(&compression)?),
+        LogCommand::Info { dir, json }
+            if dir.is_file() && dir.extension().is_some_and(|e| e == "mcap") =>
+        {
+            let summary = terra_ros::summarize(&dir)?;
+            if json {
+                let topics: Vec<serde_json::Value> = summary
+                    .topics
+                    .iter()
+                    .map(|(t, s)| {
+                        serde_json::json!({
+                            "topic": t, "type": s.channel.schema_name, "encoding": s.channel.message_encoding,
+                            "messages": s.count, "rate_hz": s.rate_hz(), "bytes": s.bytes,
+                            "first_s": s.first_ns as f64 * 1e-9, "last_s": s.last_ns as f64 * 1e-9,
+                        })
+                    })
+                    .collect();
+                let v = serde_json::json!({"bag": dir, "bytes": summary.file_bytes, "topics": topics,
+                    "metadata": summary.metadata.keys().collect::<Vec<_>>()});
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&v).context("encoding JSON")?
+                );
+            } else {
+                print!("{summary}");
+            }
+            Ok(())
+        }
         LogCommand::Info { dir, json } => {
             let info = log_info(&dir)?;
             if json {

@@ -56,6 +56,11 @@ pub struct Args {
     /// by `terralearn simulate --cameras`); evaluated when it has `truth/`.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Also write the learner's output over time as a ROS 2 MCAP bag: the
+    /// map as `foxglove_msgs/Grid` and the rover path at every snapshot
+    /// (docs/ros2-mcap.md; open it in Foxglove).
+    #[arg(long, conflicts_with = "seeds")]
+    pub mcap_out: Option<PathBuf>,
     /// Override the scenario's traverse distance, m (terrain that first
     /// appears beyond it, like mars's drift, moves to the same fraction of
     /// the shorter traverse).
@@ -294,8 +299,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         faults: fault_spec(&args)?,
         ..RunOptions::default()
     };
-    let summary = terra_run::run_to_folder(&input, &options, &out)
+    let summary = terra_run::run_to_folder_with(&input, &options, &out, args.mcap_out.as_deref())
         .with_context(|| format!("terralearn run into {}", out.display()))?;
+    if let Some(p) = &args.mcap_out {
+        println!("wrote {} (map grids and rover path over time)", p.display());
+    }
     println!("{}", terra_run::summary_brief(&summary));
     println!("{}", terra_run::timing_brief(&summary.outcome.timing));
     println!(

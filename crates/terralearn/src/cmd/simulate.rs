@@ -37,6 +37,14 @@ pub struct Args {
     /// vibration WAV file holds: the microphone is streamed to disk.
     #[arg(long)]
     pub distance_m: Option<f64>,
+    /// Output format: a terralearn log folder, or a ROS 2 MCAP bag of the
+    /// sensors (no truth; `--out` is then the `.mcap` file; opens in
+    /// Foxglove, docs/ros2-mcap.md).
+    #[arg(long, default_value = "log", value_parser = ["log", "mcap"])]
+    pub format: String,
+    /// Chunk compression of `--format mcap`: zstd, lz4 or none.
+    #[arg(long, default_value = "zstd")]
+    pub compression: String,
 }
 
 /// Run the subcommand.
@@ -62,9 +70,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.cameras || args.no_cameras {
         scenario.cameras.enabled = args.cameras;
     }
-    let out = args.out.unwrap_or_else(|| {
-        std::path::PathBuf::from("logs").join(format!("{}-{}", scenario.name, args.seed))
+    let mcap = args.format == "mcap";
+    let compression = super::log::parse_compression(&args.compression)?;
+    let default_out = std::path::PathBuf::from("logs").join(format!(
+        "{}-{}{}",
+        scenario.name,
+        args.seed,
+        if mcap { ".mcap" } else { "" }
+    ));
+    let bag = mcap.then(|| args.out.clone().unwrap_or_else(|| default_out.clone()));
+    // A bag is exported from a scratch log beside it, removed afterwards.
+    let scratch = bag.as_ref().map(|b| {
+        let mut name = b.file_name().unwrap_or_default().to_os_string();
+        name.push(".partial-log");
+        b.with_file_name(name)
     });
+    let out = match &scratch {
+        Some(s) => s.clone(),
+        None => args.out.unwrap_or(default_out),
+    };
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -100,11 +124,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })
     .with_context(|| format!("writing the log to {}", out.display()))?;
     bar.finish_and_clear();
-    println!(
-        "wrote {} ({:.1} s wall)",
-        out.display(),
-        started.elapsed().as_secs_f64()
-    );
+    if let (Some(bag), Some(scratch)) = (&bag, &scratch) {
+        if let Some(parent) = bag.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+        }
+        super::log::export(scratch, bag, compression)?;
+        std::fs::remove_dir_all(scratch)
+            .with_context(|| format!("removing {}", scratch.display()))?;
+    } else {
+        println!(
+            "wrote {} ({:.1} s wall)",
+            out.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
     println!("{}", sim.summary);
     Ok(())
 }
