@@ -38,6 +38,9 @@ pub(crate) enum Pixels {
 pub struct PySensorLog {
     pub(crate) log: SensorLog,
     pub(crate) pixels: Pixels,
+    /// A simulation's true right-front wheel state (evaluation only: the
+    /// learner is given `log`, never this).
+    pub(crate) true_wheel: Option<Vec<terra_truth::WheelStateSample>>,
 }
 
 fn secs(t: terra_core::Timestamp) -> f64 {
@@ -197,6 +200,32 @@ impl PySensorLog {
         serde_json::to_string(&self.log.manifest).map_err(|e| rust_err("manifest", &e))
     }
 
+    /// A simulation's true state under the right-front wheel, for
+    /// evaluation (the learner never sees it): `{t_s, slip, load_n,
+    /// sinkage_m, drawbar_pull_n, torque_nm, terrain}` (`terrain`: class
+    /// name, `None` off the terrain map). `None` for a log read from a
+    /// folder (its `truth/` is not read).
+    fn true_wheel_state<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(w) = &self.true_wheel else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("t_s", times(w, |x| x.t).into_pyarray(py))?;
+        for (name, f) in [
+            ("slip", (|x: &terra_truth::WheelStateSample| x.slip) as fn(&_) -> f64),
+            ("load_n", |x| x.load_n),
+            ("sinkage_m", |x| x.sinkage_m),
+            ("drawbar_pull_n", |x| x.drawbar_pull_n),
+            ("torque_nm", |x| x.torque_nm),
+        ] {
+            let v: Array1<f64> = w.iter().map(f).collect();
+            d.set_item(name, v.into_pyarray(py))?;
+        }
+        let terrain: Vec<Option<&str>> = w.iter().map(|x| x.class.map(|c| c.name())).collect();
+        d.set_item("terrain", terrain)?;
+        Ok(Some(d))
+    }
+
     /// Number of stereo frames.
     #[getter]
     fn n_stereo_frames(&self) -> usize {
@@ -334,13 +363,15 @@ pub fn read_log(py: Python<'_>, path: PathBuf, load_vibration: bool) -> PyResult
     Ok(PySensorLog {
         log,
         pixels: Pixels::Folder(path),
+        true_wheel: None,
     })
 }
 
 /// Simulate `scenario` (a built-in name — `beach`, `testbed`, `mars` — or
 /// a scenario TOML file) with `seed`, in memory; `distance_m` shortens the
 /// traverse. Stereo frames are rendered when asked for (`stereo_frame`,
-/// the learner). Truth stays in the simulator.
+/// the learner). Of the truth only the wheel state is kept, apart from
+/// the sensor streams (`true_wheel_state`).
 #[pyfunction]
 #[pyo3(signature = (scenario, seed, *, distance_m = None))]
 pub fn simulate(
@@ -367,6 +398,7 @@ pub fn simulate(
     Ok(PySensorLog {
         log: sim.log,
         pixels,
+        true_wheel: sim.truth.wheel_state,
     })
 }
 

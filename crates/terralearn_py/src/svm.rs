@@ -12,7 +12,16 @@ use crate::convert::{array, error, rust_err, value_error};
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySvmModel>()?;
+    m.add_function(wrap_pyfunction!(check_finite, m)?)?;
     Ok(())
+}
+
+/// Refuse NaN or infinite features in `x` (float64, 2-D), naming the row
+/// and feature (`terra_learn::check_finite`).
+#[pyfunction]
+pub fn check_finite(x: &Bound<'_, PyAny>) -> PyResult<()> {
+    let a = array::<f64, Ix2>(x, "X", "float64")?;
+    terra_learn::check_finite(a.as_array()).map_err(|e| rust_err("X", &e))
 }
 
 /// A fitted SVM (C-SVC one-vs-one or one-class), LIBSVM-compatible.
@@ -161,6 +170,27 @@ impl PySvmModel {
         let text = self.to_libsvm()?;
         std::fs::write(&path, text)
             .map_err(|e| rust_err(&format!("writing {}", path.display()), &e))
+    }
+
+    /// A copy with the class labels renamed (`labels[i]` replaces the
+    /// model's `i`-th label; the classes keep their order and coefficients).
+    fn relabel(&self, labels: Vec<i32>) -> PyResult<Self> {
+        let mut parts = self.model.parts().clone();
+        let mut sorted = labels.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        if labels.len() != parts.labels.len() || sorted.len() != labels.len() {
+            return Err(value_error(
+                "labels",
+                format!(
+                    "expected {} distinct labels, got {labels:?}",
+                    parts.labels.len()
+                ),
+            ));
+        }
+        parts.labels = labels;
+        let model = SvmModel::from_parts(parts).map_err(|e| rust_err("relabel", &e))?;
+        Ok(PySvmModel { model })
     }
 
     /// A copy that accepts rows of `n_features` (≥ the model's; LIBSVM

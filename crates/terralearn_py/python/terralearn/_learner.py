@@ -5,6 +5,18 @@ import json
 from . import _terralearn as _rs
 
 
+def _report(text):
+    """A frame report as a flat dict: ``outcome`` is ``"mapped"``,
+    ``"dropped"`` (with ``kind``, ``message``), ``"no_pose"``,
+    ``"no_valid_range"`` or ``"invalid"`` (with ``message``)."""
+    r = json.loads(text)
+    outcome = r.get("outcome")
+    if isinstance(outcome, dict):
+        r.update({k: v for k, v in outcome.items() if k != "outcome"})
+        r["outcome"] = outcome.get("outcome")
+    return r
+
+
 class Learner:
     """The 5.2 terrain learner (traction classes A-E from DP/W bounds,
     visual classifier with novelty, conservative DP/W map) for the rover of
@@ -27,12 +39,12 @@ class Learner:
     def step(self, n=1):
         """Feed the next ``n`` events of the log; returns the frame reports
         (dicts) of the stereo frames among them."""
-        return [json.loads(r) for r in self._rs.step(n)]
+        return [_report(r) for r in self._rs.step(n)]
 
     def run(self):
         """Feed every remaining event of the log (labels still under the
         wheel are committed at the end); returns the frame reports."""
-        return [json.loads(r) for r in self._rs.step(None)]
+        return [_report(r) for r in self._rs.step(None)]
 
     def on_odometry(self, t_s, position_m, yaw_rad, roll_rad=0.0, pitch_rad=0.0):
         """A pose estimate: ``position_m`` ``[forward, right, down]`` m (world)."""
@@ -49,7 +61,7 @@ class Learner:
         """One stereo frame of the log's camera: ``left_rgb`` (H, W, 3)
         uint8, ``points_in_camera_m`` (H, W, 3) float32 (NaN = no range).
         Returns the frame report (dict)."""
-        return json.loads(self._rs.on_stereo_frame(float(t_s), left_rgb, points_in_camera_m))
+        return _report(self._rs.on_stereo_frame(float(t_s), left_rgb, points_in_camera_m))
 
     def flush_labels(self, t_s):
         """Commit labelled patches still waiting for the wheel to leave."""

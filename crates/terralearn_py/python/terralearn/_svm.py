@@ -132,6 +132,7 @@ class SVC(Estimator):
         if self.decision_function_shape not in ("ovr", "ovo"):
             raise ValueError("decision_function_shape: expected 'ovr' or 'ovo'")
         X = as_features(X)
+        _rs.check_finite(X)  # rows named in the caller's order, before grouping
         y = np.asarray(y)
         if y.ndim != 1 or y.shape[0] != X.shape[0]:
             raise ValueError(f"y: expected shape ({X.shape[0]},), got {y.shape}")
@@ -147,6 +148,13 @@ class SVC(Estimator):
         Xs = np.ascontiguousarray(X[order])
         ys = np.ascontiguousarray(codes[y_index[order]])
         self._gamma = _gamma_value(self.gamma, X)
+        # LIBSVM trains a -1/+1 problem with +1 first whatever the data
+        # order; scikit-learn keeps sorted order. Train on 0/1 and rename,
+        # so the solver takes scikit-learn's path.
+        swap = len(codes) == 2 and codes[0] == -1 and codes[1] == 1
+        if swap:
+            ys = np.ascontiguousarray((ys == 1).astype(np.int32))
+            weights = [(0 if c == -1 else 1, w) for c, w in weights]
         model = _rs.SvmModel.fit(
             Xs, ys, kind="c_svc", kernel_name=self.kernel, gamma=self._gamma,
             degree=int(self.degree), coef0=float(self.coef0), c=float(self.C),
@@ -154,6 +162,8 @@ class SVC(Estimator):
             shrinking=bool(self.shrinking), probability=bool(self.probability),
             class_weight=weights, seed=seed_of(self.random_state),
         )
+        if swap:
+            model = model.relabel([-1, 1])
         self._set_model(model, classes, codes)
         return self
 
