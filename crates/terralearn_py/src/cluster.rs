@@ -100,7 +100,11 @@ impl PyKMeans {
 }
 
 /// A fitted Gaussian mixture.
-#[pyclass(name = "GaussianMixtureModel", module = "terralearn._terralearn", frozen)]
+#[pyclass(
+    name = "GaussianMixtureModel",
+    module = "terralearn._terralearn",
+    frozen
+)]
 pub struct PyGaussianMixture {
     model: GaussianMixture,
 }

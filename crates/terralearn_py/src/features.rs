@@ -374,7 +374,8 @@ pub fn geometry_features<'py>(
             .collect()
     };
     if !per_patch {
-        let g = geometry_from_points(&pts).map_err(|e| rust_err("points: geometry features", &e))?;
+        let g =
+            geometry_from_points(&pts).map_err(|e| rust_err("points: geometry features", &e))?;
         let a = Array1::from(g.to_array().to_vec()).into_pyarray(py);
         return Ok((a.into_any(), 0));
     }

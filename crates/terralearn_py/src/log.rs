@@ -136,11 +136,14 @@ impl PySensorLog {
             let d = PyDict::new(py);
             d.set_item("t_s", times(s, |x| x.t).into_pyarray(py))?;
             let flat: Vec<f64> = s.iter().flat_map(|x| x.pose.position_m).collect();
-            let a = Array2::from_shape_vec((s.len(), 3), flat)
-                .map_err(|e| rust_err("odometry", &e))?;
+            let a =
+                Array2::from_shape_vec((s.len(), 3), flat).map_err(|e| rust_err("odometry", &e))?;
             d.set_item("position_m", a.into_pyarray(py))?;
             for (name, f) in [
-                ("roll_rad", (|x: &terra_log::PoseSample| x.pose.roll_rad) as fn(&_) -> f64),
+                (
+                    "roll_rad",
+                    (|x: &terra_log::PoseSample| x.pose.roll_rad) as fn(&_) -> f64,
+                ),
                 ("pitch_rad", |x| x.pose.pitch_rad),
                 ("yaw_rad", |x| x.pose.yaw_rad),
             ] {
@@ -212,7 +215,10 @@ impl PySensorLog {
         let d = PyDict::new(py);
         d.set_item("t_s", times(w, |x| x.t).into_pyarray(py))?;
         for (name, f) in [
-            ("slip", (|x: &terra_truth::WheelStateSample| x.slip) as fn(&_) -> f64),
+            (
+                "slip",
+                (|x: &terra_truth::WheelStateSample| x.slip) as fn(&_) -> f64,
+            ),
             ("load_n", |x| x.load_n),
             ("sinkage_m", |x| x.sinkage_m),
             ("drawbar_pull_n", |x| x.drawbar_pull_n),

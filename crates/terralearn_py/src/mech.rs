@@ -79,7 +79,8 @@ pub fn dpw_bounds_json(
             };
             report["measurement"] = to_json(&m)?;
             if model == "cras" {
-                let b = cras_bounds(&m, &wheel).map_err(|e| rust_err("invalid CRAS measurement", &e))?;
+                let b = cras_bounds(&m, &wheel)
+                    .map_err(|e| rust_err("invalid CRAS measurement", &e))?;
                 let theta1 = m
                     .theta1_rad(&wheel)
                     .map_err(|e| rust_err("invalid CRAS measurement", &e))?;

@@ -126,8 +126,8 @@ impl PySvmModel {
         let xv = xa.as_array();
         let labels = ya.as_slice()?;
         let model = py.detach(|| {
-            let data = Dataset::new(xv.to_owned(), labels.to_vec())
-                .map_err(|e| rust_err("X / y", &e))?;
+            let data =
+                Dataset::new(xv.to_owned(), labels.to_vec()).map_err(|e| rust_err("X / y", &e))?;
             params
                 .fit(&data)
                 .map_err(|e| rust_err("training the SVM", &e))
@@ -140,12 +140,8 @@ impl PySvmModel {
     fn load(path: std::path::PathBuf) -> PyResult<Self> {
         let file = std::fs::File::open(&path)
             .map_err(|e| rust_err(&format!("opening {}", path.display()), &e))?;
-        let model = svm::read_model(std::io::BufReader::new(file)).map_err(|e| {
-            rust_err(
-                &format!("reading LIBSVM model file {}", path.display()),
-                &e,
-            )
-        })?;
+        let model = svm::read_model(std::io::BufReader::new(file))
+            .map_err(|e| rust_err(&format!("reading LIBSVM model file {}", path.display()), &e))?;
         Ok(PySvmModel { model })
     }
 
@@ -160,8 +156,7 @@ impl PySvmModel {
     /// The model as LIBSVM model-file text.
     fn to_libsvm(&self) -> PyResult<String> {
         let mut bytes = Vec::new();
-        svm::write_model(&mut bytes, &self.model)
-            .map_err(|e| rust_err("writing the model", &e))?;
+        svm::write_model(&mut bytes, &self.model).map_err(|e| rust_err("writing the model", &e))?;
         String::from_utf8(bytes).map_err(|e| rust_err("writing the model", &e))
     }
 
