@@ -23,6 +23,13 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// `(features, frequencies_hz, skipped messages)` of [`vibration_features`].
+type VibrationOut<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Vec<String>,
+);
+
 /// Rows of features and the messages of what was skipped.
 type Rows = (Vec<Vec<f64>>, Vec<String>);
 
@@ -40,11 +47,7 @@ pub fn vibration_features<'py>(
     min_freq_hz: f64,
     max_freq_hz: f64,
     nfft: Option<usize>,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Vec<String>,
-)> {
+) -> PyResult<VibrationOut<'py>> {
     if !(segment_s > 0.0 && segment_s.is_finite()) {
         return Err(value_error(
             "segment_s",

@@ -266,7 +266,7 @@ impl PyLearner {
     /// anything was mapped.
     fn map_layers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let s = self.lock()?;
-        if s.learner.map().len() == 0 {
+        if s.learner.map().is_empty() {
             return Ok(None);
         }
         let l = s

@@ -22,6 +22,13 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// `(time_s, left_rgb, points_in_camera_m)` of one stereo frame.
+type FrameOut<'py> = (
+    f64,
+    Bound<'py, numpy::PyArray3<u8>>,
+    Bound<'py, numpy::PyArray3<f32>>,
+);
+
 /// Where a log's stereo pixels come from.
 #[derive(Clone)]
 pub(crate) enum Pixels {
@@ -250,15 +257,7 @@ impl PySensorLog {
     /// Stereo frame `k`: `(time_s, left_rgb (H, W, 3) uint8,
     /// points_in_camera_m (H, W, 3) float32, NaN = no range)`; read from
     /// the folder (a pair without range is matched) or rendered.
-    fn stereo_frame<'py>(
-        &self,
-        py: Python<'py>,
-        k: usize,
-    ) -> PyResult<(
-        f64,
-        Bound<'py, numpy::PyArray3<u8>>,
-        Bound<'py, numpy::PyArray3<f32>>,
-    )> {
+    fn stereo_frame<'py>(&self, py: Python<'py>, k: usize) -> PyResult<FrameOut<'py>> {
         let n = self.n_stereo_frames();
         let Some(t) = self.log.stereo_frames.as_ref().and_then(|f| f.get(k)) else {
             return Err(pyo3::exceptions::PyIndexError::new_err(format!(
