@@ -213,29 +213,13 @@ fn rgb_image(py: Python<'_>, rgb: &Bound<'_, PyAny>, name: &str) -> PyResult<Rgb
             .detach(|| RgbImage::from_rgb8(w, h, bytes))
             .map_err(|e| rust_err(name, &e));
     }
-    let pixels: Vec<[f32; 3]>;
-    let (h, w);
-    if is::<f32, Ix3>(rgb) {
-        let a = array::<f32, Ix3>(rgb, name, "float32")?;
-        let (hh, ww, c) = a.as_array().dim();
-        check_rgb_shape(name, hh, ww, c)?;
-        (h, w) = (hh, ww);
-        pixels = a
-            .as_slice()?
-            .chunks_exact(3)
-            .map(|p| [p[0], p[1], p[2]])
-            .collect();
+    let (h, w, pixels) = if is::<f32, Ix3>(rgb) {
+        float_pixels::<f32>(rgb, name, "float32", |v| v)?
     } else {
-        let a = array::<f64, Ix3>(rgb, name, "uint8, float32 or float64 (H, W, 3)")?;
-        let (hh, ww, c) = a.as_array().dim();
-        check_rgb_shape(name, hh, ww, c)?;
-        (h, w) = (hh, ww);
-        pixels = a
-            .as_slice()?
-            .chunks_exact(3)
-            .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
-            .collect();
-    }
+        float_pixels::<f64>(rgb, name, "uint8, float32 or float64 (H, W, 3)", |v| {
+            v as f32
+        })?
+    };
     // As the CLI's .npy input: finite values in [0, 1].
     if let Some((i, p)) = pixels
         .iter()
@@ -252,6 +236,24 @@ fn rgb_image(py: Python<'_>, rgb: &Bound<'_, PyAny>, name: &str) -> PyResult<Rgb
         ));
     }
     RgbImage::new(w, h, pixels).map_err(|e| rust_err(name, &e))
+}
+
+/// `(H, W, pixels)` of an `(H, W, 3)` float array, converted by `to_f32`.
+fn float_pixels<T: numpy::Element + Copy>(
+    rgb: &Bound<'_, PyAny>,
+    name: &str,
+    dtype: &str,
+    to_f32: fn(T) -> f32,
+) -> PyResult<(usize, usize, Vec<[f32; 3]>)> {
+    let a = array::<T, Ix3>(rgb, name, dtype)?;
+    let (h, w, c) = a.as_array().dim();
+    check_rgb_shape(name, h, w, c)?;
+    let pixels = a
+        .as_slice()?
+        .chunks_exact(3)
+        .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])])
+        .collect();
+    Ok((h, w, pixels))
 }
 
 fn check_rgb_shape(name: &str, h: usize, w: usize, c: usize) -> PyResult<()> {
