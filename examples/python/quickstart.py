@@ -40,7 +40,7 @@ for seed in (1, 2):
             X.append(row)  # a segment on one terrain only
             y.append(names[0])
 X, y = np.array(X), np.array(y)
-print(f"{len(y)} one-terrain segments x {X.shape[1]} features:", dict(collections.Counter(y)))
+print(f"{len(y)} one-terrain segments x {X.shape[1]} features:", dict(collections.Counter(y.tolist())))
 
 # %% 2. A vibration classifier (2.1.2.2), scikit-learn style.
 order = np.random.default_rng(0).permutation(len(y))
@@ -50,7 +50,7 @@ if len(set(y[train])) >= 2:
     clf = tl.SVC(C=10.0, kernel="rbf", gamma="scale", probability=True, random_state=0)
     clf.fit((X[train] - mean) / std, y[train])
     print(f"vibration SVM: held-out accuracy {clf.score((X[test] - mean) / std, y[test]):.2f}"
-          f" on {len(test)} segments, classes {list(clf.classes_)}")
+          f" on {len(test)} segments, classes {clf.classes_.tolist()}")
 else:
     print("too few terrains on so short a traverse for a classifier; try --distance-m 6")
 
@@ -94,7 +94,7 @@ fig.colorbar(im, ax=axes[2]).set_label("P(Unknown)")
 axes[2].set_title("P(Unknown)")
 odo = mars.streams()["odometry"]["position_m"]
 for ax in axes:
-    ax.plot(odo[:, 1], odo[:, 0], "w-", lw=1)
+    ax.plot(odo[:, 1], odo[:, 0], "c-", lw=1.5)  # the rover's own pose estimate
     ax.set_xlabel("right (m)")
 axes[0].set_ylabel("forward (m)")
 fig.suptitle(f"terralearn map after {args.distance_m:g} m on simulated Mars (seed 1)")
