@@ -220,25 +220,12 @@ fn rgb_image(py: Python<'_>, rgb: &Bound<'_, PyAny>, name: &str) -> PyResult<Rgb
             v as f32
         })?
     };
-    // As the CLI's .npy input: finite values in [0, 1].
-    if let Some((i, p)) = pixels
-        .iter()
-        .enumerate()
-        .find(|(_, p)| !p.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)))
-    {
-        return Err(value_error(
-            name,
-            format!(
-                "pixel (row {}, column {}) = {p:?}; float RGB values must be finite and in [0, 1]",
-                i / w,
-                i % w
-            ),
-        ));
-    }
     RgbImage::new(w, h, pixels).map_err(|e| rust_err(name, &e))
 }
 
-/// `(H, W, pixels)` of an `(H, W, 3)` float array, converted by `to_f32`.
+/// `(H, W, pixels)` of an `(H, W, 3)` float array, converted by `to_f32`
+/// and checked (as the CLI's `.npy` input: finite values in [0, 1]) in the
+/// same pass.
 fn float_pixels<T: numpy::Element + Copy>(
     rgb: &Bound<'_, PyAny>,
     name: &str,
@@ -248,11 +235,22 @@ fn float_pixels<T: numpy::Element + Copy>(
     let a = array::<T, Ix3>(rgb, name, dtype)?;
     let (h, w, c) = a.as_array().dim();
     check_rgb_shape(name, h, w, c)?;
-    let pixels = a
-        .as_slice()?
-        .chunks_exact(3)
-        .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])])
-        .collect();
+    let mut pixels = Vec::with_capacity(h * w);
+    for (i, p) in a.as_slice()?.chunks_exact(3).enumerate() {
+        let q = [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])];
+        // NaN fails both comparisons.
+        if !q.iter().all(|&v| (0.0..=1.0).contains(&v)) {
+            return Err(value_error(
+                name,
+                format!(
+                    "pixel (row {}, column {}) = {q:?}; float RGB values must be finite and in [0, 1]",
+                    i / w,
+                    i % w
+                ),
+            ));
+        }
+        pixels.push(q);
+    }
     Ok((h, w, pixels))
 }
 
