@@ -16,7 +16,8 @@ Python packages (PyPI `mcap`, `mcap-ros2-support`; issue 17).
       Decode `run --mcap-out` output and check the map grids, path and
       notes parse into the expected messages; with PNG, draw the last grid
       (its red/green/blue/alpha fields, as Foxglove's "RGBA fields" mode
-      shows them, forward to the right) and the path into that image.
+      shows them, forward to the right), the path and where each
+      proprioceptive label arrived (blue squares) into that image.
 
 Prints what it checked; exits non-zero on any mismatch.
 """
@@ -323,7 +324,7 @@ def verify_log(bag, log_dir):
         print(f"  {topic}: {schema}")
 
 
-def render_grid(g, poses, png):
+def render_grid(g, poses, png, labels=()):
     import cv2
 
     rows = len(g.data) // g.row_stride
@@ -341,18 +342,53 @@ def render_grid(g, poses, png):
         r = (oy - p.position.y) / cs * scale
         if 0 <= r < img.shape[0] and 0 <= c < img.shape[1]:
             img[int(r), int(c)] = (0, 0, 0)
+    for _, l in labels:  # where each label arrived: a small blue square
+        c = int((l.position.x - ox) / cs * scale)
+        r = int((oy - l.position.y) / cs * scale)
+        if 2 <= r < img.shape[0] - 2 and 2 <= c < img.shape[1] - 2:
+            img[r - 2:r + 3, c - 2:c + 3] = (20, 60, 220)
     cv2.imwrite(str(png), img[:, :, ::-1])
     print(f"drew {png}: {g.column_count} x {rows} cells, forward to the right, right downward")
 
 
+def check_labels(labels):
+    """The proprioceptive labels of `run --mcap-out`: in time order, each
+    with the values its labeler gives (NaN for the others)."""
+    by = {}
+    last = -1
+    for log_time, l in labels:
+        stamp = l.stamp.sec * 10**9 + l.stamp.nanosec
+        start = l.start.sec * 10**9 + l.start.nanosec
+        if log_time < last:
+            fail(f"label log times out of order at {log_time}")
+        last = log_time
+        if not start <= stamp:
+            fail(f"label interval ends before it starts ({start} > {stamp})")
+        if l.labeler == "vibration":
+            if not (0.0 <= l.probability <= 1.0 and math.isnan(l.dpw_lower)):
+                fail(f"vibration label {l.class_name}: probability {l.probability}, dpw {l.dpw_lower}")
+        elif l.labeler == "traction":
+            if not (l.dpw_lower <= l.dpw_upper and math.isnan(l.probability)):
+                fail(f"traction label {l.class_name}: bounds {l.dpw_lower} .. {l.dpw_upper}")
+        else:
+            fail(f"unknown labeler {l.labeler!r}")
+        key = (l.labeler, l.class_name)
+        by[key] = by.get(key, 0) + 1
+    text = ", ".join(f"{lab} {c}: {n}" for (lab, c), n in sorted(by.items()))
+    print(f"labels: {len(labels)} in time order ({text})")
+
+
 def verify_run(path, png=None):
-    counts, grids, poses = {}, [], None
+    counts, grids, poses, labels = {}, [], None, []
     for topic, schema, message, ros in decoded(path):
         counts[(topic, schema)] = counts.get((topic, schema), 0) + 1
         if schema == "foxglove_msgs/msg/Grid":
             grids.append((topic, ros))
         elif schema == "foxglove_msgs/msg/PosesInFrame":
             poses = ros
+        elif schema == "terralearn_msgs/msg/ProprioLabel":
+            labels.append((message.log_time, ros))
+    check_labels(labels)
     if not grids:
         fail("no foxglove_msgs/msg/Grid messages")
     topic, g = grids[-1]
@@ -375,7 +411,7 @@ def verify_run(path, png=None):
         fail("no rover path (foxglove_msgs/msg/PosesInFrame)")
     print(f"path: {len(poses.poses)} poses in frame {poses.frame_id}")
     if png:
-        render_grid(g, poses, png)
+        render_grid(g, poses, png, labels)
     for (t, s), n in sorted(counts.items()):
         print(f"  {t} ({s}): {n}")
 

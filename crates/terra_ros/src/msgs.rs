@@ -112,11 +112,14 @@ pub enum MsgType {
     PosesInFrame,
     /// `geometry_msgs/msg/Vector3Stamped`.
     Vector3Stamped,
+    /// `terralearn_msgs/msg/ProprioLabel`: one proprioceptive label of
+    /// `terralearn run --mcap-out` ([`write_proprio_label`]).
+    ProprioLabel,
 }
 
 impl MsgType {
     /// Every type, for look-ups by name.
-    pub const ALL: [MsgType; 14] = [
+    pub const ALL: [MsgType; 15] = [
         MsgType::Image,
         MsgType::CompressedImage,
         MsgType::CameraInfo,
@@ -131,6 +134,7 @@ impl MsgType {
         MsgType::Grid,
         MsgType::PosesInFrame,
         MsgType::Vector3Stamped,
+        MsgType::ProprioLabel,
     ];
 
     /// The schema name as rosbag2 writes it (`pkg/msg/Type`).
@@ -150,6 +154,7 @@ impl MsgType {
             MsgType::Grid => "foxglove_msgs/msg/Grid",
             MsgType::PosesInFrame => "foxglove_msgs/msg/PosesInFrame",
             MsgType::Vector3Stamped => "geometry_msgs/msg/Vector3Stamped",
+            MsgType::ProprioLabel => "terralearn_msgs/msg/ProprioLabel",
         }
     }
 
@@ -289,6 +294,23 @@ impl MsgType {
             MsgType::PosesInFrame => with_deps(
                 "builtin_interfaces/Time timestamp\nstring frame_id\ngeometry_msgs/Pose[] poses\n",
                 &[TIME, POSE, POINT, QUATERNION],
+            ),
+            MsgType::ProprioLabel => with_deps(
+                "# When the label is known: the end of the wheel interval it describes.\n\
+                 builtin_interfaces/Time stamp\n\
+                 # Start of the wheel interval.\n\
+                 builtin_interfaces/Time start\n\
+                 # \"vibration\" (a material class, thesis 5.1) or \"traction\" (a DP/W class, 5.2).\n\
+                 string labeler\n\
+                 string class_name\n\
+                 # The vibration classifier's probability of the class; NaN for traction labels.\n\
+                 float64 probability\n\
+                 # BAS DP/W bounds of the slip cycle; NaN for vibration labels.\n\
+                 float64 dpw_lower\n\
+                 float64 dpw_upper\n\
+                 # The rover's estimated position at the label time, in frame odom (REP 103), m.\n\
+                 geometry_msgs/Point position\n",
+                &[TIME, POINT],
             ),
         }
     }
@@ -799,6 +821,43 @@ pub fn write_poses_in_frame(
     w.seq_len(poses.len());
     for (p, q) in poses {
         write_pose(w, *p, *q);
+    }
+}
+
+/// One proprioceptive label, as [`MsgType::ProprioLabel`] (stamp and
+/// start in ns since the log start; NaN for a value the labeler does not
+/// give; `position_m` in frame `odom`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProprioLabelMsg<'a> {
+    /// Label time (end of the interval), ns.
+    pub stamp_ns: i64,
+    /// Start of the interval, ns.
+    pub start_ns: i64,
+    /// `"vibration"` or `"traction"`.
+    pub labeler: &'a str,
+    /// Class name (material name or traction letter).
+    pub class_name: &'a str,
+    /// Vibration classifier probability, or NaN.
+    pub probability: f64,
+    /// DP/W lower bound, or NaN.
+    pub dpw_lower: f64,
+    /// DP/W upper bound, or NaN.
+    pub dpw_upper: f64,
+    /// Rover position estimate, m (odom, REP 103).
+    pub position_m: [f64; 3],
+}
+
+/// Encode a [`ProprioLabelMsg`].
+pub fn write_proprio_label(w: &mut CdrWriter, m: &ProprioLabelMsg<'_>) {
+    write_time(w, m.stamp_ns);
+    write_time(w, m.start_ns);
+    w.string(m.labeler);
+    w.string(m.class_name);
+    w.f64(m.probability);
+    w.f64(m.dpw_lower);
+    w.f64(m.dpw_upper);
+    for v in m.position_m {
+        w.f64(v);
     }
 }
 

@@ -11,15 +11,23 @@
 //! * `/terralearn/path` — `foxglove_msgs/msg/PosesInFrame`, the rover's
 //!   estimated path so far (odometry);
 //! * `/terralearn/snapshot` — `std_msgs/msg/String`, JSON with the frame,
-//!   time, distance, thesis moment and the class letters of the codes.
+//!   time, distance, thesis moment and the class letters of the codes;
+//! * `/terralearn/labels` — `terralearn_msgs/msg/ProprioLabel`, every
+//!   proprioceptive label stamped with the time it arrived (class, the
+//!   vibration classifier's probability or the DP/W bounds, the rover's
+//!   estimated position); they are written at the next snapshot, in time
+//!   order before its map, so the bag's log times stay in order.
 
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
 use terra_map::MapLayers;
 use terra_map::map::NO_CLASS_CODE;
-use terra_ros::msgs::{Grid, MsgType, packed, write_poses_in_frame};
+use terra_ros::msgs::{
+    Grid, MsgType, ProprioLabelMsg, packed, write_poses_in_frame, write_proprio_label,
+};
 use terra_ros::{BagWriter, Compression, export::encode};
+use terra_system::proprio::ProprioClass;
 
 use crate::session::SnapshotView;
 use crate::{Result, RunError};
@@ -30,6 +38,8 @@ pub const MAP_TOPIC: &str = "/terralearn/map";
 pub const PATH_TOPIC: &str = "/terralearn/path";
 /// Topic of the snapshot notes.
 pub const SNAPSHOT_TOPIC: &str = "/terralearn/snapshot";
+/// Topic of the proprioceptive labels.
+pub const LABELS_TOPIC: &str = "/terralearn/labels";
 
 /// Bytes per grid cell: rgba, class, touched, 2 pad, three f32.
 const CELL_STRIDE: usize = 20;
@@ -87,6 +97,32 @@ impl<W: Write + Seek> McapOut<W> {
     /// The map has no dense layers, or the file cannot be written.
     pub fn snapshot(&mut self, view: &SnapshotView<'_>) -> Result<()> {
         let t_ns = (view.time_s * 1e9).round() as i64;
+        for (label, [forward, right]) in view.new_labels {
+            let stamp_ns = label.end.as_nanos();
+            let nan = f64::NAN;
+            let (lower, upper) = label.dpw_bounds.unwrap_or((nan, nan));
+            let msg = ProprioLabelMsg {
+                stamp_ns,
+                start_ns: label.start.as_nanos(),
+                labeler: match label.class {
+                    ProprioClass::Material(_) => "vibration",
+                    ProprioClass::Traction(_) => "traction",
+                },
+                class_name: &label.class.name(),
+                probability: label.probability.unwrap_or(nan),
+                dpw_lower: lower,
+                dpw_upper: upper,
+                position_m: [*forward, 0.0 - *right, 0.0],
+            };
+            self.bag
+                .write(
+                    LABELS_TOPIC,
+                    MsgType::ProprioLabel,
+                    stamp_ns.min(t_ns),
+                    &encode(|w| write_proprio_label(w, &msg)),
+                )
+                .map_err(ros_err)?;
+        }
         let layers = view
             .map
             .layers()

@@ -22,7 +22,7 @@ use terra_map::TerrainMap;
 use terra_sim::Scenario;
 use terra_system::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource, LogFrames};
 use terra_system::learner::{FrameOutcome, Learner, LearnerConfig, LearnerReport, Reclassify};
-use terra_system::proprio::ProprioOutcome;
+use terra_system::proprio::{ProprioLabel, ProprioOutcome};
 use terra_truth::GroundTruth;
 
 use crate::error::{Result, RunError};
@@ -405,6 +405,10 @@ pub struct SnapshotView<'a> {
     pub rover_path_m: &'a [[f64; 2]],
     /// `true` for the final map (after the last frame and label).
     pub is_final: bool,
+    /// The proprioceptive labels that arrived since the previous snapshot,
+    /// in time order, each with the rover's estimated `[forward, right]`
+    /// position (m) when it arrived.
+    pub new_labels: &'a [(ProprioLabel, [f64; 2])],
 }
 
 /// One map snapshot in the summary.
@@ -625,6 +629,7 @@ pub fn drive(
     let mut frames_by_outcome: BTreeMap<String, usize> = BTreeMap::new();
     let mut labels_by_class: BTreeMap<String, usize> = BTreeMap::new();
     let mut path: Vec<[f64; 2]> = Vec::new();
+    let mut new_labels: Vec<(ProprioLabel, [f64; 2])> = Vec::new();
     let mut snapshots = Vec::new();
     let mut series = MapScoreSeries::default();
     let mut series_pc = MapScoreSeries::default();
@@ -644,6 +649,7 @@ pub fn drive(
             }
             Event::Proprio(ProprioOutcome::Label(l)) => {
                 *labels_by_class.entry(l.class.name()).or_default() += 1;
+                new_labels.push((*l, path.last().copied().unwrap_or([0.0, 0.0])));
             }
             _ => {}
         }
@@ -701,9 +707,11 @@ pub fn drive(
                 map: learner.map(),
                 rover_path_m: &path,
                 is_final: false,
+                new_labels: &new_labels,
             };
             let t0 = Instant::now();
             let files = on_snapshot(&view)?;
+            new_labels.clear();
             timing.snapshots_s += t0.elapsed().as_secs_f64();
             let (predicted_cells, unknown_cells, touched_cells) = map_counts(learner.map());
             let in_view = prepared
@@ -740,6 +748,7 @@ pub fn drive(
         map: learner.map(),
         rover_path_m: &path,
         is_final: true,
+        new_labels: &new_labels,
     };
     let t0 = Instant::now();
     on_snapshot(&final_view)?;

@@ -158,4 +158,18 @@ fn simulate_export_import_run_gives_the_same_map() {
         text.contains("foxglove_msgs/msg/Grid") && text.contains("poses in frame odom"),
         "{text}"
     );
+    // Every proprioceptive label of the run is in the bag.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("rb/summary.json")).unwrap())
+            .unwrap();
+    let labels: u64 = summary["outcome"]["labels_by_class"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert!(
+        text.contains(&format!("labels: {labels} in time order")),
+        "{labels} labels in summary.json\n{text}"
+    );
 }
