@@ -20,7 +20,7 @@ if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv --system-site-packages "$venv"
 fi
 py="$venv/bin/python"
-need="maturin>=1.10,<2 pytest numpy scikit-learn libsvm-official"
+need="maturin>=1.10,<2 pytest numpy scikit-learn libsvm-official pillow"
 if ! "$py" -m pip install -q --disable-pip-version-check --timeout 20 --retries 1 $need >/dev/null 2>&1; then
     if ! "$py" -c "import maturin, pytest, numpy" >/dev/null 2>&1; then
         echo "python tests skipped: pip could not install $need from PyPI"
