@@ -8,7 +8,9 @@ the issue-3 benchmarks' inputs:
   ``cargo bench -p terra_vision --bench features -- texture_640x480``.
 
 Build the wheel in release first (``maturin develop --release`` or
-``pip install ./crates/terralearn_py``); prints median and best of N calls.
+``pip install ./crates/terralearn_py``; the reference data set also needs
+scipy, scikit-learn and libsvm-official); prints median and best of N
+calls. Measured figures: ``crates/terralearn_py/BENCHMARKS.md``.
 """
 
 import importlib.util
