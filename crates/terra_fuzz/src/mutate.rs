@@ -22,6 +22,9 @@ pub enum Kind {
     Toml,
     /// Other line-oriented text (LIBSVM, CSV).
     Text,
+    /// MCAP: magic, then records (opcode u8, length u64, body); chunks
+    /// hold compressed records, with CRCs.
+    Mcap,
 }
 
 impl Kind {
@@ -164,12 +167,14 @@ fn mutate_once(kind: Kind, seed: &[u8], rng: &mut ChaCha8Rng) -> Mutant {
         }
         4 => match kind {
             Kind::Npy => npy_field(&mut b, rng),
+            Kind::Mcap => mcap_field(&mut b, rng),
             Kind::Wav => wav_field(&mut b, rng),
             Kind::Png => png_field(&mut b, rng),
             _ => text_number(&mut b, rng),
         },
         5 => match kind {
             Kind::Npy => npy_special_floats(&mut b, rng),
+            Kind::Mcap => mcap_field(&mut b, rng),
             k if k.is_text() => text_number(&mut b, rng),
             Kind::Wav => wav_field(&mut b, rng),
             _ => png_field(&mut b, rng),
@@ -280,6 +285,12 @@ pub fn boundaries(kind: Kind, b: &[u8]) -> Vec<usize> {
             for (off, len) in riff_chunks(b) {
                 out.extend([off, off + 4, off + 8, off + 8 + len]);
                 out.push(off + 8 + len / 2);
+            }
+        }
+        Kind::Mcap => {
+            out.extend(1..=8);
+            for (off, _, len) in mcap_records(b) {
+                out.extend([off, off + 1, off + 9, off + 9 + len / 2, off + 9 + len]);
             }
         }
         Kind::Json | Kind::Toml | Kind::Text => out.extend(token_boundaries(b)),
@@ -451,6 +462,59 @@ fn riff_chunks(b: &[u8]) -> Vec<(usize, usize)> {
         off = off.saturating_add(8 + len + len % 2);
     }
     out
+}
+
+/// `(offset, opcode, body length)` of the top-level MCAP records after
+/// the 8-byte magic (at most 4096; stops where a length runs out).
+fn mcap_records(b: &[u8]) -> Vec<(usize, u8, usize)> {
+    let mut out = Vec::new();
+    let mut off = 8;
+    while off + 9 <= b.len() && out.len() < 4096 {
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&b[off + 1..off + 9]);
+        let len = usize::try_from(u64::from_le_bytes(len)).unwrap_or(usize::MAX);
+        out.push((off, b[off], len));
+        off = off.saturating_add(9).saturating_add(len);
+    }
+    out
+}
+
+/// Huge, off-by-one or zero values in an MCAP record's length, or in a
+/// 4- or 8-byte field inside its body (string and byte-array lengths,
+/// sizes, CRCs, times, ids).
+fn mcap_field(b: &mut [u8], rng: &mut ChaCha8Rng) -> String {
+    let records = mcap_records(b);
+    if records.is_empty() {
+        return bit_flips(b, rng);
+    }
+    let (off, op, len) = records[rng.random_range(0..records.len())];
+    const EVIL_U64: [u64; 7] = [0, 1, u32::MAX as u64, 1 << 40, i64::MAX as u64, u64::MAX, 9];
+    if rng.random_range(0..3) == 0 {
+        let v = match rng.random_range(0..3) {
+            0 => EVIL_U64[rng.random_range(0..EVIL_U64.len())],
+            1 => len as u64 + 1,
+            _ => (len as u64).wrapping_sub(1),
+        };
+        if off + 9 <= b.len() {
+            b[off + 1..off + 9].copy_from_slice(&v.to_le_bytes());
+        }
+        return format!("record {op:#04x} at {off}: length {v:#x}");
+    }
+    let body = off + 9;
+    let end = body.saturating_add(len).min(b.len());
+    if end < body + 4 {
+        return bit_flips(b, rng);
+    }
+    let at = rng.random_range(body..=end - 4);
+    if rng.random_range(0..2) == 0 && at + 8 <= end {
+        let v = EVIL_U64[rng.random_range(0..EVIL_U64.len())];
+        b[at..at + 8].copy_from_slice(&v.to_le_bytes());
+        format!("record {op:#04x} at {off}: u64 at {at} = {v:#x}")
+    } else {
+        let v = EVIL_U32[rng.random_range(0..EVIL_U32.len())];
+        put_u32(b, at, v);
+        format!("record {op:#04x} at {off}: u32 at {at} = {v:#x}")
+    }
 }
 
 fn put_u32(b: &mut [u8], at: usize, v: u32) {

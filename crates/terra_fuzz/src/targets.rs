@@ -97,6 +97,7 @@ fn kind_of(path: &Path) -> Kind {
         Some("png") => Kind::Png,
         Some("json") => Kind::Json,
         Some("toml") => Kind::Toml,
+        Some("mcap") => Kind::Mcap,
         _ => Kind::Text,
     }
 }
@@ -409,6 +410,36 @@ fn map_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
     Ok(out)
 }
 
+/// MCAP bags written by `terra_ros::export_log` from the camera log,
+/// uncompressed and zstd-chunked; a parse summarizes the bag and imports
+/// it with the built-in mapping into a fresh folder.
+fn mcap_targets(dir: &Path, log_dir: &Path) -> Result<Vec<Target>, BoxError> {
+    let scratch = dir.join("mcap_out");
+    std::fs::create_dir_all(&scratch)?;
+    let mut out = Vec::new();
+    for (name, compression) in [
+        ("uncompressed", terra_ros::Compression::None),
+        ("zstd", terra_ros::Compression::Zstd),
+    ] {
+        let file = dir.join(format!("log_{name}.mcap"));
+        terra_ros::export_log(log_dir, &file, compression)?;
+        let (f, s) = (file.clone(), scratch.clone());
+        let parse: ParseFn = Arc::new(move || {
+            terra_ros::summarize(&f).map_err(err_string)?;
+            let into = tempfile::tempdir_in(&s).map_err(|e| e.to_string())?;
+            terra_ros::import_bag(
+                &f,
+                &terra_ros::McapMapping::terralearn(),
+                &into.path().join("log"),
+            )
+            .map(drop)
+            .map_err(err_string)
+        });
+        out.push(target(format!("mcap {name}"), Kind::Mcap, file, parse)?);
+    }
+    Ok(out)
+}
+
 impl Fixtures {
     /// Write every fixture into a new temporary folder and list the
     /// targets; checks that each target's parse accepts its valid file.
@@ -428,6 +459,7 @@ impl Fixtures {
         targets.extend(svm_targets(root)?);
         targets.extend(import_targets(root)?);
         targets.extend(map_targets(root)?);
+        targets.extend(mcap_targets(root, &camera_log)?);
         for t in &targets {
             for (i, seed) in t.seeds.iter().enumerate() {
                 std::fs::write(&t.file, seed)?;

@@ -15,6 +15,87 @@ use crate::error::{RosError, io_err};
 /// The largest record accepted (a chunk, decompressed, or one message), bytes.
 pub const MAX_RECORD_BYTES: usize = 1 << 30;
 
+/// The record length limit for a bag of `file_bytes`: no record can be
+/// longer than the file, and a compressed chunk is taken to expand at most
+/// 16-fold; at least 16 MiB, at most [`MAX_RECORD_BYTES`]. A corrupt length
+/// field so cannot make the reader reserve more than the data can hold.
+pub fn record_length_limit(file_bytes: u64) -> usize {
+    usize::try_from(file_bytes.saturating_mul(16))
+        .unwrap_or(usize::MAX)
+        .clamp(16 << 20, MAX_RECORD_BYTES)
+}
+
+/// MCAP opcodes of the records [`read_bag`] decodes.
+mod op {
+    pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const METADATA: u8 = 0x0C;
+}
+
+/// Check that every length prefix of a Schema, Channel or Metadata record
+/// fits in the record before it is decoded: the decoder would otherwise
+/// reserve what a corrupt prefix claims (up to 4 GiB for a `u32`).
+fn check_lengths(opcode: u8, data: &[u8]) -> Result<(), String> {
+    struct Fields<'a> {
+        data: &'a [u8],
+        at: usize,
+    }
+    impl Fields<'_> {
+        fn take(&mut self, n: usize, what: &str) -> Result<&[u8], String> {
+            let end = self.at.checked_add(n).filter(|&e| e <= self.data.len());
+            let Some(end) = end else {
+                return Err(format!(
+                    "{what} needs {n} bytes at offset {} of a {}-byte record",
+                    self.at,
+                    self.data.len()
+                ));
+            };
+            let out = &self.data[self.at..end];
+            self.at = end;
+            Ok(out)
+        }
+        fn prefixed(&mut self, what: &str) -> Result<&[u8], String> {
+            let n = self.take(4, what)?;
+            let n = u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as usize;
+            self.take(n, what)
+        }
+        fn map(&mut self, what: &str) -> Result<(), String> {
+            let mut inner = Fields {
+                data: self.prefixed(what)?,
+                at: 0,
+            };
+            while inner.at < inner.data.len() {
+                inner.prefixed(what)?;
+                inner.prefixed(what)?;
+            }
+            Ok(())
+        }
+    }
+    let mut f = Fields { data, at: 0 };
+    match opcode {
+        op::SCHEMA => {
+            f.take(2, "schema id")?;
+            f.prefixed("schema name")?;
+            f.prefixed("schema encoding")?;
+            f.prefixed("schema data")?;
+        }
+        op::CHANNEL => {
+            f.take(4, "channel and schema id")?;
+            f.prefixed("channel topic")?;
+            f.prefixed("channel message encoding")?;
+            f.map("channel metadata")?;
+        }
+        op::METADATA => {
+            f.prefixed("metadata name")?;
+            f.map("metadata")?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// A channel of the bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ChannelInfo {
@@ -52,9 +133,10 @@ pub fn read_bag(
     mut on_message: impl FnMut(BagMessage<'_>) -> Result<(), RosError>,
 ) -> Result<BTreeMap<String, BTreeMap<String, String>>, RosError> {
     let mut file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let file_bytes = file.metadata().map_err(|e| io_err(path, e))?.len();
     let opts = LinearReaderOptions::default()
         .with_validate_chunk_crcs(true)
-        .with_record_length_limit(MAX_RECORD_BYTES);
+        .with_record_length_limit(record_length_limit(file_bytes));
     let mut reader = LinearReader::new_with_options(opts);
     let bad = |m: String| RosError::Mcap {
         path: path.to_owned(),
@@ -73,6 +155,21 @@ pub fn read_bag(
                 reader.notify_read(got);
             }
             LinearReadEvent::Record { data, opcode } => {
+                // Only the records used here are decoded (index and summary
+                // records are not needed when reading front to back).
+                if ![
+                    op::FOOTER,
+                    op::SCHEMA,
+                    op::CHANNEL,
+                    op::MESSAGE,
+                    op::METADATA,
+                ]
+                .contains(&opcode)
+                {
+                    continue;
+                }
+                check_lengths(opcode, data)
+                    .map_err(|m| bad(format!("record {opcode:#04x}: {m}")))?;
                 match mcap::read::parse_record(opcode, data).map_err(|e| bad(e.to_string()))? {
                     Record::Schema { header, .. } if header.id == 0 => {}
                     Record::Schema { header, .. } => {

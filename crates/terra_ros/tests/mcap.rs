@@ -158,6 +158,43 @@ fn truncated_and_corrupt_bags_are_clear_errors() {
     assert!(!dir.path().join("out/manifest.json").exists());
 }
 
+/// A length prefix that claims more than its record holds is an error
+/// naming the field, found before anything is reserved for it (the fuzz
+/// harness found a channel topic length of 2^32 - 1 reserving 4 GiB).
+#[test]
+fn length_prefixes_beyond_their_record_are_errors() {
+    let src = std::fs::read(fixtures().join("robot_unchunked.mcap")).unwrap();
+    // Top-level records after the 8-byte magic: opcode, u64 length, body.
+    let mut at = 8;
+    let mut channel = None;
+    while at + 9 <= src.len() {
+        let len = u64::from_le_bytes(src[at + 1..at + 9].try_into().unwrap()) as usize;
+        if src[at] == 0x04 {
+            channel = Some(at + 9);
+            break;
+        }
+        at += 9 + len;
+    }
+    let body = channel.expect("the fixture has a top-level channel record");
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("long.mcap");
+    for (offset, field) in [(4, "channel topic"), (0, "channel and schema id")] {
+        let mut bad = src.clone();
+        if offset == 4 {
+            bad[body + 4..body + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+        } else {
+            // The record's own length cut to 1 byte: its body is too short.
+            bad[body - 8..body].copy_from_slice(&1u64.to_le_bytes());
+        }
+        std::fs::write(&bag, &bad).unwrap();
+        let e = terra_ros::summarize(&bag).expect_err("corrupt").to_string();
+        assert!(e.contains("long.mcap"), "{e}");
+        if offset == 4 {
+            assert!(e.contains(field) && e.contains("record 0x04"), "{e}");
+        }
+    }
+}
+
 #[test]
 fn mapped_topic_problems_name_the_topic() {
     let dir = tempfile::tempdir().unwrap();
