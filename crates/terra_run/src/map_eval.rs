@@ -654,21 +654,57 @@ pub fn evaluate_map(
     })
 }
 
+/// When each true material class first came under the right-front wheel
+/// (`truth/wheel_state.npy`): [`driven_classes_until`] at any time from
+/// one entry per class instead of the whole wheel state.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FirstTouches(BTreeMap<TerrainClass, Timestamp>);
+
+impl FirstTouches {
+    /// What the first touches are made from (for the error without it).
+    pub const NEEDS: &'static str = "true wheel state (truth/wheel_state.npy)";
+
+    /// From the true wheel state. A class counts as driven over by `t` when
+    /// one of its samples comes before the first sample later than `t` (as
+    /// reading the state in order up to `t` would find it), so each class
+    /// keeps the latest sample time up to its first sample.
+    ///
+    /// # Errors
+    /// [`RunError::Missing`] without the true wheel state.
+    pub fn from_ground_truth(truth: &GroundTruth) -> Result<Self> {
+        let wheel = truth.wheel_state.as_ref().ok_or(RunError::Missing {
+            log: "truth".into(),
+            what: Self::NEEDS,
+        })?;
+        let mut first = BTreeMap::new();
+        let mut reached: Option<Timestamp> = None;
+        for s in wheel {
+            let by = reached.map_or(s.t, |r| r.max(s.t));
+            reached = Some(by);
+            if let Some(c) = s.class {
+                first.entry(c).or_insert(by);
+            }
+        }
+        Ok(FirstTouches(first))
+    }
+
+    /// The classes driven over by `t`.
+    pub fn driven_until(&self, t: Timestamp) -> BTreeSet<TerrainClass> {
+        self.0
+            .iter()
+            .filter(|&(_, &first)| first <= t)
+            .map(|(&c, _)| c)
+            .collect()
+    }
+}
+
 /// True material classes under the right-front wheel up to time `t`
 /// (`truth/wheel_state.npy`): the terrain "driven over" by then.
 ///
 /// # Errors
 /// [`RunError::Missing`] without the true wheel state.
 pub fn driven_classes_until(truth: &GroundTruth, t: Timestamp) -> Result<BTreeSet<TerrainClass>> {
-    let wheel = truth.wheel_state.as_ref().ok_or(RunError::Missing {
-        log: "truth".into(),
-        what: "true wheel state (truth/wheel_state.npy)",
-    })?;
-    Ok(wheel
-        .iter()
-        .take_while(|s| s.t <= t)
-        .filter_map(|s| s.class)
-        .collect())
+    Ok(FirstTouches::from_ground_truth(truth)?.driven_until(t))
 }
 
 /// Material classes of the world not driven over by time `t`: the truly

@@ -28,7 +28,7 @@ use terra_truth::GroundTruth;
 use crate::error::{Result, RunError};
 use crate::faults::{FaultHandling, FaultOutcome, FaultSpec, FaultyFrames, InjectedFaults};
 use crate::map_eval::{
-    Alignment, MapEvalConfig, MapScore, MapScoreSeries, TruthIndex, evaluate_map, novel_classes_at,
+    Alignment, FirstTouches, MapEvalConfig, MapScore, MapScoreSeries, TruthIndex, evaluate_map,
 };
 use crate::moments::{OdometryDistance, THESIS_MOMENTS, ThesisMoment, snapshot_frames};
 use crate::source::{RenderAhead, TruthImages};
@@ -110,14 +110,45 @@ pub struct InputInfo {
 
 /// The truth of the traverse. **Truth:** read by evaluation code only.
 pub struct TruthSide {
-    /// The simulator's truth.
+    /// What the scoring reads of the simulator's truth as it goes: the
+    /// true poses. The per-patch truth, the true wheel state and the
+    /// rasters are summarized into `index` and `first_touches` when the
+    /// side is made ([`TruthSide::new`]) and released (the wheel state
+    /// alone grows by 1.5 kB per second of traverse).
     pub ground: GroundTruth,
     /// Per-patch true class and DP/W at 67 % slip (the 5.2 classes).
     pub index: Option<TruthIndex>,
     /// Why the map cannot be scored, when `index` is `None`.
     pub index_problem: Option<String>,
+    /// When each true class first came under the right-front wheel
+    /// (`None` without the true wheel state: scoring then fails, naming it).
+    pub first_touches: Option<FirstTouches>,
     /// True class images of frames.
     pub images: TruthImageSource,
+}
+
+impl TruthSide {
+    /// The truth side of `ground`, keeping of it only what scoring reads
+    /// as the traverse goes (see [`TruthSide::ground`]).
+    pub fn new(mut ground: GroundTruth, images: TruthImageSource) -> Self {
+        let (index, index_problem) =
+            match TruthIndex::from_ground_truth(&ground, terra_truth::TRUTH_SLIPS[2]) {
+                Ok(i) => (Some(i), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+        let first_touches = FirstTouches::from_ground_truth(&ground).ok();
+        ground.patches = None;
+        ground.wheel_state = None;
+        ground.height_field = None;
+        ground.class_raster = None;
+        TruthSide {
+            ground,
+            index,
+            index_problem,
+            first_touches,
+            images,
+        }
+    }
 }
 
 /// Where true class images come from.
@@ -231,13 +262,6 @@ impl FrameSource for TimedFrames<'_> {
     }
 }
 
-fn truth_index(ground: &GroundTruth) -> (Option<TruthIndex>, Option<String>) {
-    match TruthIndex::from_ground_truth(ground, terra_truth::TRUTH_SLIPS[2]) {
-        Ok(i) => (Some(i), None),
-        Err(e) => (None, Some(e.to_string())),
-    }
-}
-
 /// Split `input` into the sensor side and the truth side; a simulation is
 /// simulated here (cameras on, belly frames never rendered).
 ///
@@ -307,7 +331,6 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 Arc::new(move |k| keep.contains(&k)),
             );
             let (frames, faults) = with_fault_plan(Box::new(SimFrames(ahead)), faults);
-            let (index, index_problem) = truth_index(&sim.truth);
             Ok(Prepared {
                 info: InputInfo {
                     kind: "simulation".into(),
@@ -325,12 +348,10 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 log,
                 frames,
                 snapshots,
-                truth: Some(TruthSide {
-                    ground: sim.truth,
-                    index,
-                    index_problem,
-                    images: TruthImageSource::Rendered(truth_images),
-                }),
+                truth: Some(TruthSide::new(
+                    sim.truth,
+                    TruthImageSource::Rendered(truth_images),
+                )),
                 simulate_s,
                 faults,
                 scratch: Some(scratch),
@@ -354,15 +375,8 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
             let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
             // The truth path: a separate reader, kept on this side.
             let truth = terra_truth::read_ground_truth(dir).map_err(log_error)?;
-            let truth = truth.map(|ground| {
-                let (index, index_problem) = truth_index(&ground);
-                TruthSide {
-                    ground,
-                    index,
-                    index_problem,
-                    images: TruthImageSource::Log(dir.clone()),
-                }
-            });
+            let truth =
+                truth.map(|ground| TruthSide::new(ground, TruthImageSource::Log(dir.clone())));
             let faults = inject_faults(options, &mut log);
             let (frames, faults) =
                 with_fault_plan(Box::new(LogFrames::new(dir, &log.manifest)), faults);
@@ -548,9 +562,20 @@ struct Scorer<'a> {
 }
 
 impl Scorer<'_> {
+    /// The true classes not driven over by `t` ([`novel_classes_at`]
+    /// from the summarized truth).
+    fn novel_classes_at(&self, t: Timestamp) -> Result<BTreeSet<TerrainClass>> {
+        let touches = self.truth.first_touches.as_ref().ok_or(RunError::Missing {
+            log: "truth".into(),
+            what: FirstTouches::NEEDS,
+        })?;
+        let driven = touches.driven_until(t);
+        Ok(self.index.classes().difference(&driven).copied().collect())
+    }
+
     fn score(&self, map: &TerrainMap, t: Timestamp) -> Result<(MapScore, Option<MapScore>)> {
         let config = MapEvalConfig {
-            novel_classes: novel_classes_at(&self.truth.ground, t)?,
+            novel_classes: self.novel_classes_at(t)?,
             ..MapEvalConfig::default()
         };
         let as_mapped = evaluate_map(map, self.index, Alignment::AsMapped, &config)?;
@@ -591,12 +616,22 @@ pub fn drive(
     let events = learner
         .events_from_repaired_log(&mut prepared.log)
         .map_err(|e| RunError::learn("reading the proprioceptive events of the log", e))?;
-    let log = &prepared.log;
-    let odometry: &[PoseSample] = log.odometry.as_deref().unwrap_or(&[]);
+    // The events hold what the learner needs of the 26.7 Hz streams; of the
+    // log only the pose estimate and the frame times are read from here on.
+    // The rest goes now (half a kB per sample: 0.5 GB over 1 km).
+    let (odometry, stereo_times) = {
+        let empty = SensorLog::new(prepared.log.manifest.clone());
+        let log = std::mem::replace(&mut prepared.log, empty);
+        (
+            log.odometry.unwrap_or_default(),
+            log.stereo_frames.unwrap_or_default(),
+        )
+    };
+    let odometry: &[PoseSample] = &odometry;
     let distance = OdometryDistance::new(odometry);
-    let frames_total = log.stereo_frames.as_ref().map_or(0, Vec::len);
+    let frames_total = stereo_times.len();
     let moments = crate::moments::moment_frames(
-        log.stereo_frames.as_deref().unwrap_or(&[]),
+        &stereo_times,
         Timestamp::ZERO,
         &options.moments_s,
     );

@@ -37,12 +37,17 @@ pub struct Simulation {
 pub struct CameraFrames {
     /// Camera models, lighting and response of this data set.
     pub rig: crate::camera::CameraRig,
-    /// The world the cameras see.
-    pub world: World,
+    /// The world the cameras see (private: the ray-casting acceleration
+    /// below is built from it).
+    world: World,
     /// Stereo frames: time and the rover's true pose.
     pub stereo: Vec<(Timestamp, terra_core::frames::Pose)>,
     /// Belly frames: time, true pose and right-front wheel angle (rad).
     pub belly: Vec<(Timestamp, terra_core::frames::Pose, f64)>,
+    /// The world's ray-casting acceleration, built at the first render and
+    /// shared by every frame after it (a pass over every height cell,
+    /// which per frame would grow the cost of a frame with the world).
+    accel: std::sync::OnceLock<crate::camera::TerrainAccel>,
 }
 
 impl CameraFrames {
@@ -51,7 +56,19 @@ impl CameraFrames {
     /// # Panics
     /// If `k >= self.stereo.len()`.
     pub fn render_stereo(&self, k: usize) -> crate::camera::StereoRender {
-        self.rig.render_stereo(&self.world, k, &self.stereo[k].1)
+        self.rig
+            .render_stereo(&self.world, self.accel(), k, &self.stereo[k].1)
+    }
+
+    /// The world the cameras see.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The world's ray-casting acceleration (built on first use).
+    fn accel(&self) -> &crate::camera::TerrainAccel {
+        self.accel
+            .get_or_init(|| crate::camera::TerrainAccel::new(&self.world))
     }
 
     /// Render belly frame `k`.
@@ -60,7 +77,8 @@ impl CameraFrames {
     /// If `k >= self.belly.len()`.
     pub fn render_belly(&self, k: usize) -> ndarray::Array3<u8> {
         let (_, pose, angle) = &self.belly[k];
-        self.rig.render_belly(&self.world, k, pose, *angle)
+        self.rig
+            .render_belly(&self.world, self.accel(), k, pose, *angle)
     }
 
     /// Render and write every frame into the log folder `dir` (whose
@@ -504,6 +522,7 @@ pub(crate) fn traverse_simulation(
             world,
             stereo,
             belly,
+            accel: std::sync::OnceLock::new(),
         }))
     } else {
         None

@@ -48,6 +48,7 @@ use crate::rover::RoverGeometry;
 use crate::scenario::Scenario;
 use crate::world::World;
 use render::{BodyBox, Light, Response, SKY_CODE, Terrain};
+pub(crate) use render::TerrainAccel;
 
 /// One rendered stereo frame: the sensor part and the truth part.
 #[derive(Debug, Clone, PartialEq)]
@@ -241,8 +242,14 @@ impl CameraRig {
     }
 
     /// Render stereo frame `k` at the rover's true pose.
-    pub fn render_stereo(&self, world: &World, k: usize, pose: &Pose) -> StereoRender {
-        let terrain = Terrain::new(world, self.seed)
+    pub(crate) fn render_stereo(
+        &self,
+        world: &World,
+        accel: &TerrainAccel,
+        k: usize,
+        pose: &Pose,
+    ) -> StereoRender {
+        let terrain = Terrain::new(world, accel, self.seed)
             .with_color_overlap(self.spec.appearance.color_overlap)
             .with_looks(self.looks.clone());
         let view = render_view(
@@ -348,14 +355,15 @@ impl CameraRig {
 
     /// Render belly frame `k` at the true pose with the right-front wheel at
     /// rotation `wheel_angle_rad`.
-    pub fn render_belly(
+    pub(crate) fn render_belly(
         &self,
         world: &World,
+        accel: &TerrainAccel,
         k: usize,
         pose: &Pose,
         wheel_angle_rad: f64,
     ) -> Array3<u8> {
-        let terrain = Terrain::new(world, self.seed)
+        let terrain = Terrain::new(world, accel, self.seed)
             .with_color_overlap(self.spec.appearance.color_overlap)
             .with_looks(self.looks.clone());
         let wheel = belly::Wheel::right_front(&self.geometry, wheel_angle_rad);

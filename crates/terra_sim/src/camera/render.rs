@@ -47,7 +47,65 @@ pub(crate) const MAX_RAY_M: f64 = 40.0;
 /// Code of "no terrain" (sky) in class images.
 pub(crate) const SKY_CODE: u8 = terra_truth::NO_CLASS_CODE;
 
-/// The height field prepared for ray casting.
+/// What ray casting precomputes over a whole world: the acceleration
+/// levels, the cell gradients and the highest point. It costs a pass over
+/// every height cell (7.5 M cells, about 0.1 s and 60 MB for a 1 km x 3 m
+/// world), so it is built once per world and shared by every frame
+/// ([`crate::CameraFrames`] holds one).
+#[derive(Clone)]
+pub(crate) struct TerrainAccel {
+    /// Acceleration levels, finest first.
+    levels: Vec<Level>,
+    /// Per cell, the central-difference height gradient `[dh/dx, dh/dy]`
+    /// over one cell either side (mirrored at the edges), m/m: its bilinear
+    /// interpolation is the one-cell normal of [`Terrain::normal`] with one
+    /// lookup instead of four height samples.
+    gradient: Vec<[f32; 2]>,
+    /// Global maximum height, m (up).
+    max_height_m: f64,
+}
+
+impl std::fmt::Debug for TerrainAccel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TerrainAccel")
+            .field("levels", &self.levels.len())
+            .field("gradient_cells", &self.gradient.len())
+            .field("max_height_m", &self.max_height_m)
+            .finish()
+    }
+}
+
+impl TerrainAccel {
+    /// The acceleration structure of `world`'s height field.
+    pub(crate) fn new(world: &World) -> Self {
+        let g = &world.geometry;
+        let (rows, cols) = (g.rows, g.cols);
+        let mut levels = vec![Level::new(&world.height_m, rows, cols, BLOCK_CELLS)];
+        while levels.len() < MAX_LEVELS {
+            let cells = levels[levels.len() - 1].cells * LEVEL_FACTOR;
+            if cells >= 2 * rows.max(cols) {
+                break;
+            }
+            levels.push(Level::new(&world.height_m, rows, cols, cells));
+        }
+        let gradient = cell_gradients(&world.height_m, rows, cols, g.resolution_m);
+        let max_height_m = f64::from(
+            world
+                .height_m
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max),
+        );
+        TerrainAccel {
+            levels,
+            gradient,
+            max_height_m,
+        }
+    }
+}
+
+/// The height field prepared for ray casting: a world, its
+/// [`TerrainAccel`], and the looks of its classes.
 pub(crate) struct Terrain<'a> {
     world: &'a World,
     rows: usize,
@@ -57,12 +115,9 @@ pub(crate) struct Terrain<'a> {
     per_res: f64,
     origin_m: [f64; 2],
     /// Acceleration levels, finest first.
-    levels: Vec<Level>,
-    /// Per cell, the central-difference height gradient `[dh/dx, dh/dy]`
-    /// over one cell either side (mirrored at the edges), m/m: its bilinear
-    /// interpolation is the one-cell normal of [`Terrain::normal`] with one
-    /// lookup instead of four height samples.
-    gradient: Vec<[f32; 2]>,
+    levels: &'a [Level],
+    /// Per cell height gradients ([`TerrainAccel::gradient`]).
+    gradient: &'a [[f32; 2]],
     /// Global maximum height, m (up).
     max_height_m: f64,
     /// Appearance noise salt (from the seed).
@@ -156,35 +211,21 @@ pub(crate) struct Hit {
 }
 
 impl<'a> Terrain<'a> {
-    pub(crate) fn new(world: &'a World, seed: u64) -> Self {
+    /// `world` ray cast through `accel` (which must be
+    /// [`TerrainAccel::new`] of this world), with appearance salt `seed`.
+    pub(crate) fn new(world: &'a World, accel: &'a TerrainAccel, seed: u64) -> Self {
         let g = &world.geometry;
-        let (rows, cols) = (g.rows, g.cols);
-        let mut levels = vec![Level::new(&world.height_m, rows, cols, BLOCK_CELLS)];
-        while levels.len() < MAX_LEVELS {
-            let cells = levels[levels.len() - 1].cells * LEVEL_FACTOR;
-            if cells >= 2 * rows.max(cols) {
-                break;
-            }
-            levels.push(Level::new(&world.height_m, rows, cols, cells));
-        }
-        let gradient = cell_gradients(&world.height_m, rows, cols, g.resolution_m);
-        let max_height_m = f64::from(
-            world
-                .height_m
-                .iter()
-                .copied()
-                .fold(f32::NEG_INFINITY, f32::max),
-        );
+        debug_assert_eq!(accel.gradient.len(), g.rows * g.cols);
         Terrain {
             world,
-            rows,
-            cols,
+            rows: g.rows,
+            cols: g.cols,
             res_m: g.resolution_m,
             per_res: 1.0 / g.resolution_m,
             origin_m: g.origin_m,
-            levels,
-            gradient,
-            max_height_m,
+            levels: &accel.levels,
+            gradient: &accel.gradient,
+            max_height_m: accel.max_height_m,
             salt: seed,
             color_overlap: 0.0,
             looks: std::sync::Arc::new(Appearances::new([])),
@@ -426,7 +467,7 @@ impl<'a> Terrain<'a> {
         let mut level_step = [f64::INFINITY; MAX_LEVELS];
         if horizontal > 1e-9 {
             let per_horizontal = self.res_m / horizontal;
-            for (step, lv) in level_step.iter_mut().zip(&self.levels) {
+            for (step, lv) in level_step.iter_mut().zip(self.levels) {
                 *step = (lv.cells as f64 - 2.0) * per_horizontal;
             }
         }
@@ -486,6 +527,7 @@ impl<'a> Terrain<'a> {
 /// more than that above its block may advance `cells - 2` cells
 /// horizontally without meeting the surface (mirroring is distance
 /// non-increasing, so this holds outside the terrain too).
+#[derive(Clone)]
 struct Level {
     /// Cells per block side (a power of two).
     cells: usize,
@@ -836,7 +878,8 @@ mod tests {
     #[test]
     fn cell_gradient_normal_matches_central_differences() -> crate::Result<()> {
         let world = World::generate(&Scenario::builtin("beach")?, 3);
-        let terrain = Terrain::new(&world, 3);
+        let accel = TerrainAccel::new(&world);
+        let terrain = Terrain::new(&world, &accel, 3);
         let g = &world.geometry;
         let (len_x, len_y) = (
             g.rows as f64 * g.resolution_m,
