@@ -9,8 +9,8 @@ use terra_core::{TerrainClass, Timestamp, TractionClass, grid::PatchIndex};
 use terra_log::PoseSample;
 use terra_map::{ClassLegend, DpwBounds, FrameObservation, ProprioCell, TerrainMap};
 use terra_run::map_eval::{
-    Alignment, MapEvalConfig, MapScoreSeries, TruthCell, TruthIndex, driven_classes_until,
-    evaluate_map, novel_classes_at, plot_series,
+    Alignment, FirstTouches, MapEvalConfig, MapScoreSeries, TruthCell, TruthIndex,
+    driven_classes_until, evaluate_map, novel_classes_at, plot_series,
 };
 use terra_truth::{GroundTruth, WheelStateSample};
 use terra_truth::{PatchTruth, SoilParameters};
@@ -313,6 +313,58 @@ fn truth_index_and_novel_classes_from_ground_truth() -> TestResult {
     let empty = GroundTruth::default();
     assert!(TruthIndex::from_ground_truth(&empty, 0.67).is_err());
     assert!(driven_classes_until(&empty, t(1.0)).is_err());
+    Ok(())
+}
+
+/// First touches answer "driven over by t" as reading the wheel state in
+/// order up to the first sample later than t does, also when the samples
+/// are out of time order and some have no class.
+#[test]
+fn first_touches_match_reading_the_wheel_state_in_order() -> TestResult {
+    let classes = [
+        None,
+        Some(TerrainClass::Sand),
+        Some(TerrainClass::Rock),
+        Some(TerrainClass::Drift),
+        Some(TerrainClass::Bedrock),
+    ];
+    // A deterministic scramble of times 0..40 s with repeats and jumps back.
+    let times: Vec<f64> = (0..60u32)
+        .map(|k| f64::from((k * 37 + k * k * 11) % 41) * 0.5 + f64::from(k / 20) * 3.0)
+        .collect();
+    let wheel: Vec<WheelStateSample> = times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| WheelStateSample {
+            t: Timestamp::from_secs_f64(t),
+            slip: 0.0,
+            load_n: 30.0,
+            sinkage_m: 0.01,
+            drawbar_pull_n: 1.0,
+            torque_nm: 0.5,
+            class: classes[(k * 7 + k / 3) % classes.len()],
+        })
+        .collect();
+    let g = GroundTruth {
+        wheel_state: Some(wheel.clone()),
+        ..GroundTruth::default()
+    };
+    let touches = FirstTouches::from_ground_truth(&g)?;
+    let mut differing_sets = BTreeSet::new();
+    for q in 0..100 {
+        let t = Timestamp::from_secs_f64(f64::from(q) * 0.3 - 1.0);
+        let in_order: BTreeSet<TerrainClass> = wheel
+            .iter()
+            .take_while(|s| s.t <= t)
+            .filter_map(|s| s.class)
+            .collect();
+        assert_eq!(touches.driven_until(t), in_order, "at {t:?}");
+        assert_eq!(driven_classes_until(&g, t)?, in_order);
+        differing_sets.insert(in_order.len());
+    }
+    // The times above reach several different answers (not only "none").
+    assert!(differing_sets.len() >= 3, "{differing_sets:?}");
+    assert!(FirstTouches::from_ground_truth(&GroundTruth::default()).is_err());
     Ok(())
 }
 
