@@ -630,11 +630,7 @@ pub fn drive(
     let odometry: &[PoseSample] = &odometry;
     let distance = OdometryDistance::new(odometry);
     let frames_total = stereo_times.len();
-    let moments = crate::moments::moment_frames(
-        &stereo_times,
-        Timestamp::ZERO,
-        &options.moments_s,
-    );
+    let moments = crate::moments::moment_frames(&stereo_times, Timestamp::ZERO, &options.moments_s);
 
     // Truth side.
     let true_poses = prepared

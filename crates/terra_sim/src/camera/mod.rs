@@ -47,8 +47,8 @@ use crate::random::{normal, stream};
 use crate::rover::RoverGeometry;
 use crate::scenario::Scenario;
 use crate::world::World;
-use render::{BodyBox, Light, Response, SKY_CODE, Terrain};
 pub(crate) use render::TerrainAccel;
+use render::{BodyBox, Light, Response, SKY_CODE, Terrain};
 
 /// One rendered stereo frame: the sensor part and the truth part.
 #[derive(Debug, Clone, PartialEq)]
