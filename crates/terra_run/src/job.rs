@@ -253,15 +253,20 @@ pub fn run_to_folder_with(
 pub fn summary_brief(s: &RunSummary) -> String {
     let o = &s.outcome;
     let mapped = o.frames_by_outcome.get("mapped").copied().unwrap_or(0);
+    let used = if o.frames_used == o.frames_total {
+        String::new()
+    } else {
+        format!(" (one pair in {} of {})", o.range_every, o.frames_total)
+    };
     let mut text = format!(
-        "{} {} seed {}: {:.1} s, {:.2} m by odometry; {} of {} stereo frames mapped; {} proprioceptive labels, {} patches labelled",
+        "{} {} seed {}: {:.1} s, {:.2} m by odometry; {} of {}{used} stereo frames mapped; {} proprioceptive labels, {} patches labelled",
         s.input.kind,
         s.input.scenario,
         s.input.seed,
         o.duration_s,
         o.distance_m,
         mapped,
-        o.frames_total,
+        o.frames_used,
         o.learner.labels,
         o.learner.patches_labelled,
     );
@@ -402,7 +407,13 @@ pub fn learner_markdown(o: &DriveOutcome) -> String {
     for (k, v) in &o.frames_by_outcome {
         t.push_str(&format!("| {k} | {v} |\n"));
     }
-    t.push_str(&format!("| **total** | {} |\n\n", o.frames_total));
+    t.push_str(&format!("| **total** | {} |\n\n", o.frames_used));
+    if o.frames_used != o.frames_total {
+        t.push_str(&format!(
+            "The learner used one stereo pair in {} of the log's {} (`--range-every`; the thesis: one in five).\n\n",
+            o.range_every, o.frames_total
+        ));
+    }
     t.push_str("### Proprioceptive labels (BAS lower bound at 67 % slip → Table 5-3 class)\n\n| class | labels | map cells touched |\n|---|---|---|\n");
     let mut classes: Vec<String> = o.labels_by_class.keys().cloned().collect();
     for k in o.touched_by_class.keys() {

@@ -75,6 +75,18 @@ pub fn moment_frames(
         .collect()
 }
 
+/// The frames of `times` a learner using every `range_every`-th pair
+/// fetches (`terra_system::learner::LearnerConfig::range_every`): their
+/// indices into `times` and their times.
+pub fn used_frames(times: &[Timestamp], range_every: usize) -> (Vec<usize>, Vec<Timestamp>) {
+    times
+        .iter()
+        .enumerate()
+        .step_by(range_every.max(1))
+        .map(|(k, t)| (k, *t))
+        .unzip()
+}
+
 /// The frames that get map images: every `every`-th frame (none when
 /// `every == 0`), the frames nearest to `moments_s` (seconds since `start`)
 /// that lie within one frame period of them, and the last frame.

@@ -30,7 +30,9 @@ use crate::faults::{FaultHandling, FaultOutcome, FaultSpec, FaultyFrames, Inject
 use crate::map_eval::{
     Alignment, FirstTouches, MapEvalConfig, MapScore, MapScoreSeries, TruthIndex, evaluate_map,
 };
-use crate::moments::{OdometryDistance, THESIS_MOMENTS, ThesisMoment, snapshot_frames};
+use crate::moments::{
+    OdometryDistance, THESIS_MOMENTS, ThesisMoment, moment_frames, snapshot_frames, used_frames,
+};
 use crate::source::{RenderAhead, TruthImages};
 
 /// What to run the learner on.
@@ -75,6 +77,10 @@ pub struct RunOptions {
     /// Faults injected into the sensor side ([`crate::faults`]); `None`
     /// or a spec with every share 0: none.
     pub faults: Option<FaultSpec>,
+    /// The learner uses every this-many-th stereo pair
+    /// ([`LearnerConfig::range_every`]); the others are neither rendered
+    /// nor read. `every` and the moments pick among the pairs used.
+    pub range_every: usize,
 }
 
 impl Default for RunOptions {
@@ -87,8 +93,23 @@ impl Default for RunOptions {
             reclassify: Reclassify::Memory,
             scratch_dir: None,
             faults: None,
+            range_every: LearnerConfig::traction().range_every,
         }
     }
+}
+
+/// The frames of `times` that get map images: [`snapshot_frames`] among
+/// the frames the learner uses (`options.range_every`).
+fn used_snapshot_frames(
+    times: &[Timestamp],
+    start: Timestamp,
+    options: &RunOptions,
+) -> BTreeSet<usize> {
+    let (used, used_times) = used_frames(times, options.range_every);
+    snapshot_frames(&used_times, start, options.every, &options.moments_s)
+        .into_iter()
+        .map(|p| used[p])
+        .collect()
 }
 
 /// What the run was fed, for the summary.
@@ -307,21 +328,22 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 .clone()
                 .ok_or_else(|| sim_error("the scenario rendered no camera frames".into()))?;
             let times = sim.log.stereo_frames.clone().unwrap_or_default();
-            let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
+            let snapshots = used_snapshot_frames(&times, start, options);
             let keep: BTreeSet<usize> = snapshots.clone();
             let mut log = sim.log;
             let faults = inject_faults(options, &mut log);
             // Render in the order the learner will ask: after the reorder
             // window, without the frames a fault drops.
+            let uses = |k: &usize| k.is_multiple_of(options.range_every.max(1));
             let schedule: Vec<usize> = match &faults {
-                None => (0..cameras.stereo.len()).collect(),
+                None => (0..cameras.stereo.len()).filter(uses).collect(),
                 Some((_, plan, _)) => {
                     let faulty = log.stereo_frames.as_deref().unwrap_or_default();
                     let window = LearnerConfig::traction().reorder_window_s;
                     terra_system::repair::repair_order_indices(faulty, window)
                         .0
                         .into_iter()
-                        .filter(|&k| plan.frame(k) != crate::faults::FrameFault::Drop)
+                        .filter(|&k| uses(&k) && plan.frame(k) != crate::faults::FrameFault::Drop)
                         .collect()
                 }
             };
@@ -372,7 +394,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
                 log: dir.display().to_string(),
                 what: "stereo frames (stereo/frames.npy; simulate with --cameras)",
             })?;
-            let snapshots = snapshot_frames(&times, start, options.every, &options.moments_s);
+            let snapshots = used_snapshot_frames(&times, start, options);
             // The truth path: a separate reader, kept on this side.
             let truth = terra_truth::read_ground_truth(dir).map_err(log_error)?;
             let truth =
@@ -460,6 +482,10 @@ pub struct SnapshotRecord {
 pub struct DriveOutcome {
     /// Stereo frames in the log.
     pub frames_total: usize,
+    /// The learner used every this-many-th of them ([`RunOptions::range_every`]).
+    pub range_every: usize,
+    /// Stereo frames the learner used.
+    pub frames_used: usize,
     /// Frames by outcome (`mapped`, `dropped`, `no_pose`, ...).
     pub frames_by_outcome: BTreeMap<String, usize>,
     /// Log duration (last odometry or frame time), s.
@@ -609,7 +635,8 @@ pub fn drive(
 ) -> Result<DriveOutcome> {
     let config = LearnerConfig::traction()
         .with_seed(prepared.info.seed)
-        .with_reclassify(options.reclassify);
+        .with_reclassify(options.reclassify)
+        .with_range_every(options.range_every);
     let mut learner = Learner::new(config, &prepared.log.manifest)
         .map_err(|e| RunError::learn("building the 5.2 learner for this log", e))?;
     // Streams back in time order (a no-op on a log in order).
@@ -629,8 +656,14 @@ pub fn drive(
     };
     let odometry: &[PoseSample] = &odometry;
     let distance = OdometryDistance::new(odometry);
+    let (used, used_times) = used_frames(&stereo_times, options.range_every);
     let frames_total = stereo_times.len();
-    let moments = crate::moments::moment_frames(&stereo_times, Timestamp::ZERO, &options.moments_s);
+    let frames_used = used.len();
+    let moments: Vec<(f64, usize)> =
+        moment_frames(&used_times, Timestamp::ZERO, &options.moments_s)
+            .into_iter()
+            .map(|(m, p)| (m, used[p]))
+            .collect();
 
     // Truth side.
     let true_poses = prepared
@@ -652,7 +685,7 @@ pub fn drive(
     });
 
     let bar = terra_report::progress::bar(
-        frames_total as u64,
+        frames_used as u64,
         "learning (stereo frames)",
         options.show_progress,
     );
@@ -806,6 +839,8 @@ pub fn drive(
     }
     Ok(DriveOutcome {
         frames_total,
+        range_every: options.range_every,
+        frames_used,
         frames_by_outcome,
         duration_s: last_time.as_secs_f64(),
         distance_m: distance.total_m(),

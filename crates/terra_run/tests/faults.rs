@@ -1,6 +1,7 @@
 //! `terralearn run --faults` on a tiny traverse: every kind of fault is
 //! injected and counted, the learner keeps going and says what it did,
-//! the truth is untouched, and the same seed gives the same bytes.
+//! the truth is untouched, and the same seed gives the same bytes; and a
+//! run that uses one stereo pair in N fetches and pictures only those.
 
 use std::path::Path;
 
@@ -122,5 +123,34 @@ fn the_learner_survives_extreme_faults() -> TestResult {
     assert!(tmp.path().join("run.json").is_file());
     // Almost nothing survives, and the report says so.
     assert!(s.outcome.learner.frames_mapped < s.outcome.frames_total / 4);
+    Ok(())
+}
+
+#[test]
+fn one_pair_in_n_is_all_the_learner_fetches_and_pictures() -> TestResult {
+    let input = tiny_mars()?;
+    let tmp = tempfile::tempdir()?;
+    let options = RunOptions {
+        every: 2,
+        range_every: 4,
+        ..options(None)
+    };
+    let s = run_to_folder(&input, &options, tmp.path())?;
+    let o = &s.outcome;
+    assert_eq!(o.frames_used, o.frames_total.div_ceil(4), "{o:?}");
+    assert_eq!(o.learner.frames_offered, o.frames_used);
+    assert!(o.learner.frames_mapped > 0);
+    // Map pictures: every 2nd frame used (multiples of 8), and the last.
+    assert!(!o.snapshots.is_empty());
+    let last_used = (o.frames_total - 1) / 4 * 4;
+    for r in &o.snapshots {
+        assert!(
+            r.frame % 8 == 0 || r.frame == last_used,
+            "snapshot of frame {} (not every 2nd frame used, nor the last)",
+            r.frame
+        );
+    }
+    assert!(o.snapshots.iter().any(|r| r.frame == last_used));
+    assert!(terra_run::summary_brief(&s).contains(&format!("one pair in 4 of {}", o.frames_total)));
     Ok(())
 }

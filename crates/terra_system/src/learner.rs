@@ -209,6 +209,13 @@ pub struct LearnerConfig {
     /// wheel's reach, so a patch is still remembered when the wheel that
     /// saw it coming touches it. `f64::INFINITY`: never.
     pub memory_radius_m: f64,
+    /// The learner uses the stereo pairs whose frame index is a multiple of
+    /// this (1: every pair). The thesis computed range for every fifth pair
+    /// of its 1.5 s stereo stream (5.1.3 and 5.2.3, footnote 29: to cut the
+    /// computation, and the repeated training and testing on one patch seen
+    /// from nearly the same place), so its learner saw a pair every 7.5 s,
+    /// 22.5 cm of travel at 3 cm/s. The others are never fetched.
+    pub range_every: usize,
     /// Seed of every random choice (world sample, buffer, classifiers).
     pub seed: u64,
 }
@@ -248,8 +255,22 @@ impl LearnerConfig {
             },
             reclassify_pixels_per_patch: 64,
             memory_radius_m: 30.0,
+            range_every: 1,
             seed: 0,
         }
+    }
+
+    /// The same configuration using every `range_every`-th stereo pair
+    /// ([`LearnerConfig::range_every`]).
+    pub fn with_range_every(mut self, range_every: usize) -> Self {
+        self.range_every = range_every;
+        self
+    }
+
+    /// Whether the learner uses stereo frame `index`
+    /// ([`LearnerConfig::range_every`]).
+    pub fn uses_frame(&self, index: usize) -> bool {
+        index.is_multiple_of(self.range_every.max(1))
     }
 
     /// The same configuration with `reclassify`.
@@ -324,6 +345,9 @@ impl LearnerConfig {
                 "reorder_window_s = {} must be finite and not negative",
                 self.reorder_window_s
             ));
+        }
+        if self.range_every == 0 {
+            return bad("range_every must be at least 1 (1: every stereo pair)".into());
         }
         if self.reclassify_pixels_per_patch == 0 {
             return bad("reclassify_pixels_per_patch must be at least 1".into());
@@ -682,9 +706,11 @@ impl Learner {
     /// # Errors
     /// [`LearnerError::Proprio`] when the labeler cannot run on the log.
     pub fn events_from_log(&self, log: &terra_log::SensorLog) -> Result<Vec<Event>> {
-        Ok(crate::events::events_from_log(
+        let frames = log.stereo_frames.iter().flatten().copied().enumerate();
+        Ok(crate::events::events_with_frames(
             log,
             Some(&self.config.labeler),
+            frames.filter(|&(k, _)| self.config.uses_frame(k)),
         )?)
     }
 
@@ -719,7 +745,10 @@ impl Learner {
         Ok(crate::events::events_with_frames(
             log,
             Some(&self.config.labeler),
-            repair.stereo_frames,
+            repair
+                .stereo_frames
+                .into_iter()
+                .filter(|&(k, _)| self.config.uses_frame(k)),
         )?)
     }
 

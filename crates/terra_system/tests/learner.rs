@@ -103,6 +103,33 @@ fn learns_and_maps_a_tiny_mars_traverse() -> TestResult {
 /// knowledge (`Reclassify::Memory`), while the thesis's latest-frame map
 /// keeps older verdicts for patches out of view.
 #[test]
+fn one_pair_in_n_is_all_the_learner_asks_for() -> TestResult {
+    let f = common::fixture();
+    let config = LearnerConfig::traction().with_range_every(3);
+    let learner = Learner::new(config.clone(), &f.log.manifest)?;
+    let frames: Vec<usize> = learner
+        .events_from_log(&f.log)?
+        .iter()
+        .filter_map(|e| match e {
+            terra_system::events::Event::StereoFrame { index, .. } => Some(*index),
+            _ => None,
+        })
+        .collect();
+    let n_frames = f.log.stereo_frames.as_ref().map_or(0, Vec::len);
+    assert_eq!(frames, (0..n_frames).step_by(3).collect::<Vec<_>>());
+    let (learner, _) = run(config)?;
+    assert_eq!(learner.report().frames_mapped, n_frames.div_ceil(3));
+    assert!(
+        Learner::new(
+            LearnerConfig::traction().with_range_every(0),
+            &f.log.manifest
+        )
+        .is_err()
+    );
+    Ok(())
+}
+
+#[test]
 fn retrains_reclassify_the_memory_unless_thesis_behaviour() -> TestResult {
     let (mem, reports) = run(LearnerConfig::traction().with_reclassify(Reclassify::Memory))?;
     let retrain_times: Vec<f64> = reports

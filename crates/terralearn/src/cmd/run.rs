@@ -76,6 +76,12 @@ pub struct Args {
     /// those.
     #[arg(long, default_value_t = 10)]
     pub every: usize,
+    /// Use one stereo pair in N (frame indices that are multiples of N);
+    /// the others are neither rendered nor read. The thesis computed range
+    /// for one pair in five (5.2.3, footnote 29). `--every` counts the
+    /// pairs used.
+    #[arg(long, default_value_t = RunOptions::default().range_every as u32, value_parser = clap::value_parser!(u32).range(1..))]
+    pub range_every: u32,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -162,6 +168,7 @@ fn run_fault_sweep(args: &Args, shares: &str, started: Instant) -> anyhow::Resul
     let options = RunOptions {
         show_progress: !args.quiet,
         reclassify: args.reclassify.into(),
+        range_every: args.range_every as usize,
         ..RunOptions::default()
     };
     let summary = terra_run::fault_sweep::run_fault_sweep(&input, &options, &out)
@@ -239,6 +246,7 @@ fn run_seeds(args: &Args, count: usize, started: Instant) -> anyhow::Result<()> 
         show_progress: !args.quiet,
         reclassify: args.reclassify.into(),
         faults: fault_spec(args)?,
+        range_every: args.range_every as usize,
         ..RunOptions::default()
     };
     let summary = terra_run::seeds::run_seeds(&input, &options, &out)
@@ -297,6 +305,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         show_progress: !args.quiet,
         reclassify: args.reclassify.into(),
         faults: fault_spec(&args)?,
+        range_every: args.range_every as usize,
         ..RunOptions::default()
     };
     let summary = terra_run::run_to_folder_with(&input, &options, &out, args.mcap_out.as_deref())
