@@ -311,9 +311,9 @@ impl FaultPlan {
 /// Every injected fault, counted by kind.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct InjectedFaults {
-    /// Stereo frames dropped.
+    /// Stereo frames dropped (of those the learner uses).
     pub stereo_frames_dropped: usize,
-    /// Stereo frames delivered with blank range.
+    /// Stereo frames delivered with blank range (of those the learner uses).
     pub range_blanked: usize,
     /// Torque gap windows.
     pub torque_gaps: usize,
@@ -365,11 +365,17 @@ const RNG_ORDER: u64 = 6;
 /// Apply `spec` to the sensor side of a run: the streams of `log` in
 /// place (torque gaps, odometry jumps, duplicated and out-of-order
 /// timestamps) and a plan for its stereo frames (drops, blank range).
-/// Returns the plan and the counts.
-pub fn inject(spec: &FaultSpec, log: &mut SensorLog) -> (FaultPlan, InjectedFaults) {
+/// Returns the plan and the counts; frame faults are counted on the frames
+/// a learner using one pair in `range_every` fetches (the plan covers every
+/// frame, and does not depend on `range_every`).
+pub fn inject(
+    spec: &FaultSpec,
+    log: &mut SensorLog,
+    range_every: usize,
+) -> (FaultPlan, InjectedFaults) {
     let mut counts = InjectedFaults::default();
     let n_frames = log.stereo_frames.as_ref().map_or(0, Vec::len);
-    let plan = frame_plan(spec, n_frames, &mut counts);
+    let plan = frame_plan(spec, n_frames, range_every, &mut counts);
     if let Some(torque) = log.torque.as_mut() {
         torque_gaps(spec, torque, &mut counts);
     }
@@ -419,18 +425,24 @@ pub fn inject(spec: &FaultSpec, log: &mut SensorLog) -> (FaultPlan, InjectedFaul
     (plan, counts)
 }
 
-fn frame_plan(spec: &FaultSpec, n: usize, counts: &mut InjectedFaults) -> FaultPlan {
+fn frame_plan(
+    spec: &FaultSpec,
+    n: usize,
+    range_every: usize,
+    counts: &mut InjectedFaults,
+) -> FaultPlan {
     let mut drop = spec.rng(RNG_FRAMES);
     let mut blank = spec.rng(RNG_BLANK);
     let frames = (0..n)
-        .map(|_| {
+        .map(|k| {
             // Both draws for every frame: the streams stay aligned.
             let (d, b): (f64, f64) = (drop.random(), blank.random());
+            let used = usize::from(k.is_multiple_of(range_every.max(1)));
             if d < spec.stereo_drop {
-                counts.stereo_frames_dropped += 1;
+                counts.stereo_frames_dropped += used;
                 FrameFault::Drop
             } else if b < spec.blank_range {
-                counts.range_blanked += 1;
+                counts.range_blanked += used;
                 FrameFault::BlankRange
             } else {
                 FrameFault::None
@@ -870,22 +882,34 @@ mod tests {
     fn same_seed_same_faults_and_shares_nest() {
         let spec = FaultSpec::uniform(0.3, 5);
         let (mut a, mut b) = (log(), log());
-        let (pa, ca) = inject(&spec, &mut a);
-        let (pb, cb) = inject(&spec, &mut b);
+        let (pa, ca) = inject(&spec, &mut a, 1);
+        let (pb, cb) = inject(&spec, &mut b, 1);
         assert_eq!(pa, pb);
         assert_eq!(ca, cb);
+        // One pair in 3 used: the same plan, frame faults counted on those.
+        let (p3, c3) = inject(&spec, &mut log(), 3);
+        assert_eq!(p3, pa);
+        let drops_used = (0..pa.frames.len())
+            .step_by(3)
+            .filter(|&k| pa.frame(k) == FrameFault::Drop)
+            .count();
+        assert_eq!(c3.stereo_frames_dropped, drops_used);
+        assert!(
+            c3.stereo_frames_dropped < ca.stereo_frames_dropped,
+            "{c3:?} {ca:?}"
+        );
         assert_eq!(a.odometry, b.odometry);
         assert_eq!(a.torque, b.torque);
         assert!(ca.total() > 0, "{ca:?}");
         // A higher share keeps every dropped frame of the lower one.
-        let (pc, _) = inject(&FaultSpec::uniform(0.6, 5), &mut log());
+        let (pc, _) = inject(&FaultSpec::uniform(0.6, 5), &mut log(), 1);
         for (x, y) in pa.frames.iter().zip(&pc.frames) {
             if *x == FrameFault::Drop {
                 assert_eq!(*y, FrameFault::Drop);
             }
         }
         // Another seed, other faults.
-        let (pd, _) = inject(&FaultSpec::uniform(0.3, 6), &mut log());
+        let (pd, _) = inject(&FaultSpec::uniform(0.3, 6), &mut log(), 1);
         assert_ne!(pa, pd);
     }
 
@@ -894,7 +918,7 @@ mod tests {
         let clean = log();
         let mut l = clean.clone();
         let spec = FaultSpec::uniform(0.25, 3);
-        let (_, c) = inject(&spec, &mut l);
+        let (_, c) = inject(&spec, &mut l, 1);
         let n_torque = clean.torque.as_ref().map_or(0, Vec::len);
         assert_eq!(
             l.torque.as_ref().map_or(0, Vec::len),
@@ -927,7 +951,7 @@ mod tests {
         }
         // Zero shares change nothing.
         let mut z = clean.clone();
-        let (p, c0) = inject(&FaultSpec::uniform(0.0, 3), &mut z);
+        let (p, c0) = inject(&FaultSpec::uniform(0.0, 3), &mut z, 1);
         assert_eq!(c0.total(), 0);
         assert!(p.frames.iter().all(|f| *f == FrameFault::None));
         assert_eq!(z.odometry, clean.odometry);

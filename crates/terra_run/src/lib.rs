@@ -74,6 +74,6 @@ pub use error::{Result, RunError};
 pub use job::{
     RunSummary, run_to_folder, run_to_folder_with, summary_brief, summary_markdown, timing_brief,
 };
-pub use session::{RunInput, RunOptions};
+pub use session::{RunInput, RunOptions, THESIS_RANGE_EVERY};
 /// How the learner's map treats patches out of view after a retrain (`RunOptions::reclassify`).
 pub use terra_system::learner::Reclassify;

@@ -53,6 +53,12 @@ pub enum RunInput {
     },
 }
 
+/// The thesis's learner saw one stereo pair in five: range was computed for
+/// every fifth pair of the 1.5 s stereo stream (5.1.3 and 5.2.3, footnote
+/// 29), a pair every 7.5 s or 22.5 cm at 3 cm/s. The default of
+/// [`RunOptions::range_every`].
+pub const THESIS_RANGE_EVERY: usize = 5;
+
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
@@ -77,9 +83,10 @@ pub struct RunOptions {
     /// Faults injected into the sensor side ([`crate::faults`]); `None`
     /// or a spec with every share 0: none.
     pub faults: Option<FaultSpec>,
-    /// The learner uses every this-many-th stereo pair
-    /// ([`LearnerConfig::range_every`]); the others are neither rendered
-    /// nor read. `every` and the moments pick among the pairs used.
+    /// The learner uses one stereo pair in this many
+    /// ([`LearnerConfig::range_every`]; default [`THESIS_RANGE_EVERY`]);
+    /// the others are neither rendered nor read. `every` and the moments
+    /// pick among the pairs used.
     pub range_every: usize,
 }
 
@@ -93,7 +100,7 @@ impl Default for RunOptions {
             reclassify: Reclassify::Memory,
             scratch_dir: None,
             faults: None,
-            range_every: LearnerConfig::traction().range_every,
+            range_every: THESIS_RANGE_EVERY,
         }
     }
 }
@@ -218,7 +225,7 @@ fn inject_faults(
     log: &mut SensorLog,
 ) -> Option<(FaultSpec, crate::faults::FaultPlan, InjectedFaults)> {
     let spec = options.faults.as_ref().filter(|f| f.is_active())?;
-    let (plan, counts) = crate::faults::inject(spec, log);
+    let (plan, counts) = crate::faults::inject(spec, log, options.range_every);
     Some((spec.clone(), plan, counts))
 }
 

@@ -29,6 +29,8 @@ fn options(faults: Option<FaultSpec>) -> RunOptions {
         moments_s: Vec::new(),
         eval_every: 10,
         faults,
+        // Every pair: the tiny traverse has few, and each meets its faults.
+        range_every: 1,
         ..RunOptions::default()
     }
 }

@@ -183,6 +183,12 @@ fn matched_range_needs_a_disparity_range_narrower_than_the_image()
         .find(|(name, _)| *name == "mars")
         .map(|(_, text)| *text)
         .ok_or("no built-in mars")?;
+    // Whatever the built-in's range, matched at 80 px wide.
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("range = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let text = text.replace(
         "[cameras]",
         "[cameras]\nrange = \"matched\"\nstereo_width_px = 80",
