@@ -355,7 +355,14 @@ mod tests {
         // 1.5 m: only Fig. 5-12 (t = 5 s) lies inside the traverse.
         let m0 = &report.moments[0];
         assert!(m0.frame.is_some(), "{m0:?}");
-        assert!(m0.time_s.is_some_and(|t| (t - 5.0).abs() <= 1.6));
+        // The pair used nearest to 5 s: within half the period of the pairs
+        // used (one in `THESIS_RANGE_EVERY` of the 1.5 s stream).
+        let half_period_s = 0.5 * 1.5 * terra_run::THESIS_RANGE_EVERY as f64;
+        assert!(
+            m0.time_s
+                .is_some_and(|t| (t - 5.0).abs() <= half_period_s + 0.01),
+            "{m0:?}"
+        );
         assert!(report.moments[2].frame.is_none());
         assert_eq!(m0.files.len(), 2);
         for f in &m0.files {

@@ -55,7 +55,7 @@ fn run_writes_images_map_data_summary_and_reruns_cleanly() -> TestResult {
     let scenario = tmp.path().join("tiny.toml");
     std::fs::write(&scenario, tiny_mars_toml())?;
     let dir = tmp.path().join("out");
-    let args = ["run", "--quiet", "--every", "10", "--scenario"];
+    let args = ["run", "--quiet", "--every", "2", "--scenario"];
     let out = run(&args, &[&scenario, Path::new("--out"), &dir])?;
     assert_ok(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
