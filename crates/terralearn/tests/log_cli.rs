@@ -118,11 +118,14 @@ fn bad_logs_fail_with_the_file_named() -> TestResult {
     Ok(())
 }
 
-/// A tiny simulated beach log with small camera frames (96x72 stereo, 48x36 belly).
+/// A tiny simulated beach log with small camera frames (96x72 stereo, 48x36
+/// belly) and range from the error model (every pixel a point or not by
+/// the model; matching needs wider images).
 fn camera_log(dir: &Path) -> TestResult {
     let mut s = terra_sim::Scenario::builtin("beach")?;
     s.drive.distance_m = 0.1;
     s.cameras.enabled = true;
+    s.cameras.range = terra_sim::RangeSource::Model;
     s.cameras.stereo_width_px = 96;
     s.cameras.stereo_height_px = 72;
     s.cameras.belly_width_px = 48;

@@ -196,8 +196,9 @@ fn run_replays_a_recorded_log_with_truth() -> TestResult {
     let md = std::fs::read_to_string(dir2.join("summary.md"))?;
     assert!(md.contains("Not scored"), "{md}");
 
-    // A dropped frame is reported, not fatal.
-    std::fs::remove_file(log.join("stereo").join("000003_left.png"))?;
+    // A dropped frame is reported, not fatal (frame 5: one the learner
+    // uses, one pair in five).
+    std::fs::remove_file(log.join("stereo").join("000005_left.png"))?;
     let dir3 = tmp.path().join("replay-dropped");
     let out = run(
         &["run", "--quiet", "--log"],

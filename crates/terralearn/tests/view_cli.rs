@@ -6,11 +6,14 @@ use common::{BIN, TestResult, builtin_toml, success_stdout};
 
 use std::process::Command;
 
-/// The built-in beach, 10 cm of driving, 96x72 stereo and 48x36 belly frames.
+/// The built-in beach, 10 cm of driving, 96x72 stereo and 48x36 belly
+/// frames, range from the error model (matching needs an image wider than
+/// its 96 disparities).
 fn tiny_beach_toml(cameras: bool) -> String {
     let beach = builtin_toml("beach");
     beach
         .replace("distance_m = 10.0", "distance_m = 0.1")
+        .replace("range = \"matched\"", "range = \"model\"")
         .replace(
             "[cameras]\nenabled = true",
             &format!(
