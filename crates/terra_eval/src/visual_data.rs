@@ -189,9 +189,10 @@ pub struct DataSetConfig {
     /// was too easy; 0.5 adds tan damp sand, gray weathered rock and sand
     /// between grass blades.
     pub color_overlap: f64,
-    /// `cameras.range` of every data set: the range error model (the
-    /// default) or the rendered pair matched by `terra_vision::stereo`
-    /// (`terralearn experiment ... --stereo-range matched`).
+    /// `cameras.range` of every data set: the rendered pair matched by
+    /// `terra_vision::stereo` (the default, as the built-in beach does) or
+    /// the range error model (`terralearn experiment ... --stereo-range
+    /// model`).
     pub stereo_range: RangeSource,
 }
 
@@ -206,7 +207,7 @@ impl Default for DataSetConfig {
             world_frame_spacing: 5,
             pure_patch_fraction: 0.75,
             color_overlap: 1.0,
-            stereo_range: RangeSource::Model,
+            stereo_range: RangeSource::Matched,
         }
     }
 }

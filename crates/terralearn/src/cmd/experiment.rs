@@ -29,9 +29,10 @@ pub struct Common {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// Stereo range of the Chapter 3 data sets (visual-classifier,
-    /// novelty): `model` (the error model, default) or `matched` (render
-    /// the right image and match the pair; about twice the time).
+    /// Stereo range of the Chapter 3 and 5.1 data sets (visual-classifier,
+    /// novelty, self-supervised): `matched` (render the right image and
+    /// match the pair, as the built-in beach does; the default) or `model`
+    /// (the range error model; about half the time).
     #[arg(long, value_parser = ["model", "matched"])]
     pub stereo_range: Option<String>,
 }
@@ -85,9 +86,10 @@ pub struct BorealtcArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// Stereo range of the Chapter 3 data sets (visual-classifier,
-    /// novelty): `model` (the error model, default) or `matched` (render
-    /// the right image and match the pair; about twice the time).
+    /// Stereo range of the Chapter 3 and 5.1 data sets (visual-classifier,
+    /// novelty, self-supervised): `matched` (render the right image and
+    /// match the pair, as the built-in beach does; the default) or `model`
+    /// (the range error model; about half the time).
     #[arg(long, value_parser = ["model", "matched"])]
     pub stereo_range: Option<String>,
 }
