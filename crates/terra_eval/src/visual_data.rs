@@ -214,7 +214,9 @@ impl Default for DataSetConfig {
 
 impl DataSetConfig {
     /// Seconds-long data sets for tests: 1.2 m, 320x240 frames, a label
-    /// every 5 frames, 4 world frames.
+    /// every 5 frames, 4 world frames, range from the error model (matched
+    /// 320x240 frames leave about a third of the tiny data sets' patches
+    /// without geometry, too few to score a detector on).
     pub fn tiny() -> Self {
         DataSetConfig {
             distance_m: 1.2,
@@ -223,6 +225,7 @@ impl DataSetConfig {
             label_every: 5,
             world_frames: 4,
             world_frame_spacing: 2,
+            stereo_range: RangeSource::Model,
             ..Self::default()
         }
     }
