@@ -31,6 +31,9 @@ pub fn fixture() -> &'static Fixture {
         let mut s = terra_sim::Scenario::builtin("mars").expect("built-in mars scenario");
         s.drive.distance_m = 1.8;
         s.cameras.enabled = true;
+        // The error model: a frame whose range file is removed has no range
+        // (a log with right images would match its pair again).
+        s.cameras.range = terra_sim::RangeSource::Model;
         s.cameras.stereo_width_px = WIDTH_PX;
         s.cameras.stereo_height_px = HEIGHT_PX;
         s.cameras.belly_rate_hz = 0.0;
