@@ -53,8 +53,8 @@ pub enum RunInput {
     },
 }
 
-/// The thesis's learner saw one stereo pair in five: range was computed for
-/// every fifth pair of the 1.5 s stereo stream (5.1.3 and 5.2.3, footnote
+/// The thesis's 5.1 experiments used one stereo pair in five: range was computed for
+/// every fifth pair of the 1.5 s stereo stream (5.1.3.3, footnote
 /// 29), a pair every 7.5 s or 22.5 cm at 3 cm/s. The default of
 /// [`RunOptions::range_every`].
 pub const THESIS_RANGE_EVERY: usize = 5;

@@ -211,7 +211,7 @@ pub struct LearnerConfig {
     pub memory_radius_m: f64,
     /// The learner uses the stereo pairs whose frame index is a multiple of
     /// this (1: every pair). The thesis computed range for every fifth pair
-    /// of its 1.5 s stereo stream (5.1.3 and 5.2.3, footnote 29: to cut the
+    /// of its 1.5 s stereo stream (5.1.3.3, footnote 29, for the 5.1 experiments: to cut the
     /// computation, and the repeated training and testing on one patch seen
     /// from nearly the same place), so its learner saw a pair every 7.5 s,
     /// 22.5 cm of travel at 3 cm/s. The others are never fetched.

@@ -78,7 +78,7 @@ pub struct Args {
     pub every: usize,
     /// Use one stereo pair in N (frame indices that are multiples of N);
     /// the others are neither rendered nor read. The thesis computed range
-    /// for one pair in five (5.2.3, footnote 29). `--every` counts the
+    /// for one pair in five in its 5.1 experiments (5.1.3.3, footnote 29). `--every` counts the
     /// pairs used.
     #[arg(long, default_value_t = RunOptions::default().range_every as u32, value_parser = clap::value_parser!(u32).range(1..))]
     pub range_every: u32,
