@@ -437,7 +437,7 @@ fn frame_plan(
         .map(|k| {
             // Both draws for every frame: the streams stay aligned.
             let (d, b): (f64, f64) = (drop.random(), blank.random());
-            let used = usize::from(k.is_multiple_of(range_every.max(1)));
+            let used = usize::from(terra_system::learner::frame_is_used(k, range_every));
             if d < spec.stereo_drop {
                 counts.stereo_frames_dropped += used;
                 FrameFault::Drop

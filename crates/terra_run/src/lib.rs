@@ -65,6 +65,7 @@ pub mod job;
 pub mod map_eval;
 pub mod map_file;
 pub mod mcap_out;
+mod memory;
 pub mod moments;
 pub mod seeds;
 pub mod session;

@@ -82,7 +82,7 @@ pub fn used_frames(times: &[Timestamp], range_every: usize) -> (Vec<usize>, Vec<
     times
         .iter()
         .enumerate()
-        .step_by(range_every.max(1))
+        .filter(|&(k, _)| terra_system::learner::frame_is_used(k, range_every))
         .map(|(k, t)| (k, *t))
         .unzip()
 }

@@ -21,7 +21,9 @@ use terra_log::{PoseSample, SensorLog, StereoFrame};
 use terra_map::TerrainMap;
 use terra_sim::Scenario;
 use terra_system::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource, LogFrames};
-use terra_system::learner::{FrameOutcome, Learner, LearnerConfig, LearnerReport, Reclassify};
+use terra_system::learner::{
+    FrameOutcome, Learner, LearnerConfig, LearnerReport, Reclassify, frame_is_used,
+};
 use terra_system::proprio::{ProprioLabel, ProprioOutcome};
 use terra_truth::GroundTruth;
 
@@ -341,7 +343,7 @@ pub fn prepare(input: &RunInput, options: &RunOptions) -> Result<Prepared> {
             let faults = inject_faults(options, &mut log);
             // Render in the order the learner will ask: after the reorder
             // window, without the frames a fault drops.
-            let uses = |k: &usize| k.is_multiple_of(options.range_every.max(1));
+            let uses = |k: &usize| frame_is_used(*k, options.range_every);
             let schedule: Vec<usize> = match &faults {
                 None => (0..cameras.stereo.len()).filter(uses).collect(),
                 Some((_, plan, _)) => {
@@ -646,22 +648,22 @@ pub fn drive(
         .with_range_every(options.range_every);
     let mut learner = Learner::new(config, &prepared.log.manifest)
         .map_err(|e| RunError::learn("building the 5.2 learner for this log", e))?;
-    // Streams back in time order (a no-op on a log in order).
+    // Streams back in time order (a no-op on a log in order). The events
+    // hold what the learner needs of the 26.7 Hz streams, the odometry
+    // once (moved out of the log, merged with the labels and frames as the
+    // learner reads them); of the log only the frame times are read from
+    // here on. The rest goes now (half a kB per sample: 0.5 GB over 1 km).
     let events = learner
-        .events_from_repaired_log(&mut prepared.log)
+        .repaired_log_events(&mut prepared.log)
         .map_err(|e| RunError::learn("reading the proprioceptive events of the log", e))?;
-    // The events hold what the learner needs of the 26.7 Hz streams; of the
-    // log only the pose estimate and the frame times are read from here on.
-    // The rest goes now (half a kB per sample: 0.5 GB over 1 km).
-    let (odometry, stereo_times) = {
+    let stereo_times = {
         let empty = SensorLog::new(prepared.log.manifest.clone());
         let log = std::mem::replace(&mut prepared.log, empty);
-        (
-            log.odometry.unwrap_or_default(),
-            log.stereo_frames.unwrap_or_default(),
-        )
+        log.stereo_frames.unwrap_or_default()
     };
-    let odometry: &[PoseSample] = &odometry;
+    // Without this the freed streams stay in the resident set to the end.
+    crate::memory::release_freed_memory();
+    let odometry: &[PoseSample] = events.odometry();
     let distance = OdometryDistance::new(odometry);
     let (used, used_times) = used_frames(&stereo_times, options.range_every);
     let frames_total = stereo_times.len();
@@ -709,9 +711,9 @@ pub fn drive(
         simulate_s: prepared.simulate_s,
         ..Timing::default()
     };
-    for event in &events {
+    for event in events.iter() {
         last_time = last_time.max(event.time());
-        match event {
+        match &event {
             Event::Odometry(p) => {
                 let [x, y, _] = p.pose.position_m;
                 if x.is_finite() && y.is_finite() {
@@ -729,7 +731,7 @@ pub fn drive(
             inner: prepared.frames.as_mut(),
             wait_s: 0.0,
         };
-        let report = learner.on_event(event, &mut timed);
+        let report = learner.on_event(&event, &mut timed);
         timing.frame_wait_s += timed.wait_s;
         timing.learner_s += t0.elapsed().as_secs_f64() - timed.wait_s;
         let Some(report) = report else {
@@ -740,7 +742,7 @@ pub fn drive(
         *frames_by_outcome
             .entry(outcome_key(&report.outcome).to_string())
             .or_default() += 1;
-        let Event::StereoFrame { index: k, time } = *event else {
+        let Event::StereoFrame { index: k, time } = event else {
             continue;
         };
         let is_snapshot = prepared.snapshots.contains(&k);

@@ -94,6 +94,19 @@ pub fn events_with_frames(
     if let Some(odo) = &log.odometry {
         events.extend(odo.iter().copied().map(Event::Odometry));
     }
+    events.extend(events_but_odometry(log, labeler, frames)?);
+    sort_events(&mut events);
+    Ok(events)
+}
+
+/// The proprioceptive outcomes and frame events of [`events_with_frames`],
+/// unsorted, without the odometry.
+pub(crate) fn events_but_odometry(
+    log: &SensorLog,
+    labeler: Option<&ProprioLabeler>,
+    frames: impl IntoIterator<Item = (usize, Timestamp)>,
+) -> Result<Vec<Event>, ProprioError> {
+    let mut events: Vec<Event> = Vec::new();
     if let Some(l) = labeler {
         events.extend(l.label_log(log)?.into_iter().map(Event::Proprio));
     }
@@ -102,8 +115,72 @@ pub fn events_with_frames(
             .into_iter()
             .map(|(index, time)| Event::StereoFrame { index, time }),
     );
-    sort_events(&mut events);
     Ok(events)
+}
+
+/// A log's events with its odometry held once ([`Learner::repaired_log_events`](crate::learner::Learner::repaired_log_events)):
+/// the pose samples stay one `Vec<PoseSample>` (taken out of the log) and
+/// only the few other events — proprioceptive outcomes and stereo frame
+/// times — are stored as [`Event`]s; [`LogEvents::iter`] merges the two in
+/// the order of [`sort_events`]. Over a long traverse this is most of the
+/// events' memory (26.7 Hz poses against a label every few seconds): one
+/// [`Event`] is about three times the size of a pose sample.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LogEvents {
+    odometry: Vec<PoseSample>,
+    others: Vec<Event>,
+}
+
+impl LogEvents {
+    /// The events of `odometry` (non-decreasing in time, as a repaired log's
+    /// is) and `others` (no odometry among them; put in [`sort_events`]
+    /// order here).
+    ///
+    /// # Errors
+    /// Names the first pose sample earlier than the one before it, or an
+    /// odometry event among `others`: the merge would not be time-ordered.
+    pub fn new(odometry: Vec<PoseSample>, mut others: Vec<Event>) -> Result<Self, String> {
+        if let Some(i) = (1..odometry.len()).find(|&i| odometry[i].t < odometry[i - 1].t) {
+            return Err(format!(
+                "odometry sample {i} is earlier than sample {}: put the stream in time order first",
+                i - 1
+            ));
+        }
+        if others.iter().any(|e| matches!(e, Event::Odometry(_))) {
+            return Err("odometry events go in the pose list, not among the others".into());
+        }
+        sort_events(&mut others);
+        Ok(LogEvents { odometry, others })
+    }
+
+    /// The pose estimate (odometry) samples, in time order.
+    pub fn odometry(&self) -> &[PoseSample] {
+        &self.odometry
+    }
+
+    /// Number of events.
+    pub fn len(&self) -> usize {
+        self.odometry.len() + self.others.len()
+    }
+
+    /// Whether there are no events.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every event in time order; at one instant poses come before labels
+    /// before frames, as [`sort_events`] puts them.
+    pub fn iter(&self) -> impl Iterator<Item = Event> + '_ {
+        let mut poses = self.odometry.iter().peekable();
+        let mut others = self.others.iter().peekable();
+        std::iter::from_fn(move || match (poses.peek(), others.peek()) {
+            // A pose ranks first at equal times.
+            (Some(p), Some(o)) if p.t <= o.time() => poses.next().copied().map(Event::Odometry),
+            (_, Some(_)) => others.next().cloned(),
+            (Some(_), None) => poses.next().copied().map(Event::Odometry),
+            (None, None) => None,
+        })
+    }
 }
 
 /// What kind of failure a frame fetch had.

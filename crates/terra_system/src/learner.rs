@@ -76,7 +76,7 @@ use terra_map::{
 };
 use terra_vision::FrameOptions;
 
-use crate::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource};
+use crate::events::{Event, FrameFetchError, FrameFetchErrorKind, FrameSource, LogEvents};
 use crate::proprio::{
     ProprioClass, ProprioError, ProprioLabel, ProprioLabeler, ProprioOutcome, TractionLabeler,
     VibrationLabeler,
@@ -202,6 +202,16 @@ pub struct LearnerConfig {
     /// posterior is a mean over pixels, so a subsample estimates it, and
     /// the cost stays a fraction of a frame's.
     pub reclassify_pixels_per_patch: usize,
+    /// Retrain the visual classifiers once, since their last training, the
+    /// feature sets of some class have changed (added or discarded) by at
+    /// least this share of the sets that class had then, or a class is new.
+    /// Footnote 27 lets a full class (400 sets) take only `400 / patches`
+    /// sets of a new patch, so late in a long traverse one label changes
+    /// a per cent or two of a class; retraining every SVM for that would
+    /// dominate the run. 0: retrain on every change. The thesis trained
+    /// offline and does not say; 0.1 leaves the first dozens of labels of a
+    /// class, each a large change, retraining as they arrive.
+    pub retrain_min_change: f64,
     /// Patches farther than this from the rover (by its own pose
     /// estimate), m, leave the remote-training memory: their map cells keep
     /// their last verdict, and neither memory nor re-classification grows
@@ -218,6 +228,14 @@ pub struct LearnerConfig {
     pub range_every: usize,
     /// Seed of every random choice (world sample, buffer, classifiers).
     pub seed: u64,
+}
+
+/// Whether a learner using one stereo pair in `range_every`
+/// ([`LearnerConfig::range_every`]) uses frame `index`: the multiples of
+/// `range_every` (0 counts as 1). The one rule for everything that plans
+/// around the learner (rendering ahead, fault counts, map-image moments).
+pub fn frame_is_used(index: usize, range_every: usize) -> bool {
+    index.is_multiple_of(range_every.max(1))
 }
 
 impl LearnerConfig {
@@ -254,6 +272,7 @@ impl LearnerConfig {
                 LearnerKind::VibrationSupervised => Reclassify::LatestFrame,
             },
             reclassify_pixels_per_patch: 64,
+            retrain_min_change: 0.1,
             memory_radius_m: 30.0,
             range_every: 1,
             seed: 0,
@@ -270,7 +289,7 @@ impl LearnerConfig {
     /// Whether the learner uses stereo frame `index`
     /// ([`LearnerConfig::range_every`]).
     pub fn uses_frame(&self, index: usize) -> bool {
-        index.is_multiple_of(self.range_every.max(1))
+        frame_is_used(index, self.range_every)
     }
 
     /// The same configuration with `reclassify`.
@@ -348,6 +367,12 @@ impl LearnerConfig {
         }
         if self.range_every == 0 {
             return bad("range_every must be at least 1 (1: every stereo pair)".into());
+        }
+        if !(self.retrain_min_change.is_finite() && self.retrain_min_change >= 0.0) {
+            return bad(format!(
+                "retrain_min_change = {} must be finite and not negative",
+                self.retrain_min_change
+            ));
         }
         if self.reclassify_pixels_per_patch == 0 {
             return bad("reclassify_pixels_per_patch must be at least 1".into());
@@ -533,6 +558,10 @@ pub struct LearnerReport {
     pub training_sets_added: usize,
     /// Retrains of the visual classifiers.
     pub retrains: usize,
+    /// Frames at which the training data had changed, but by less than
+    /// [`LearnerConfig::retrain_min_change`], so the classifiers were kept.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub retrains_deferred: usize,
     /// Retrains that failed (the previous classifiers stay in use).
     pub retrain_failures: usize,
     /// Retrains whose known-class classifier had to leave out geometry
@@ -607,6 +636,12 @@ pub struct Learner {
     memory: AppearanceMemory,
     buffer: TrainingBuffer<i32>,
     trained_revision: Option<u64>,
+    /// Feature sets per class now, and when the classifiers were last
+    /// trained; sets added or discarded per class since then
+    /// ([`LearnerConfig::retrain_min_change`]).
+    class_sets: BTreeMap<i32, usize>,
+    trained_class_sets: BTreeMap<i32, usize>,
+    changed_since_training: BTreeMap<i32, usize>,
     known: KnownStage,
     novelty: Option<NoveltyDetector>,
     world: Vec<[f64; FULL_DIM]>,
@@ -652,6 +687,9 @@ impl Learner {
             memory,
             buffer,
             trained_revision: None,
+            class_sets: BTreeMap::new(),
+            trained_class_sets: BTreeMap::new(),
+            changed_since_training: BTreeMap::new(),
             known: KnownStage::Untrained,
             novelty: None,
             world: Vec::new(),
@@ -728,6 +766,33 @@ impl Learner {
         &mut self,
         log: &mut terra_log::SensorLog,
     ) -> Result<Vec<Event>> {
+        let frames = self.repair_for_replay(log);
+        Ok(crate::events::events_with_frames(
+            log,
+            Some(&self.config.labeler),
+            frames,
+        )?)
+    }
+
+    /// [`Learner::events_from_repaired_log`] with the odometry moved out of
+    /// `log` into the result instead of copied into one [`Event`] per
+    /// sample ([`LogEvents`]): the same events, in the same order, in about
+    /// a third of the memory. `log.odometry` is `None` afterwards.
+    ///
+    /// # Errors
+    /// [`LearnerError::Proprio`] when the labeler cannot run on the log.
+    pub fn repaired_log_events(&mut self, log: &mut terra_log::SensorLog) -> Result<LogEvents> {
+        let frames = self.repair_for_replay(log);
+        let others = crate::events::events_but_odometry(log, Some(&self.config.labeler), frames)?;
+        let odometry = log.odometry.take().unwrap_or_default();
+        // Repair leaves the odometry strictly increasing, so this cannot
+        // fail; if it did, the error says why.
+        LogEvents::new(odometry, others).map_err(LearnerError::Config)
+    }
+
+    /// Puts `log`'s streams back in time order ([`crate::repair::repair_log`]),
+    /// notes what was done, and returns the stereo frames to replay.
+    fn repair_for_replay(&mut self, log: &mut terra_log::SensorLog) -> Vec<(usize, Timestamp)> {
         let repair = crate::repair::repair_log(log, self.config.reorder_window_s);
         for (name, r) in &repair.streams {
             if !r.changed() {
@@ -742,14 +807,11 @@ impl Learner {
             );
             self.report.stream_repairs.insert(name.clone(), *r);
         }
-        Ok(crate::events::events_with_frames(
-            log,
-            Some(&self.config.labeler),
-            repair
-                .stereo_frames
-                .into_iter()
-                .filter(|&(k, _)| self.config.uses_frame(k)),
-        )?)
+        repair
+            .stereo_frames
+            .into_iter()
+            .filter(|&(k, _)| self.config.uses_frame(k))
+            .collect()
     }
 
     /// Feed one event; stereo frames fetch their pixels from `frames`.
@@ -1026,7 +1088,11 @@ impl Learner {
             self.report.labels_without_geometry += 1;
         }
         match self.buffer.add_patch(label, patch, &rows) {
-            Ok(r) => self.report.training_sets_added += r.added,
+            Ok(r) => {
+                self.report.training_sets_added += r.added;
+                self.class_sets.insert(label, r.class_count);
+                *self.changed_since_training.entry(label).or_default() += r.added + r.discarded;
+            }
             Err(e) => {
                 self.report.memory_rejected += 1;
                 self.report
@@ -1196,6 +1262,19 @@ impl Learner {
         self.retrain_if_needed(time)
     }
 
+    /// Whether the training data changed enough since the last training
+    /// to train again ([`LearnerConfig::retrain_min_change`]).
+    fn changed_enough(&self) -> bool {
+        let share = self.config.retrain_min_change;
+        self.changed_since_training.iter().any(|(class, &changed)| {
+            changed > 0
+                && match self.trained_class_sets.get(class) {
+                    None | Some(0) => true,
+                    Some(&then) => changed as f64 >= share * then as f64,
+                }
+        })
+    }
+
     /// Step 8: classify the remembered view of every patch in memory but
     /// `skip` (the patches this frame saw) and put the answers in the map
     /// at `time`.
@@ -1272,7 +1351,13 @@ impl Learner {
         if self.trained_revision == Some(revision) {
             return false;
         }
+        if self.trained_revision.is_some() && !self.changed_enough() {
+            self.report.retrains_deferred += 1;
+            return false;
+        }
         self.trained_revision = Some(revision);
+        self.trained_class_sets = self.class_sets.clone();
+        self.changed_since_training.clear();
         let set = self.buffer.training_set();
         if set.is_empty() {
             return false;

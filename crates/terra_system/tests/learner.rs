@@ -234,3 +234,29 @@ fn disagreeing_labels_on_a_patch_give_no_training_data() -> TestResult {
     );
     Ok(())
 }
+
+#[test]
+fn retraining_waits_for_a_large_enough_change() -> TestResult {
+    // Every change retrains with a share of 0; a share no class can reach
+    // retrains only for new classes (and the first training), deferring
+    // the rest, and the report counts the frames at which it waited.
+    let mut every = LearnerConfig::traction();
+    every.retrain_min_change = 0.0;
+    let (l_every, _) = run(every)?;
+    let mut rare = LearnerConfig::traction();
+    rare.retrain_min_change = 1e6;
+    let (l_rare, reports) = run(rare)?;
+    let (e, r) = (l_every.report(), l_rare.report());
+    assert_eq!(e.retrains_deferred, 0, "{e:?}");
+    assert_eq!(e.training_sets_added, r.training_sets_added);
+    assert!(r.retrains_deferred > 0, "{r:?}");
+    assert!(r.retrains < e.retrains, "{} vs {}", r.retrains, e.retrains);
+    let classes = reports.iter().map(|f| f.known_classes).max().unwrap_or(0);
+    assert!(r.retrains >= 1 && classes >= 1, "{r:?}");
+    // A bad share is refused by name.
+    let mut bad = LearnerConfig::traction();
+    bad.retrain_min_change = f64::NAN;
+    let err = Learner::new(bad, &common::fixture().log.manifest).expect_err("NaN accepted");
+    assert!(err.to_string().contains("retrain_min_change"), "{err}");
+    Ok(())
+}

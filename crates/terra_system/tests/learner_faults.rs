@@ -8,7 +8,7 @@ mod common;
 
 use terra_core::{Timestamp, TractionClass};
 use terra_log::{BehaviorState, PoseSample};
-use terra_system::events::{Event, FrameFetchErrorKind, LogFrames, sort_events};
+use terra_system::events::{Event, FrameFetchErrorKind, LogEvents, LogFrames, sort_events};
 use terra_system::learner::{FrameOutcome, Learner, LearnerConfig};
 use terra_system::proprio::{ProprioClass, ProprioLabel, ProprioOutcome};
 
@@ -210,10 +210,25 @@ fn duplicated_and_out_of_order_timestamps_are_repaired() -> TestResult {
     frames[4] = frames[3];
     frames[8] = Timestamp(frames[7].0 - 100_000_000);
 
+    let mut faulty = log.clone();
     let mut learner = Learner::new(LearnerConfig::traction(), &log.manifest)?;
     let events = learner.events_from_repaired_log(&mut log)?;
     assert!(events.windows(2).all(|w| w[0].time() <= w[1].time()));
     let r = learner.report().stream_repairs.clone();
+    // With the odometry held once: the same events in the same order, the
+    // same repairs, and the log's odometry moved out.
+    let mut l3 = Learner::new(LearnerConfig::traction(), &faulty.manifest)?;
+    let held_once = l3.repaired_log_events(&mut faulty)?;
+    assert_eq!(held_once.len(), events.len());
+    assert_eq!(held_once.iter().collect::<Vec<_>>(), events);
+    assert_eq!(l3.report().stream_repairs, r);
+    assert!(faulty.odometry.is_none());
+    assert_eq!(Some(held_once.odometry()), log.odometry.as_deref());
+    // An unordered pose list is refused, naming the sample.
+    let mut backwards = held_once.odometry().to_vec();
+    backwards.swap(3, 4);
+    let err = LogEvents::new(backwards, Vec::new()).expect_err("unordered odometry accepted");
+    assert!(err.contains("sample 4"), "{err}");
     let odo_r = r.get("odometry").ok_or("odometry not repaired")?;
     assert_eq!(
         (
