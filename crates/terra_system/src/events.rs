@@ -122,9 +122,10 @@ pub(crate) fn events_but_odometry(
 /// the pose samples stay one `Vec<PoseSample>` (taken out of the log) and
 /// only the few other events — proprioceptive outcomes and stereo frame
 /// times — are stored as [`Event`]s; [`LogEvents::iter`] merges the two in
-/// the order of [`sort_events`]. Over a long traverse this is most of the
-/// events' memory (26.7 Hz poses against a label every few seconds): one
-/// [`Event`] is about three times the size of a pose sample.
+/// the order of [`sort_events`]. Over a long traverse the poses are nearly
+/// all of the events (26.7 Hz against a label every few seconds), and each
+/// would otherwise be held twice: in the log's list and as an [`Event`] of
+/// about 80 B (about 85 MB over 1 km).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LogEvents {
     odometry: Vec<PoseSample>,
