@@ -23,6 +23,9 @@ produce() {
     for e in "${experiments[@]}"; do
         "$bin" experiment "$e" --tiny --quiet --out "$dest/experiment/$e" >"$dest/$e.stdout" 2>"$dest/$e.stderr"
     done
+    # The real-data experiment on the committed BorealTC excerpt.
+    "$bin" experiment borealtc --tiny --quiet --data crates/terra_eval/tests/fixtures/borealtc-excerpt \
+        --out "$dest/experiment/borealtc" >"$dest/borealtc.stdout" 2>"$dest/borealtc.stderr"
     "$bin" run --distance-m 2 --out "$dest/run" >"$dest/run.stdout" 2>"$dest/run.stderr"
 }
 

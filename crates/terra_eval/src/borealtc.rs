@@ -37,16 +37,17 @@ use serde::Serialize;
 use terra_core::Timestamp;
 use terra_core::learn::Fit;
 use terra_import::{ImportedRun, Mapping, import_runs};
-use terra_learn::Dataset;
 use terra_learn::metrics::{
     RocCurve, mean_confidence_interval, roc_one_vs_rest, roc_unclassified_sweep,
 };
 use terra_learn::svm::{Kernel, SvmParams, grid_search_with_folds, grouped_folds};
+use terra_learn::{Dataset, Standardizer};
 use terra_log::{ChannelStream, SensorLog, annotation_covering, samples_between};
 use terra_signal::torque::features_from_samples;
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 
 use crate::error::{EvalError, Result};
+use crate::vibration::RocXY;
 use terra_report::output::OutputDir;
 use terra_report::plot::{Axes, RocSeries, Series, confusion_matrix, draw_class_roc, line_chart};
 
@@ -266,15 +267,6 @@ pub struct TerrainSummary {
     pub windowed_s: f64,
 }
 
-/// One ROC point, fractions.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RocPointOut {
-    /// False-positive rate.
-    pub fp: f64,
-    /// True-positive rate.
-    pub tp: f64,
-}
-
 /// Results of one class for one channel set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClassResult {
@@ -291,7 +283,7 @@ pub struct ClassResult {
     /// Fig. 2-4 sweep below ends before (1, 1), so its area is not a score).
     pub auc: Option<f64>,
     /// The Fig. 2-4 ROC ("unclassified below a threshold" sweep).
-    pub roc: Vec<RocPointOut>,
+    pub roc: Vec<RocXY>,
 }
 
 /// Results of one channel set.
@@ -733,38 +725,6 @@ fn feature_matrix(data: &Data, set: &ChannelSet, vib: &VibrationFeatures) -> Res
     Ok(x)
 }
 
-/// Mean and standard deviation of each column over `rows` (std 1 where 0).
-fn standardizer(x: &Array2<f64>, rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
-    let d = x.ncols();
-    let n = rows.len().max(1) as f64;
-    let mut mean = vec![0.0; d];
-    for &r in rows {
-        for (m, v) in mean.iter_mut().zip(x.row(r)) {
-            *m += v / n;
-        }
-    }
-    let mut sd = vec![0.0; d];
-    for &r in rows {
-        for ((s, v), m) in sd.iter_mut().zip(x.row(r)).zip(&mean) {
-            *s += (v - m).powi(2) / n;
-        }
-    }
-    for s in &mut sd {
-        *s = if *s > 1e-24 { s.sqrt() } else { 1.0 };
-    }
-    (mean, sd)
-}
-
-/// [`standardizer`] with feature `j` then scaled by `weights[j]` (folded
-/// into the divisor).
-fn weighted_standardizer(x: &Array2<f64>, rows: &[usize], weights: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let (mean, mut sd) = standardizer(x, rows);
-    for (s, w) in sd.iter_mut().zip(weights) {
-        *s /= w;
-    }
-    (mean, sd)
-}
-
 /// How many vibration channels channel set `set` uses.
 fn vib_channel_count(data: &Data, set: &ChannelSet) -> Result<usize> {
     match &set.vibration {
@@ -776,16 +736,6 @@ fn vib_channel_count(data: &Data, set: &ChannelSet) -> Result<usize> {
             .map(ChannelStream::channel_count)
             .ok_or_else(|| EvalError::Config("no run with a vibration stream".into())),
     }
-}
-
-fn standardized(x: &Array2<f64>, rows: &[usize], mean: &[f64], sd: &[f64]) -> Array2<f64> {
-    let mut out = Array2::zeros((rows.len(), x.ncols()));
-    for (i, &r) in rows.iter().enumerate() {
-        for j in 0..x.ncols() {
-            out[[i, j]] = (x[[r, j]] - mean[j]) / sd[j];
-        }
-    }
-    out
 }
 
 /// Run the experiment on the data folder of `config`.
@@ -895,8 +845,8 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
             for (v, (r, _, weights)) in variants.iter().enumerate() {
                 let x = &matrices[*r];
                 let d = x.ncols();
-                let (mean, sd) = weighted_standardizer(x, &train, weights);
-                let train_data = Dataset::new(standardized(x, &train, &mean, &sd), train_y.clone())
+                let st = Standardizer::fit_weighted(x.view(), &train, weights);
+                let train_data = Dataset::new(st.apply(x.view(), &train), train_y.clone())
                     .map_err(|e| EvalError::learn("training data", e))?;
                 let base = SvmParams::c_svc(Kernel::Rbf {
                     gamma: 1.0 / d as f64,
@@ -920,10 +870,10 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
             };
             let (r, bw, weights) = &variants[v];
             let x = &matrices[*r];
-            let (mean, sd) = weighted_standardizer(x, &train, weights);
-            let train_data = Dataset::new(standardized(x, &train, &mean, &sd), train_y.clone())
+            let st = Standardizer::fit_weighted(x.view(), &train, weights);
+            let train_data = Dataset::new(st.apply(x.view(), &train), train_y.clone())
                 .map_err(|e| EvalError::learn("training data", e))?;
-            let test_x = standardized(x, &test, &mean, &sd);
+            let test_x = st.apply(x.view(), &test);
             let model = SvmParams::c_svc(Kernel::Rbf { gamma: cell.gamma })
                 .c(cell.c)
                 .seed(config.seed)
@@ -988,15 +938,7 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
                         .map(|ci| [ci.estimate, ci.lower, ci.upper]),
                     auc: one_vs_rest.as_ref().map(|r| r[c].auc()),
                     roc: curve
-                        .map(|r| {
-                            r.points
-                                .iter()
-                                .map(|p| RocPointOut {
-                                    fp: p.false_positive_rate,
-                                    tp: p.true_positive_rate,
-                                })
-                                .collect()
-                        })
+                        .map(|r| r.points.iter().map(RocXY::from).collect())
                         .unwrap_or_default(),
                 }
             })

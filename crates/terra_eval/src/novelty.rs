@@ -836,15 +836,7 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
         for (d, name) in DETECTORS.iter().enumerate() {
             let (scores, truth) = &pooled[ni][d];
             if let Ok(roc) = RocCurve::from_scores(scores, truth) {
-                let step = (roc.points.len() / 400).max(1);
-                let mut points: Vec<(f64, f64)> = roc
-                    .points
-                    .iter()
-                    .step_by(step)
-                    .map(|p| (p.false_positive_rate, p.true_positive_rate))
-                    .collect();
-                let end = roc.end_point();
-                points.push((end.false_positive_rate, end.true_positive_rate));
+                let points = roc.thinned(400);
                 pooled_rocs.push(PooledRoc {
                     novel_class: novel.name().to_string(),
                     detector: name.to_string(),

@@ -30,7 +30,7 @@ use terra_core::TerrainClass;
 use terra_core::grid::PatchIndex;
 use terra_core::learn::Fit;
 use terra_learn::Dataset;
-use terra_learn::metrics::{RocCurve, roc_one_vs_rest, roc_unclassified_sweep};
+use terra_learn::metrics::{RocPoint, posterior_sweep, roc_one_vs_rest, roc_unclassified_sweep};
 use terra_learn::svm::{Kernel, SvmParams, grid_search};
 use terra_map::PatchLabels;
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
@@ -156,6 +156,15 @@ pub struct RocXY {
     pub fp: f64,
     /// True positive fraction.
     pub tp: f64,
+}
+
+impl From<&RocPoint> for RocXY {
+    fn from(p: &RocPoint) -> Self {
+        RocXY {
+            fp: p.false_positive_rate,
+            tp: p.true_positive_rate,
+        }
+    }
 }
 
 /// Per-class ROC summary (Fig. 2-4).
@@ -447,14 +456,6 @@ fn dataset(parts: &[&Labelled], d: usize) -> Result<Dataset> {
         .map_err(|e| EvalError::learn("building the data set", e))
 }
 
-fn tp_at_fp(roc: &RocCurve, max_fp: f64) -> f64 {
-    roc.points
-        .iter()
-        .filter(|p| p.false_positive_rate <= max_fp + 1e-12)
-        .map(|p| p.true_positive_rate)
-        .fold(0.0, f64::max)
-}
-
 fn thin<T: Copy>(v: &[T], max: usize) -> Vec<T> {
     if v.len() <= max {
         return v.to_vec();
@@ -469,27 +470,15 @@ fn thin<T: Copy>(v: &[T], max: usize) -> Vec<T> {
 
 /// Coverage curve from (top probability, correct?) pairs.
 fn coverage(top: &[(f64, bool)]) -> Vec<CoveragePoint> {
-    let mut order: Vec<usize> = (0..top.len()).collect();
-    order.sort_by(|&a, &b| top[b].0.total_cmp(&top[a].0));
     let n = top.len() as f64;
-    let mut out = Vec::new();
-    let mut correct = 0usize;
-    let mut k = 0;
-    while k < order.len() {
-        let t = top[order[k]].0;
-        while k < order.len() && top[order[k]].0 == t {
-            if top[order[k]].1 {
-                correct += 1;
-            }
-            k += 1;
-        }
-        out.push(CoveragePoint {
-            threshold: t,
-            classified: k as f64 / n,
-            confidence: correct as f64 / k as f64,
-        });
-    }
-    out
+    posterior_sweep(top)
+        .into_iter()
+        .map(|s| CoveragePoint {
+            threshold: s.threshold,
+            classified: s.labelled as f64 / n,
+            confidence: s.correct as f64 / s.labelled as f64,
+        })
+        .collect()
 }
 
 /// The data and settings shared by every leave-one-out run.
@@ -692,23 +681,16 @@ fn score(
         Ok((curves, full)) => {
             for (k, roc) in curves.iter().enumerate() {
                 let end = roc.end_point();
-                let pts: Vec<RocXY> = roc
-                    .points
-                    .iter()
-                    .map(|p| RocXY {
-                        fp: p.false_positive_rate,
-                        tp: p.true_positive_rate,
-                    })
-                    .collect();
+                let pts: Vec<RocXY> = roc.points.iter().map(RocXY::from).collect();
                 per_class.push(ClassRoc {
                     class: classes[k].name().to_string(),
                     positives: roc.n_positive,
                     auc: full[k].auc(),
                     tp_at_end: end.true_positive_rate,
                     fp_at_end: end.false_positive_rate,
-                    tp_at_fp_1pct: tp_at_fp(roc, 0.01),
-                    tp_at_fp_3pct: tp_at_fp(roc, 0.03),
-                    tp_at_fp_5pct: tp_at_fp(roc, 0.05),
+                    tp_at_fp_1pct: roc.tp_rate_at_fp(0.01),
+                    tp_at_fp_3pct: roc.tp_rate_at_fp(0.03),
+                    tp_at_fp_5pct: roc.tp_rate_at_fp(0.05),
                     curve: thin(&pts, 200),
                 });
             }

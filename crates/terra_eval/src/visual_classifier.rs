@@ -405,19 +405,9 @@ fn roc_series(classified: &[PatchClassification], truth: &[usize]) -> Vec<RocSer
                 .collect();
             let is_pos: Vec<bool> = truth.iter().map(|&t| t == c).collect();
             let roc = RocCurve::from_scores(&scores, &is_pos).ok()?;
-            // At most ~400 points: keep every k-th and the end point.
-            let step = (roc.points.len() / 400).max(1);
-            let mut points: Vec<(f64, f64)> = roc
-                .points
-                .iter()
-                .step_by(step)
-                .map(|p| (p.false_positive_rate, p.true_positive_rate))
-                .collect();
-            let end = roc.end_point();
-            points.push((end.false_positive_rate, end.true_positive_rate));
             Some(RocSeries {
                 class: CLASSES[c].name().to_string(),
-                points,
+                points: roc.thinned(400),
             })
         })
         .collect()

@@ -32,6 +32,79 @@ pub enum DatasetError {
     },
 }
 
+/// Per-feature standardization fitted on some rows (a training fold) and
+/// applied to any rows: `(x - mean) / sd`, with `sd` 1 for a constant
+/// feature so it passes through centred.
+///
+/// # Example
+/// ```
+/// use ndarray::array;
+/// use terra_learn::Standardizer;
+/// let x = array![[1.0, 5.0], [3.0, 5.0], [100.0, 0.0]];
+/// let s = Standardizer::fit(x.view(), &[0, 1]); // rows 0 and 1 only
+/// assert_eq!(s.mean, vec![2.0, 5.0]);
+/// assert_eq!(s.apply(x.view(), &[1]), array![[1.0, 0.0]]);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Standardizer {
+    /// Mean of each feature over the fitted rows.
+    pub mean: Vec<f64>,
+    /// Divisor of each feature: its population standard deviation over the
+    /// fitted rows (1 where it is below 1e-12), divided by its weight.
+    pub sd: Vec<f64>,
+}
+
+impl Standardizer {
+    /// Mean and population standard deviation of each column of `x` over
+    /// `rows` (indices into `x`).
+    pub fn fit(x: ArrayView2<'_, f64>, rows: &[usize]) -> Self {
+        let d = x.ncols();
+        let n = rows.len().max(1) as f64;
+        let mut mean = vec![0.0; d];
+        for &r in rows {
+            for (m, v) in mean.iter_mut().zip(x.row(r)) {
+                *m += v / n;
+            }
+        }
+        let mut sd = vec![0.0; d];
+        for &r in rows {
+            for ((s, v), m) in sd.iter_mut().zip(x.row(r)).zip(&mean) {
+                *s += (v - m).powi(2) / n;
+            }
+        }
+        for s in &mut sd {
+            *s = if *s > 1e-24 { s.sqrt() } else { 1.0 };
+        }
+        Standardizer { mean, sd }
+    }
+
+    /// [`Standardizer::fit`], then feature `j` scaled by `weights[j]` after
+    /// standardization (features past the end of `weights` keep weight 1).
+    pub fn fit_weighted(x: ArrayView2<'_, f64>, rows: &[usize], weights: &[f64]) -> Self {
+        let mut s = Self::fit(x, rows);
+        for (sd, w) in s.sd.iter_mut().zip(weights) {
+            *sd /= w;
+        }
+        s
+    }
+
+    /// The standardized `rows` of `x`, in the order given (`x` with the
+    /// fitted column count; columns beyond it are left 0).
+    ///
+    /// # Panics
+    /// If an index of `rows` is not a row of `x`.
+    pub fn apply(&self, x: ArrayView2<'_, f64>, rows: &[usize]) -> Array2<f64> {
+        let d = x.ncols().min(self.mean.len());
+        let mut out = Array2::zeros((rows.len(), x.ncols()));
+        for (i, &r) in rows.iter().enumerate() {
+            for j in 0..d {
+                out[[i, j]] = (x[[r, j]] - self.mean[j]) / self.sd[j];
+            }
+        }
+        out
+    }
+}
+
 /// Dense feature rows (`n_samples x n_features`, `f64`) with one integer
 /// class label per row.
 ///

@@ -55,4 +55,4 @@ pub mod mixture;
 pub mod svm;
 pub mod visual;
 
-pub use data::{Dataset, DatasetError, check_finite};
+pub use data::{Dataset, DatasetError, Standardizer, check_finite};

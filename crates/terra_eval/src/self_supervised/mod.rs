@@ -54,7 +54,7 @@
 //! * **Metric** (5.1.4.1): the combined ROC of all classes, sweeping the
 //!   threshold on the most probable class's posterior below which a patch
 //!   is left unclassified: `%TP` = correctly labelled / test patches,
-//!   `%FP` = wrongly labelled / test patches ([`combined_roc`]); per data
+//!   `%FP` = wrongly labelled / test patches ([`terra_learn::metrics::combined_roc`]); per data
 //!   set the point where `%TP − %FP` is largest; mean and standard
 //!   deviation over data sets with 95 % confidence intervals (Student t,
 //!   chi-square) of `%TP`, `%FP` and `%TP/(%TP + %FP)`.
@@ -78,7 +78,7 @@ use terra_core::grid::PatchIndex;
 use terra_core::learn::Fit;
 use terra_core::{TerrainClass, Timestamp};
 use terra_learn::Dataset;
-use terra_learn::metrics::RocCurve;
+use terra_learn::metrics::{Decision, OperatingPoint, RocCurve, best_point, combined_roc};
 use terra_learn::svm::{Kernel, SvmModel, SvmParams};
 use terra_learn::visual::{
     MIN_ROWS_PER_CLASS, ModeSet, PatchClassification, VisualClassifier, VisualClassifierParams,
@@ -112,7 +112,6 @@ use local::*;
 use remote::*;
 pub use report::*;
 use scoring::*;
-pub use scoring::{Decision, OperatingPoint, best_point, combined_roc};
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "self-supervised";
@@ -467,37 +466,6 @@ pub fn run(config: &SelfSupervisedConfig, out: &mut OutputDir) -> Result<SelfSup
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn combined_roc_counts_right_and_wrong_over_all_patches() {
-        // Four patches: right at 0.9, wrong at 0.8, right at 0.6, unlabelled.
-        let d: Vec<Decision> = vec![
-            (Some(0), 0.9),
-            (Some(1), 0.8),
-            (Some(2), 0.6),
-            (None, f64::NEG_INFINITY),
-        ];
-        let truth = [0, 0, 2, 1];
-        let roc = combined_roc(&d, &truth);
-        assert_eq!(roc.len(), 4);
-        assert_eq!((roc[1].true_positive, roc[1].false_positive), (0.25, 0.0));
-        assert_eq!((roc[2].true_positive, roc[2].false_positive), (0.25, 0.25));
-        assert_eq!((roc[3].true_positive, roc[3].false_positive), (0.5, 0.25));
-        let best = best_point(&roc).expect("points");
-        // 0.25 - 0 ties with 0.5 - 0.25: the higher threshold wins.
-        assert_eq!(best.threshold, 0.9);
-        assert_eq!(best.tp_over_tp_plus_fp(), Some(1.0));
-        assert_eq!(roc[3].tp_over_tp_plus_fp(), Some(0.5 / 0.75));
-    }
-
-    #[test]
-    fn tied_posteriors_make_one_point() {
-        let d: Vec<Decision> = vec![(Some(0), 0.7), (Some(1), 0.7)];
-        let roc = combined_roc(&d, &[0, 0]);
-        assert_eq!(roc.len(), 2);
-        assert_eq!((roc[1].true_positive, roc[1].false_positive), (0.5, 0.5));
-        assert_eq!(combined_roc(&[], &[]).len(), 1);
-    }
 
     #[test]
     fn wheel_cylinder_blocks_rays_through_it() {

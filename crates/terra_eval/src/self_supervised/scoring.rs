@@ -4,79 +4,6 @@
 
 use super::*;
 
-/// One point of the combined ROC (fractions of the test patches).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct OperatingPoint {
-    /// Posterior threshold: patches whose most probable class has a lower
-    /// posterior are left unclassified (`inf` at the origin).
-    pub threshold: f64,
-    /// Correctly labelled / test patches.
-    pub true_positive: f64,
-    /// Wrongly labelled / test patches.
-    pub false_positive: f64,
-}
-
-impl OperatingPoint {
-    /// `%TP / (%TP + %FP)`: the share of labelled patches labelled right.
-    pub fn tp_over_tp_plus_fp(&self) -> Option<f64> {
-        let s = self.true_positive + self.false_positive;
-        (s > 0.0).then(|| self.true_positive / s)
-    }
-}
-
-/// A patch's decision: `(predicted class index, its posterior)`; `None`
-/// when the classifier could not label it.
-pub type Decision = (Option<usize>, f64);
-
-/// The combined ROC over all classes (5.1.4.1): the origin, then one point
-/// per distinct posterior, in decreasing threshold order, ending where
-/// nothing is left unclassified. `truth[i]` is the true class index of
-/// patch `i`. Empty input gives only the origin.
-pub fn combined_roc(decisions: &[Decision], truth: &[usize]) -> Vec<OperatingPoint> {
-    let n = decisions.len().min(truth.len());
-    let mut order: Vec<usize> = (0..n)
-        .filter(|&i| decisions[i].0.is_some() && decisions[i].1.is_finite())
-        .collect();
-    order.sort_by(|&a, &b| decisions[b].1.total_cmp(&decisions[a].1));
-    let denom = n.max(1) as f64;
-    let mut points = vec![OperatingPoint {
-        threshold: f64::INFINITY,
-        true_positive: 0.0,
-        false_positive: 0.0,
-    }];
-    let (mut correct, mut wrong) = (0usize, 0usize);
-    let mut k = 0;
-    while k < order.len() {
-        let t = decisions[order[k]].1;
-        while k < order.len() && decisions[order[k]].1 == t {
-            let i = order[k];
-            if decisions[i].0 == Some(truth[i]) {
-                correct += 1;
-            } else {
-                wrong += 1;
-            }
-            k += 1;
-        }
-        points.push(OperatingPoint {
-            threshold: t,
-            true_positive: correct as f64 / denom,
-            false_positive: wrong as f64 / denom,
-        });
-    }
-    points
-}
-
-/// The point of `roc` with the largest `%TP − %FP` (the highest threshold
-/// among ties).
-pub fn best_point(roc: &[OperatingPoint]) -> Option<OperatingPoint> {
-    roc.iter().copied().fold(None, |best, p| match best {
-        Some(b) if b.true_positive - b.false_positive >= p.true_positive - p.false_positive => {
-            Some(b)
-        }
-        _ => Some(p),
-    })
-}
-
 /// The five classifiers of Tables 5-1 and 5-2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Which {
@@ -404,18 +331,9 @@ pub(super) fn roc_series(d: &[Decision], truth: &[usize]) -> Vec<RocSeries> {
     (0..CLASSES.len())
         .filter_map(|c| {
             let roc = per_class_roc(d, truth, c)?;
-            let step = (roc.points.len() / 400).max(1);
-            let mut points: Vec<(f64, f64)> = roc
-                .points
-                .iter()
-                .step_by(step)
-                .map(|p| (p.false_positive_rate, p.true_positive_rate))
-                .collect();
-            let end = roc.end_point();
-            points.push((end.false_positive_rate, end.true_positive_rate));
             Some(RocSeries {
                 class: CLASSES[c].name().to_string(),
-                points,
+                points: roc.thinned(400),
             })
         })
         .collect()

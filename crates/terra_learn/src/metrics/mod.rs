@@ -1,8 +1,11 @@
 //! Evaluation metrics of the thesis tables: ROC curves and P(A) (2.1.4,
 //! 3.2.4), the operating point maximizing %TP − %FP and its
 //! %TP/(%TP + %FP) (Tables 3-1, 5-1), the maximum classification accuracy
-//! of a clustering (2.2.4, Table 2-2), and 95 % confidence intervals of a
-//! mean (Student t) and of a standard deviation (chi-square).
+//! of a clustering (2.2.4, Table 2-2), the combined ROC over all classes
+//! and its best point (5.1.4.1, Tables 5-1 and 5-2), the threshold sweep on
+//! the decided class's posterior behind it and behind the classified-vs-
+//! confidence curve (2.1.4), and 95 % confidence intervals of a mean
+//! (Student t) and of a standard deviation (chi-square).
 //!
 //! # Example
 //! ```
@@ -17,10 +20,12 @@
 mod ci;
 mod clustering;
 mod roc;
+mod sweep;
 
 pub use ci::{ConfidenceInterval, mean_confidence_interval, std_dev_confidence_interval};
 pub use clustering::{ClusteringAccuracy, best_permutation_accuracy, max_clustering_accuracy};
 pub use roc::{RocCurve, RocPoint, roc_one_vs_rest, roc_unclassified_sweep};
+pub use sweep::{Decision, OperatingPoint, SweepStep, best_point, combined_roc, posterior_sweep};
 
 /// Errors of the metrics.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

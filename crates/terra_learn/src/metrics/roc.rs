@@ -138,6 +138,30 @@ impl RocCurve {
         // Invariant: `points` always holds the origin.
         self.points[self.points.len() - 1]
     }
+
+    /// `(false positive rate, true positive rate)` pairs for a figure: every
+    /// `len / max_points`-th point (all of them for a short curve), then the
+    /// end point, so at most about `max_points + 1`.
+    pub fn thinned(&self, max_points: usize) -> Vec<(f64, f64)> {
+        let step = (self.points.len() / max_points.max(1)).max(1);
+        let end = self.end_point();
+        self.points
+            .iter()
+            .step_by(step)
+            .chain(std::iter::once(&end))
+            .map(|p| (p.false_positive_rate, p.true_positive_rate))
+            .collect()
+    }
+
+    /// The highest true positive rate at a false positive rate of at most
+    /// `max_fp` (0 when no point qualifies).
+    pub fn tp_rate_at_fp(&self, max_fp: f64) -> f64 {
+        self.points
+            .iter()
+            .filter(|p| p.false_positive_rate <= max_fp + 1e-12)
+            .map(|p| p.true_positive_rate)
+            .fold(0.0, f64::max)
+    }
 }
 
 fn check_shapes(
