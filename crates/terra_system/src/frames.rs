@@ -16,7 +16,7 @@
 use terra_core::Timestamp;
 use terra_core::frames::Isometry;
 use terra_log::{CameraInfo, Manifest, STEREO_CAMERA, StereoFrame};
-use terra_vision::camera::{CameraModel, PinholeIntrinsics};
+use terra_vision::camera::{CameraModel, PinholeIntrinsics, WheelCylinder};
 use terra_vision::patches::RangeImage;
 use terra_vision::{FrameAppearances, FrameOptions, RgbImage, VisionError};
 use thiserror::Error;
@@ -52,6 +52,22 @@ pub enum FrameError {
     /// `terra_vision` refused the converted frame.
     #[error("stereo frame: {0}")]
     Vision(#[from] VisionError),
+    /// The manifest lacks the rover geometry a computation needs.
+    #[error("manifest.json: {what} missing; the wheel position cannot be known without it")]
+    NoGeometry {
+        /// What is missing.
+        what: &'static str,
+    },
+    /// A [`BellyRegion`] whose extents are not `[min, max]` with `min < max`.
+    #[error(
+        "belly region {forward_m:?} m forward, {right_m:?} m right: each extent must be [min, max] with min < max"
+    )]
+    BadBellyRegion {
+        /// The forward extent given.
+        forward_m: [f64; 2],
+        /// The rightward extent given.
+        right_m: [f64; 2],
+    },
 }
 
 /// `Result` with [`FrameError`].
@@ -339,5 +355,110 @@ mod tests {
             stereo_camera_info(&m),
             Err(FrameError::NoCamera { .. })
         ));
+    }
+}
+
+/// The ground next to the right-front wheel as the belly camera sees it
+/// (5.1.4.1's local training): a rectangle on the ground plane (one wheel
+/// radius below the axle, body frame `[forward, right, down]`) around the
+/// wheel's contact point, minus every pixel whose ray meets the wheel
+/// first.
+///
+/// ```
+/// use terra_system::frames::BellyRegion;
+/// let region = BellyRegion::default();
+/// assert!(region.check().is_ok());
+/// assert!(BellyRegion { forward_m: [0.1, -0.1], ..region }.check().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct BellyRegion {
+    /// Forward extent relative to the contact point, m `[min, max]`.
+    pub forward_m: [f64; 2],
+    /// Rightward extent relative to the contact point, m `[min, max]`
+    /// (negative = inboard, towards the body).
+    pub right_m: [f64; 2],
+}
+
+impl Default for BellyRegion {
+    /// One 20 cm patch around the contact point along the track, from
+    /// 15 cm inboard to 10 cm outboard.
+    fn default() -> Self {
+        BellyRegion {
+            forward_m: [-0.10, 0.10],
+            right_m: [-0.15, 0.10],
+        }
+    }
+}
+
+impl BellyRegion {
+    /// Both extents finite with `min < max`.
+    ///
+    /// # Errors
+    /// [`FrameError::BadBellyRegion`] otherwise.
+    pub fn check(&self) -> Result<()> {
+        let ok = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] < r[1];
+        if ok(self.forward_m) && ok(self.right_m) {
+            Ok(())
+        } else {
+            Err(FrameError::BadBellyRegion {
+                forward_m: self.forward_m,
+                right_m: self.right_m,
+            })
+        }
+    }
+
+    /// Row-major indices of the belly pixels that show this region of flat
+    /// ground and not the wheel, from the belly camera entry and the rover
+    /// geometry of the manifest (sensor side: no truth).
+    ///
+    /// # Errors
+    /// [`FrameError::NoCamera`] without a belly camera,
+    /// [`FrameError::NoGeometry`] without wheelbase and track,
+    /// [`FrameError::BadCamera`] for an unusable camera entry,
+    /// [`FrameError::BadBellyRegion`] for a bad region.
+    pub fn mask(&self, manifest: &Manifest) -> Result<Vec<u32>> {
+        self.check()?;
+        let info = manifest
+            .cameras
+            .iter()
+            .find(|c| c.name == terra_log::BELLY_CAMERA)
+            .ok_or_else(|| FrameError::NoCamera {
+                name: terra_log::BELLY_CAMERA.to_string(),
+            })?;
+        let camera = camera_model(info)?;
+        let contact = crate::proprio::right_front_wheel_in_rover_m(manifest).ok_or(
+            FrameError::NoGeometry {
+                what: "rover.wheelbase_m or rover.track_m",
+            },
+        )?;
+        let rover = &manifest.rover;
+        let wheel = WheelCylinder {
+            center_in_rover_m: contact,
+            radius_m: rover.wheel_radius_m + rover.grouser_height_m,
+            half_width_m: rover.wheel_width_m / 2.0,
+        };
+        let ground_z = rover.wheel_radius_m;
+        let (w, h) = (info.width_px, info.height_px);
+        let mut mask = Vec::new();
+        for r in 0..h {
+            for c in 0..w {
+                let (o, d) = camera.ray_in_rover([f64::from(c), f64::from(r)]);
+                if d[2] <= 1e-9 {
+                    continue; // looks up or level: no ground
+                }
+                let t = (ground_z - o[2]) / d[2];
+                if t <= 0.0 || wheel.intersect(o, d).is_some_and(|hit| hit.t_m < t) {
+                    continue;
+                }
+                let dx = o[0] + t * d[0] - contact[0];
+                let dy = o[1] + t * d[1] - contact[1];
+                if (self.forward_m[0]..=self.forward_m[1]).contains(&dx)
+                    && (self.right_m[0]..=self.right_m[1]).contains(&dy)
+                {
+                    mask.push(r * w + c);
+                }
+            }
+        }
+        Ok(mask)
     }
 }

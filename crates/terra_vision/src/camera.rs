@@ -1,5 +1,6 @@
 //! Pinhole camera model: intrinsics, `rover_from_camera` extrinsics,
-//! projection, unprojection and pixel rays.
+//! projection, unprojection and pixel rays; and the wheel a camera may see
+//! ([`WheelCylinder`]: ray–cylinder intersection).
 //!
 //! # Frames and pixel conventions
 //!
@@ -341,9 +342,142 @@ impl CameraModel {
     }
 }
 
+/// A wheel seen by a camera on the rover: a closed cylinder with its axis
+/// along the rover's y axis (body frame `[forward, right, down]`), for
+/// casting pixel rays ([`CameraModel::ray_in_rover`]) at it: which pixels
+/// of the belly camera show the wheel, and where the renderer shades it.
+///
+/// ```
+/// use terra_vision::camera::{WheelCylinder, WheelSurface};
+/// let wheel = WheelCylinder { center_in_rover_m: [0.3, 0.22, 0.0], radius_m: 0.11, half_width_m: 0.025 };
+/// let hit = wheel.intersect([0.0, 0.22, 0.0], [1.0, 0.0, 0.0]).expect("straight at the tread");
+/// assert!((hit.t_m - 0.19).abs() < 1e-12 && hit.surface == WheelSurface::Tread);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelCylinder {
+    /// The axle's centre in the rover frame, m.
+    pub center_in_rover_m: [f64; 3],
+    /// Radius of the tread (grousers included where they block rays), m.
+    pub radius_m: f64,
+    /// Half the wheel's width, m.
+    pub half_width_m: f64,
+}
+
+/// Which surface of a [`WheelCylinder`] a ray met.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WheelSurface {
+    /// The curved tread.
+    Tread,
+    /// The flat face at `y = center - half width` (inboard on the right side).
+    FaceMinusY,
+    /// The flat face at `y = center + half width`.
+    FacePlusY,
+}
+
+/// Where a ray met a [`WheelCylinder`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelHit {
+    /// Distance along the (unit) ray, m.
+    pub t_m: f64,
+    /// The surface met.
+    pub surface: WheelSurface,
+    /// The hit point relative to the axle centre, rover axes, m.
+    pub point_from_center_m: [f64; 3],
+}
+
+impl WheelCylinder {
+    /// Where the unit ray `origin + t dir` (rover frame) first enters the
+    /// wheel through the tread or a face, farther than 1 µm; `None` when
+    /// it passes by. A ray that starts inside the wheel (a shadow ray from
+    /// terrain the wheel has sunk into) meets only a face it crosses, not
+    /// the tread it leaves through.
+    pub fn intersect(
+        &self,
+        origin_in_rover_m: [f64; 3],
+        dir_in_rover: [f64; 3],
+    ) -> Option<WheelHit> {
+        let (o, d, c) = (origin_in_rover_m, dir_in_rover, self.center_in_rover_m);
+        let rel = [o[0] - c[0], o[1] - c[1], o[2] - c[2]];
+        let at = |t: f64| [rel[0] + t * d[0], rel[1] + t * d[1], rel[2] + t * d[2]];
+        let rr = self.radius_m * self.radius_m;
+        let mut best: Option<WheelHit> = None;
+        let mut take = |t: f64, surface: WheelSurface| {
+            if t > 1e-6 && best.is_none_or(|b| t < b.t_m) {
+                best = Some(WheelHit {
+                    t_m: t,
+                    surface,
+                    point_from_center_m: at(t),
+                });
+            }
+        };
+        // Tread: x^2 + z^2 = r^2 with |y| <= half width.
+        let a = d[0] * d[0] + d[2] * d[2];
+        if a > 1e-12 {
+            let b = 2.0 * (rel[0] * d[0] + rel[2] * d[2]);
+            let cq = rel[0] * rel[0] + rel[2] * rel[2] - rr;
+            let disc = b * b - 4.0 * a * cq;
+            if disc >= 0.0 {
+                // The entering root only: a ray leaving the wheel from inside is
+                // not a hit (see above).
+                let t = (-b - disc.sqrt()) / (2.0 * a);
+                if at(t)[1].abs() <= self.half_width_m {
+                    take(t, WheelSurface::Tread);
+                }
+            }
+        }
+        // Faces: y = -+ half width, inside the disk of radius r.
+        if d[1].abs() > 1e-12 {
+            for (side, surface) in [
+                (-1.0, WheelSurface::FaceMinusY),
+                (1.0, WheelSurface::FacePlusY),
+            ] {
+                let t = (side * self.half_width_m - rel[1]) / d[1];
+                let p = at(t);
+                if p[0].hypot(p[2]) <= self.radius_m {
+                    take(t, surface);
+                }
+            }
+        }
+        best
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wheel_cylinder_blocks_rays_through_it() {
+        let w = WheelCylinder {
+            center_in_rover_m: [0.3, 0.22, 0.0],
+            radius_m: 0.11,
+            half_width_m: 0.025,
+        };
+        // From the side, straight at the hub: hits the inner face.
+        let hit = w.intersect([0.3, 0.0, 0.0], [0.0, 1.0, 0.0]).expect("hit");
+        assert!((hit.t_m - (0.22 - 0.025)).abs() < 1e-9);
+        assert_eq!(hit.surface, WheelSurface::FaceMinusY);
+        // From behind at axle height: hits the tread.
+        let hit = w.intersect([0.0, 0.22, 0.0], [1.0, 0.0, 0.0]).expect("hit");
+        assert!((hit.t_m - (0.3 - 0.11)).abs() < 1e-9);
+        assert!((hit.point_from_center_m[0] + 0.11).abs() < 1e-9);
+        // Passing beside the wheel, or pointing away: no hit.
+        assert!(w.intersect([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]).is_none());
+        assert!(w.intersect([0.0, 0.22, 0.0], [-1.0, 0.0, 0.0]).is_none());
+        // Through the tread at a slant that enters by a face: the face is nearer.
+        let d = [0.6f64, 0.8, 0.0];
+        let hit = w
+            .intersect([0.3 - 0.6 * 0.3, 0.22 - 0.8 * 0.3, 0.0], d)
+            .expect("hit");
+        assert_eq!(hit.surface, WheelSurface::FaceMinusY);
+        // From inside (terrain the wheel sank into) out through the tread:
+        // no hit; out through a face: that face.
+        assert!(w.intersect([0.3, 0.22, 0.1], [0.0, 0.0, 1.0]).is_none());
+        let hit = w
+            .intersect([0.3, 0.22, 0.1], [0.0, 1.0, 0.0])
+            .expect("face");
+        assert_eq!(hit.surface, WheelSurface::FacePlusY);
+    }
 
     fn camera() -> CameraModel {
         let k = PinholeIntrinsics::new(520.0, 510.0, 318.2, 241.7, 640, 480).expect("valid");

@@ -83,7 +83,6 @@ use terra_learn::svm::{Kernel, SvmModel, SvmParams};
 use terra_learn::visual::{
     MIN_ROWS_PER_CLASS, ModeSet, PatchClassification, VisualClassifier, VisualClassifierParams,
 };
-use terra_log::{CameraInfo, Manifest};
 use terra_map::{AppearanceMemory, MemoryConfig, PatchLabels};
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 use terra_system::proprio::{ProprioClass, ProprioOutcome, VibrationLabeler};
@@ -107,11 +106,11 @@ mod scoring;
 
 pub use data::hand_labelled_segments;
 use data::*;
-pub use local::BellyRegion;
 use local::*;
 use remote::*;
 pub use report::*;
 use scoring::*;
+pub use terra_system::frames::BellyRegion;
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "self-supervised";
@@ -285,7 +284,9 @@ impl SelfSupervisedConfig {
         if self.belly_pixels_per_frame == 0 || self.min_class_instances == 0 {
             return bad("belly_pixels_per_frame and min_class_instances must be positive".into());
         }
-        self.belly_region.check()
+        self.belly_region
+            .check()
+            .map_err(|e| EvalError::Config(e.to_string()))
     }
 }
 
@@ -466,23 +467,6 @@ pub fn run(config: &SelfSupervisedConfig, out: &mut OutputDir) -> Result<SelfSup
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wheel_cylinder_blocks_rays_through_it() {
-        let w = WheelCylinder {
-            center: [0.3, 0.22, 0.0],
-            radius_m: 0.11,
-            half_width_m: 0.025,
-        };
-        // From the side, straight at the hub: hits the inner face.
-        let t = w.intersect([0.3, 0.0, 0.0], [0.0, 1.0, 0.0]).expect("hit");
-        assert!((t - (0.22 - 0.025)).abs() < 1e-9);
-        // From behind at axle height: hits the tread.
-        let t = w.intersect([0.0, 0.22, 0.0], [1.0, 0.0, 0.0]).expect("hit");
-        assert!((t - (0.3 - 0.11)).abs() < 1e-9);
-        // Passing beside the wheel: no hit.
-        assert!(w.intersect([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]).is_none());
-    }
 
     #[test]
     fn bad_config_is_an_error() {
