@@ -41,8 +41,8 @@ use terra_learn::visual::{
 
 use crate::error::{EvalError, Result};
 use crate::visual_data::{
-    CLASSES, DataSet, DataSetConfig, DataSetSpec, FrameRecord, UNKNOWN_RGB, class_index,
-    class_legend, simulate_data_set, thesis_data_sets, tint_patches, tint_true_classes,
+    CLASSES, DataSet, DataSetConfig, DataSetSpec, FrameRecord, class_index, class_legend,
+    simulate_data_set, thesis_data_sets, tint_true_classes,
 };
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::plot::image_panels;
@@ -50,6 +50,7 @@ use terra_report::plot::{Axes, Series, line_chart};
 use terra_report::progress::bar;
 use terra_report::stats::MeanStd;
 use terra_report::table::{Stat, ThesisTable, thesis_text};
+use terra_report::tint::{UNKNOWN_RGB, tint_patches};
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "novelty";

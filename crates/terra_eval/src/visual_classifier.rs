@@ -38,8 +38,8 @@ use terra_learn::visual::{
 
 use crate::error::{EvalError, Result};
 use crate::visual_data::{
-    CLASSES, DataSet, DataSetConfig, DataSetSpec, DataSetSummary, FrameRecord, UNKNOWN_RGB,
-    class_legend, class_rgb, simulate_data_set, thesis_data_sets, tint_patches, tint_true_classes,
+    CLASSES, DataSet, DataSetConfig, DataSetSpec, DataSetSummary, FrameRecord, class_legend,
+    simulate_data_set, thesis_data_sets, tint_true_classes,
 };
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::plot::image_panels;
@@ -47,6 +47,7 @@ use terra_report::plot::{RocSeries, draw_class_roc};
 use terra_report::progress::bar;
 use terra_report::stats::MeanStd;
 use terra_report::table::{RATE_ROWS, RateColumn, ThesisRates, ThesisTable};
+use terra_report::tint::{UNKNOWN_RGB, class_rgb, tint_patches};
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "visual-classifier";

@@ -689,53 +689,14 @@ pub fn simulate_data_set(
     })
 }
 
-/// Pixels (row-major indices) of a patch and the RGB colour to tint them.
-pub type PatchPaint<'a> = (&'a [u32], [u8; 3]);
-
-/// RGB of class `i` in the figures ([`terra_report::plot::color`]).
-pub fn class_rgb(i: usize) -> [u8; 3] {
-    let p = terra_report::plot::color(i);
-    [p.0, p.1, p.2]
-}
-
-/// Magenta: unknown / unclassified / cannot be scored.
-pub const UNKNOWN_RGB: [u8; 3] = [230, 40, 200];
-
-/// Tint `rgb` per patch: each patch's pixels blended 50 % with its colour.
-/// Pixels of no painted patch are dimmed.
-pub fn tint_patches(rgb: &Array3<u8>, patches: &[PatchPaint<'_>]) -> Array3<u8> {
-    let (h, w, _) = rgb.dim();
-    let mut out = rgb.mapv(|v| (f32::from(v) * 0.45) as u8);
-    for (pixels, c) in patches {
-        for &k in *pixels {
-            let (r, col) = (k as usize / w.max(1), k as usize % w.max(1));
-            if r < h {
-                for q in 0..3 {
-                    let v = (u16::from(rgb[[r, col, q]]) + u16::from(c[q])) / 2;
-                    out[[r, col, q]] = v as u8;
-                }
-            }
-        }
-    }
-    out
-}
-
 /// Tint `rgb` by the true class per pixel (sky and the rover unchanged but dimmed).
 pub fn tint_true_classes(rgb: &Array3<u8>, true_class: &Array2<u8>) -> Array3<u8> {
-    let (h, w, _) = rgb.dim();
-    let mut out = rgb.mapv(|v| (f32::from(v) * 0.45) as u8);
-    for r in 0..h {
-        for c in 0..w {
-            let code = true_class.get((r, c)).copied().unwrap_or(u8::MAX);
-            if let Some(i) = TerrainClass::from_code(code).and_then(class_index) {
-                let p = terra_report::plot::color(i);
-                for (q, v) in [p.0, p.1, p.2].into_iter().enumerate() {
-                    out[[r, c, q]] = ((u16::from(rgb[[r, c, q]]) + u16::from(v)) / 2) as u8;
-                }
-            }
-        }
-    }
-    out
+    terra_report::tint::tint_by(rgb, |r, c| {
+        let code = true_class.get((r, c)).copied().unwrap_or(u8::MAX);
+        TerrainClass::from_code(code)
+            .and_then(class_index)
+            .map(terra_report::tint::class_rgb)
+    })
 }
 
 /// Pixels `(row-major index)` of the appearance patches, with unused pixel
@@ -751,14 +712,5 @@ pub fn patch_pixels(frame: &FrameRecord) -> impl Iterator<Item = (&PatchAppearan
 /// The class legend of the pictures: beach classes, then the magenta
 /// "unknown" tint (novel / unclassified / no geometry).
 pub fn class_legend(unknown: &str) -> Vec<(String, [u8; 3])> {
-    let mut v: Vec<(String, [u8; 3])> = CLASSES
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let p = terra_report::plot::color(i);
-            (c.name().to_string(), [p.0, p.1, p.2])
-        })
-        .collect();
-    v.push((unknown.to_string(), UNKNOWN_RGB));
-    v
+    terra_report::tint::class_legend(&CLASSES.map(TerrainClass::name), unknown)
 }

@@ -18,7 +18,8 @@
 //!   one way every crate above writes a file, and [`output::OutputDir`];
 //! * [`bounds`] — DP/W bound figures (Figs. 4-12 to 4-16);
 //! * [`index`] — one `index.md` over several report folders;
-//! * [`progress`] — progress bars for long loops.
+//! * [`progress`] — progress bars for long loops;
+//! * [`tint`] — camera images tinted by class for figures.
 //!
 //! Place in the data flow (ARCHITECTURE.md, layer 3, bottom): reads results
 //! and maps, never logs or truth. **Invariant:** same input ⇒ same bytes
@@ -56,5 +57,6 @@ pub mod plot;
 pub mod progress;
 pub mod stats;
 pub mod table;
+pub mod tint;
 
 pub use error::{ReportError, Result};

@@ -111,26 +111,11 @@ pub(super) fn local_training_set(
         frames_per_class,
         rows_per_class,
     };
-    let picture = picture.map(|img| tint_mask(&img, &mask));
+    let picture = picture.map(|img| terra_report::tint::highlight_pixels(&img, &mask));
     Ok(LocalTraining {
         x,
         y,
         summary,
         picture,
     })
-}
-
-/// The belly image with the training pixels outlined in magenta.
-pub(super) fn tint_mask(img: &Array3<u8>, mask: &[u32]) -> Array3<u8> {
-    let mut out = img.clone();
-    let (h, w, _) = img.dim();
-    for &p in mask {
-        let (r, c) = (p as usize / w.max(1), p as usize % w.max(1));
-        if r < h {
-            out[[r, c, 0]] = ((u16::from(img[[r, c, 0]]) + 230) / 2) as u8;
-            out[[r, c, 1]] = ((u16::from(img[[r, c, 1]]) + 40) / 2) as u8;
-            out[[r, c, 2]] = ((u16::from(img[[r, c, 2]]) + 200) / 2) as u8;
-        }
-    }
-    out
 }
