@@ -34,7 +34,6 @@ use std::path::{Path, PathBuf};
 
 use ndarray::Array2;
 use serde::Serialize;
-use terra_core::Timestamp;
 use terra_core::learn::Fit;
 use terra_import::{ImportedRun, Mapping, import_runs};
 use terra_learn::metrics::{
@@ -42,9 +41,10 @@ use terra_learn::metrics::{
 };
 use terra_learn::svm::{Kernel, SvmParams, grid_search_with_folds, grouped_folds};
 use terra_learn::{Dataset, Standardizer};
-use terra_log::{ChannelStream, SensorLog, annotation_covering, samples_between};
-use terra_signal::torque::features_from_samples;
+use terra_log::SensorLog;
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
+pub use terra_system::windows::{ChannelSet, RunSummary};
+use terra_system::windows::{LabelledWindows, WindowError};
 
 use crate::error::{EvalError, Result};
 use crate::vibration::RocXY;
@@ -65,39 +65,26 @@ pub const DEFAULT_MAPPING: &str = include_str!("../../../examples/mappings/borea
 pub const DATA_HINT: &str = "BorealTC (CC0) is in the repository norlab-ulaval/BorealTC, folder data/borealtc \
      (git clone https://github.com/norlab-ulaval/BorealTC); pass its path with --data DIR";
 
-/// Which channels feed the classifier.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ChannelSet {
-    /// Name in tables and file names.
-    pub name: String,
-    /// Vibration channels by name; `None` = every channel of the stream.
-    pub vibration: Option<Vec<String>>,
-    /// Add the statistics of every `wheel_torque` and `wheel_speed` channel.
-    pub motor: bool,
-}
-
-impl ChannelSet {
-    /// The three sets of the issue: vertical acceleration (`accel_z`), all
-    /// IMU channels, IMU + motor current and wheel speed.
-    pub fn standard() -> Vec<ChannelSet> {
-        vec![
-            ChannelSet {
-                name: "accel_z".into(),
-                vibration: Some(vec!["accel_z".into()]),
-                motor: false,
-            },
-            ChannelSet {
-                name: "imu".into(),
-                vibration: None,
-                motor: false,
-            },
-            ChannelSet {
-                name: "imu+motor".into(),
-                vibration: None,
-                motor: true,
-            },
-        ]
-    }
+/// The three channel sets of the issue: vertical acceleration
+/// (`accel_z`), all IMU channels, IMU + motor current and wheel speed.
+pub fn standard_channel_sets() -> Vec<ChannelSet> {
+    vec![
+        ChannelSet {
+            name: "accel_z".into(),
+            vibration: Some(vec!["accel_z".into()]),
+            motor: false,
+        },
+        ChannelSet {
+            name: "imu".into(),
+            vibration: None,
+            motor: false,
+        },
+        ChannelSet {
+            name: "imu+motor".into(),
+            vibration: None,
+            motor: true,
+        },
+    ]
 }
 
 /// How the FFT length of the vibration features follows the window.
@@ -185,7 +172,7 @@ impl Default for BorealTcConfig {
             // give it in `block_weightings` to try it on other data.
             block_weightings: vec![BlockWeighting::PerFeature],
             seed: 1,
-            channel_sets: ChannelSet::standard(),
+            channel_sets: standard_channel_sets(),
             progress: true,
         }
     }
@@ -236,22 +223,6 @@ impl BorealTcConfig {
         }
         Ok(())
     }
-}
-
-/// One run of the data set as the experiment uses it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RunSummary {
-    /// Log name (`<terrain folder>_<run>`).
-    pub name: String,
-    /// Terrains annotated in it.
-    pub terrains: Vec<String>,
-    /// Duration, s.
-    pub duration_s: f64,
-    /// Windows kept.
-    pub windows: usize,
-    /// Windows dropped: across a gap / missing value, not covered by one
-    /// annotation, or too few motor samples.
-    pub dropped_windows: usize,
 }
 
 /// Per terrain: runs, windows, time.
@@ -389,26 +360,22 @@ pub struct BorealTcReport {
     pub warnings: Vec<String>,
 }
 
-/// One window: its run, class and time.
-#[derive(Debug, Clone, PartialEq)]
-struct Window {
-    run: usize,
-    class: usize,
-    start: Timestamp,
-    end: Timestamp,
-    first_row: usize,
-}
-
-/// Load the data: import with the mapping, cut windows.
+/// The imported runs and their windows.
 struct Data {
     runs: Vec<ImportedRun>,
+    cut: LabelledWindows,
     skipped: Vec<String>,
-    classes: Vec<String>,
-    windows: Vec<Window>,
-    summaries: Vec<RunSummary>,
-    rate_hz: f64,
-    segment_len: usize,
     warnings: Vec<String>,
+}
+
+impl Data {
+    /// `(name, log)` of every imported run, as [`LabelledWindows`] takes them.
+    fn logs(&self) -> Vec<(&str, &SensorLog)> {
+        self.runs
+            .iter()
+            .map(|r| (r.files.name.as_str(), &r.log))
+            .collect()
+    }
 }
 
 fn load(config: &BorealTcConfig) -> Result<Data> {
@@ -431,112 +398,36 @@ fn load(config: &BorealTcConfig) -> Result<Data> {
     .map_err(|e| EvalError::learn("reading the import mapping", e))?;
     let outcome = import_runs(&mapping, std::slice::from_ref(&config.data_dir))
         .map_err(|e| EvalError::learn("importing the recordings", e))?;
-    let mut warnings = Vec::new();
     let mut skipped: Vec<String> = outcome
         .skipped
         .iter()
         .map(|s| format!("{}: {}", s.files.name, s.reason))
         .collect();
-    let mut runs: Vec<ImportedRun> = Vec::new();
-    let mut rate_hz: Option<f64> = None;
-    for run in outcome.runs {
-        let Some(v) = run.log.vibration_channels.as_ref() else {
-            skipped.push(format!("{}: no vibration_channels stream", run.files.name));
-            continue;
-        };
-        let Some(dt) = v.median_interval_s() else {
-            skipped.push(format!(
-                "{}: fewer than two vibration samples",
-                run.files.name
-            ));
-            continue;
-        };
-        let r = 1.0 / dt;
-        match rate_hz {
-            None => rate_hz = Some(r),
-            Some(r0) if ((r - r0) / r0).abs() > 0.01 => {
-                skipped.push(format!(
-                    "{}: vibration rate {r:.3} Hz differs from the first run's {r0:.3} Hz (resample to one rate)",
-                    run.files.name
-                ));
-                continue;
-            }
-            Some(_) => {}
-        }
-        runs.push(run);
-    }
-    let Some(rate_hz) = rate_hz else {
-        return Err(EvalError::NoData {
-            experiment: NAME,
-            reason: format!(
-                "no run with a vibration stream in {} ({} skipped: {})",
-                config.data_dir.display(),
-                skipped.len(),
-                skipped.join("; ")
-            ),
-        });
-    };
-    let segment_len = (rate_hz * config.window_s).round() as usize;
-    if segment_len < 8 {
-        return Err(EvalError::Config(format!(
-            "window_s {} gives {segment_len} samples at {rate_hz:.1} Hz; at least 8 are needed",
-            config.window_s
-        )));
-    }
-    let mut classes: Vec<String> = runs
+    let runs = outcome.runs;
+    let logs: Vec<(&str, &SensorLog)> = runs
         .iter()
-        .flat_map(|r| {
-            r.log
-                .terrain_labels
-                .iter()
-                .flatten()
-                .map(|a| a.terrain.clone())
-        })
+        .map(|r| (r.files.name.as_str(), &r.log))
         .collect();
-    classes.sort();
-    classes.dedup();
     let any_motor = config.channel_sets.iter().any(|s| s.motor);
-    let mut windows = Vec::new();
-    let mut summaries = Vec::new();
-    for (ri, run) in runs.iter().enumerate() {
-        let log = &run.log;
-        // Invariant: runs without a vibration stream were skipped above.
-        let Some(v) = log.vibration_channels.as_ref() else {
-            continue;
-        };
-        let labels = log.terrain_labels.as_deref().unwrap_or_default();
-        let (mut kept, mut dropped) = (0, 0);
-        for rows in v.windows(segment_len, terra_import::GAP_FACTOR / rate_hz) {
-            let first_row = rows.start;
-            let start = v.times[first_row];
-            let end = v.times[rows.end - 1];
-            let class = annotation_covering(labels, start, end)
-                .and_then(|a| classes.iter().position(|c| *c == a.terrain));
-            let motor_ok = !any_motor || motor_samples_ok(log, start, end);
-            match class {
-                Some(class) if motor_ok => {
-                    windows.push(Window {
-                        run: ri,
-                        class,
-                        start,
-                        end,
-                        first_row,
-                    });
-                    kept += 1;
-                }
-                _ => dropped += 1,
+    let cut =
+        match LabelledWindows::cut(&logs, config.window_s, terra_import::GAP_FACTOR, any_motor) {
+            Ok(cut) => cut,
+            Err(WindowError::NoVibration { skipped: s }) => {
+                skipped.extend(s);
+                return Err(EvalError::NoData {
+                    experiment: NAME,
+                    reason: format!(
+                        "no run with a vibration stream in {} ({} skipped: {})",
+                        config.data_dir.display(),
+                        skipped.len(),
+                        skipped.join("; ")
+                    ),
+                });
             }
-        }
-        let mut terrains: Vec<String> = labels.iter().map(|a| a.terrain.clone()).collect();
-        terrains.dedup();
-        summaries.push(RunSummary {
-            name: run.files.name.clone(),
-            terrains,
-            duration_s: log.manifest.time_span.duration_s(),
-            windows: kept,
-            dropped_windows: dropped,
-        });
-    }
+            Err(e) => return Err(EvalError::Config(e.to_string())),
+        };
+    skipped.extend(cut.skipped.iter().cloned());
+    let mut warnings = Vec::new();
     if !skipped.is_empty() {
         warnings.push(format!(
             "{} run(s) skipped: {}",
@@ -546,77 +437,10 @@ fn load(config: &BorealTcConfig) -> Result<Data> {
     }
     Ok(Data {
         runs,
+        cut,
         skipped,
-        classes,
-        windows,
-        summaries,
-        rate_hz,
-        segment_len,
         warnings,
     })
-}
-
-/// At least two samples of every motor channel stream in `[start, end]`.
-fn motor_samples_ok(log: &SensorLog, start: Timestamp, end: Timestamp) -> bool {
-    [log.wheel_torque.as_ref(), log.wheel_speed.as_ref()]
-        .into_iter()
-        .flatten()
-        .all(|s| samples_between(&s.times, start, end).len() >= 2)
-}
-
-/// The feature vector of window `w` for channel set `set`.
-fn window_features(
-    data: &Data,
-    w: &Window,
-    set: &ChannelSet,
-    vib: &VibrationFeatures,
-) -> Result<Vec<f64>> {
-    let log = &data.runs[w.run].log;
-    let name = &data.runs[w.run].files.name;
-    let v = log
-        .vibration_channels
-        .as_ref()
-        .ok_or_else(|| EvalError::Config(format!("{name}: no vibration stream")))?;
-    let indices: Vec<usize> = match &set.vibration {
-        None => (0..v.channel_count()).collect(),
-        Some(names) => v
-            .channel_indices(names)
-            .map_err(|e| EvalError::Config(format!("channel set {}: run {name}: {e}", set.name)))?,
-    };
-    let rows = w.first_row..w.first_row + data.segment_len;
-    let columns: Vec<Vec<f64>> = indices.iter().map(|&c| v.column(c, rows.clone())).collect();
-    let refs: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
-    let mut f = vib
-        .features_from_channels(&refs)
-        .map_err(|e| EvalError::learn(format!("vibration features of {name}"), e))?;
-    if set.motor {
-        for s in [log.wheel_torque.as_ref(), log.wheel_speed.as_ref()]
-            .into_iter()
-            .flatten()
-        {
-            f.extend(
-                motor_features(s, w.start, w.end)
-                    .map_err(|e| EvalError::learn(format!("motor features of {name}"), e))?,
-            );
-        }
-    }
-    Ok(f)
-}
-
-/// The 2.2.2.2 statistics of every channel of `s` over `[start, end]`.
-fn motor_features(
-    s: &ChannelStream,
-    start: Timestamp,
-    end: Timestamp,
-) -> std::result::Result<Vec<f64>, terra_signal::SignalError> {
-    let rows = samples_between(&s.times, start, end);
-    // `samples_between` is half-open; include a sample exactly at `end`.
-    let rows = rows.start..(rows.end + usize::from(s.times.get(rows.end) == Some(&end)));
-    let mut out = Vec::with_capacity(5 * s.channel_count());
-    for c in 0..s.channel_count() {
-        out.extend(features_from_samples(&s.column(c, rows.clone()))?.to_array());
-    }
-    Ok(out)
 }
 
 /// Fraction classified and accuracy of the classified as the threshold on
@@ -677,9 +501,9 @@ pub fn time_import_and_features(config: &BorealTcConfig) -> Result<SpeedReport> 
     let data = load(config)?;
     let import_s = started.elapsed().as_secs_f64();
     let rule = config.nfft_rules[0];
-    let mut c = VibrationFeatureConfig::for_sensor(data.rate_hz, config.window_s);
-    c.segment_len = data.segment_len;
-    c.nfft = rule.nfft(data.segment_len);
+    let mut c = VibrationFeatureConfig::for_sensor(data.cut.rate_hz, config.window_s);
+    c.segment_len = data.cut.segment_len;
+    c.nfft = rule.nfft(data.cut.segment_len);
     let vib = VibrationFeatures::new(c)
         .map_err(|e| EvalError::learn("planning the vibration features", e))?;
     let mut features = Vec::new();
@@ -689,13 +513,9 @@ pub fn time_import_and_features(config: &BorealTcConfig) -> Result<SpeedReport> 
         features.push((set.name.clone(), x.ncols(), t.elapsed().as_secs_f64()));
     }
     Ok(SpeedReport {
-        runs: data.runs.len(),
-        recorded_s: data
-            .runs
-            .iter()
-            .map(|r| r.log.manifest.time_span.duration_s())
-            .sum(),
-        windows: data.windows.len(),
+        runs: data.cut.used.len(),
+        recorded_s: data.cut.summaries.iter().map(|r| r.duration_s).sum(),
+        windows: data.cut.windows.len(),
         import_s,
         features,
     })
@@ -703,39 +523,9 @@ pub fn time_import_and_features(config: &BorealTcConfig) -> Result<SpeedReport> 
 
 /// The feature matrix of every window for channel set `set`.
 fn feature_matrix(data: &Data, set: &ChannelSet, vib: &VibrationFeatures) -> Result<Array2<f64>> {
-    let rows: Vec<Vec<f64>> = data
-        .windows
-        .iter()
-        .map(|w| window_features(data, w, set, vib))
-        .collect::<Result<_>>()?;
-    let d = rows.first().map_or(0, Vec::len);
-    let mut x = Array2::zeros((rows.len(), d));
-    for (i, r) in rows.iter().enumerate() {
-        if r.len() != d {
-            return Err(EvalError::Config(format!(
-                "channel set {}: runs give different feature counts ({d} and {}); do all runs have the same channels?",
-                set.name,
-                r.len()
-            )));
-        }
-        for (j, v) in r.iter().enumerate() {
-            x[[i, j]] = *v;
-        }
-    }
-    Ok(x)
-}
-
-/// How many vibration channels channel set `set` uses.
-fn vib_channel_count(data: &Data, set: &ChannelSet) -> Result<usize> {
-    match &set.vibration {
-        Some(names) => Ok(names.len()),
-        None => data
-            .runs
-            .first()
-            .and_then(|r| r.log.vibration_channels.as_ref())
-            .map(ChannelStream::channel_count)
-            .ok_or_else(|| EvalError::Config("no run with a vibration stream".into())),
-    }
+    data.cut
+        .feature_matrix(&data.logs(), set, vib)
+        .map_err(|e| EvalError::Config(e.to_string()))
 }
 
 /// Run the experiment on the data folder of `config`.
@@ -747,13 +537,13 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
     config.check()?;
     let data = load(config)?;
     let mut warnings = data.warnings.clone();
-    let k = data.classes.len();
+    let k = data.cut.classes.len();
     if k < 2 {
         return Err(EvalError::NoData {
             experiment: NAME,
             reason: format!(
                 "need at least two annotated terrains, found {:?}",
-                data.classes
+                data.cut.classes
             ),
         });
     }
@@ -761,19 +551,20 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
         .nfft_rules
         .iter()
         .map(|rule| {
-            let mut c = VibrationFeatureConfig::for_sensor(data.rate_hz, config.window_s);
-            c.segment_len = data.segment_len;
-            c.nfft = rule.nfft(data.segment_len);
+            let mut c = VibrationFeatureConfig::for_sensor(data.cut.rate_hz, config.window_s);
+            c.segment_len = data.cut.segment_len;
+            c.nfft = rule.nfft(data.cut.segment_len);
             VibrationFeatures::new(c)
         })
         .collect::<std::result::Result<_, _>>()
         .map_err(|e| EvalError::learn("planning the vibration features", e))?;
-    let labels: Vec<i32> = data.windows.iter().map(|w| w.class as i32).collect();
-    let groups: Vec<usize> = data.windows.iter().map(|w| w.run).collect();
+    let labels: Vec<i32> = data.cut.windows.iter().map(|w| w.class as i32).collect();
+    let groups: Vec<usize> = data.cut.windows.iter().map(|w| w.run).collect();
     let outer = grouped_folds(&groups, &labels, config.folds, config.seed)
         .map_err(|e| EvalError::learn("assigning runs to folds", e))?;
-    for (c, name) in data.classes.iter().enumerate() {
+    for (c, name) in data.cut.classes.iter().enumerate() {
         let runs: std::collections::BTreeSet<usize> = data
+            .cut
             .windows
             .iter()
             .filter(|w| w.class == c)
@@ -806,7 +597,11 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
         // per-feature without a motor block). `weights[j]` scales feature j.
         let mut variants: Vec<(usize, BlockWeighting, Vec<f64>)> = Vec::new();
         for (r, x) in matrices.iter().enumerate() {
-            let n_vib = vib_channel_count(&data, set)? * extractors[r].feature_count();
+            let n_vib = data
+                .cut
+                .vibration_channel_count(&data.logs(), set)
+                .ok_or_else(|| EvalError::Config("no run with a vibration stream".into()))?
+                * extractors[r].feature_count();
             let n_motor = x.ncols().saturating_sub(n_vib);
             for &bw in &config.block_weightings {
                 let w = match bw {
@@ -930,7 +725,7 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
                 let n: usize = confusion[c].iter().sum();
                 let curve: Option<&RocCurve> = rocs.as_ref().map(|r| &r[c]);
                 ClassResult {
-                    class: data.classes[c].clone(),
+                    class: data.cut.classes[c].clone(),
                     n,
                     tp_rate: confusion[c][c] as f64 / n.max(1) as f64,
                     tp_rate_ci: mean_confidence_interval(&per_fold_tp[c], 0.95)
@@ -975,6 +770,7 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
     bar.finish_and_clear();
 
     let mut terrains: Vec<TerrainSummary> = data
+        .cut
         .classes
         .iter()
         .map(|c| TerrainSummary {
@@ -985,7 +781,7 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
         })
         .collect();
     let mut runs_of: BTreeMap<usize, std::collections::BTreeSet<usize>> = BTreeMap::new();
-    for w in &data.windows {
+    for w in &data.cut.windows {
         terrains[w.class].windows += 1;
         terrains[w.class].windowed_s += config.window_s;
         runs_of.entry(w.class).or_default().insert(w.run);
@@ -995,10 +791,10 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
     }
     Ok(BorealTcReport {
         config: config.clone(),
-        classes: data.classes.clone(),
-        vibration_rate_hz: data.rate_hz,
-        window_samples: data.segment_len,
-        runs: data.summaries,
+        classes: data.cut.classes.clone(),
+        vibration_rate_hz: data.cut.rate_hz,
+        window_samples: data.cut.segment_len,
+        runs: data.cut.summaries,
         terrains,
         skipped_runs: data.skipped,
         sets,

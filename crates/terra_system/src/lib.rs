@@ -31,6 +31,9 @@
 //!   (`on_odometry`, `on_proprio`, `on_stereo_frame`, `map`, `report`),
 //!   instantiated by [`learner::LearnerConfig::traction`] (5.2) or
 //!   [`learner::LearnerConfig::vibration_supervised`] (5.1).
+//! * [`windows`] — hand-labelled feature windows cut from recorded logs
+//!   (a robot's own recordings with terrain annotations): the Chapter 2
+//!   classifiers' data on real sensors.
 //! * [`repair`] — streams with duplicated or out-of-order timestamps put
 //!   back in time order (a bounded reorder window; duplicates and samples
 //!   later than the window dropped, counted), as
@@ -72,3 +75,4 @@ pub mod learner;
 pub mod mech_measure;
 pub mod proprio;
 pub mod repair;
+pub mod windows;
