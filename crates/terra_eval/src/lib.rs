@@ -35,7 +35,7 @@
 //! ## Example
 //! ```
 //! use terra_core::{TerrainClass, Timestamp};
-//! use terra_eval::truth::{label_over, TruthLabel};
+//! use terra_truth::label::{label_over, TruthLabel};
 //! use terra_truth::WheelStateSample;
 //!
 //! // The truth path: which class was under the right-front wheel in [0, 1) s?
@@ -70,7 +70,6 @@ pub mod novelty;
 pub mod self_supervised;
 pub mod sensors;
 pub mod torque;
-pub mod truth;
 pub mod vibration;
 pub mod visual_classifier;
 pub mod visual_data;

@@ -39,11 +39,12 @@ use terra_sim::scenario::BehaviorKind;
 
 use crate::data::{Traverse, simulate_traverse, with_drive};
 use crate::error::{EvalError, Result};
-use crate::{sensors, truth};
+use crate::sensors;
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::pca::Pca;
 use terra_report::plot::{Axes, ScatterPanel, Series, line_chart, scatter_panels};
 use terra_report::progress::bar;
+use terra_truth::label as truth;
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "vibration";

@@ -36,6 +36,7 @@ use terra_sim::{LightingSpec, RangeSource, Scenario};
 
 use crate::error::{EvalError, Result};
 use terra_report::progress::bar;
+use terra_truth::label::{PatchMajority, patch_majorities};
 
 /// The visual classes of the beach, in the order of every per-class list.
 pub const CLASSES: [TerrainClass; 3] = [
@@ -401,80 +402,6 @@ pub mod sensor {
     }
 }
 
-/// The truth path: true class images → per-patch true classes. Only the
-/// evaluation reads these.
-pub mod truth {
-    use ndarray::Array2;
-    use serde::Serialize;
-    use terra_core::TerrainClass;
-
-    use super::{CLASSES, class_index};
-
-    /// The true class of one patch of one labelled frame.
-    #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-    pub struct PatchTruth {
-        /// Majority class of the patch's pixels (`None`: the majority is
-        /// sky, the rover's own wheel or an unknown code).
-        pub majority: Option<TerrainClass>,
-        /// Share of the patch's pixels in the majority class.
-        pub majority_fraction: f64,
-        /// Whether the majority reaches the purity threshold.
-        pub is_pure: bool,
-    }
-
-    impl PatchTruth {
-        /// The class if the patch is pure and of a beach class.
-        pub fn scored_class(&self) -> Option<TerrainClass> {
-            self.majority.filter(|_| self.is_pure)
-        }
-    }
-
-    /// Majority true class of each patch given its pixel indices.
-    pub fn patch_truths(
-        true_class: &Array2<u8>,
-        pixel_indices: &[Vec<u32>],
-        pure_fraction: f64,
-    ) -> Vec<PatchTruth> {
-        let codes = true_class.as_slice();
-        let (_, w) = true_class.dim();
-        pixel_indices
-            .iter()
-            .map(|pixels| {
-                let mut counts = [0usize; 4];
-                for &k in pixels {
-                    let k = k as usize;
-                    let code = match codes {
-                        Some(c) => c.get(k).copied(),
-                        None => true_class.get((k / w.max(1), k % w.max(1))).copied(),
-                    };
-                    let slot = code
-                        .and_then(TerrainClass::from_code)
-                        .and_then(class_index)
-                        .unwrap_or(CLASSES.len());
-                    counts[slot] += 1;
-                }
-                let total: usize = counts.iter().sum();
-                let (best, n) = counts
-                    .iter()
-                    .enumerate()
-                    .max_by_key(|&(i, &n)| (n, usize::MAX - i))
-                    .map_or((CLASSES.len(), 0), |(i, &n)| (i, n));
-                let fraction = if total > 0 {
-                    n as f64 / total as f64
-                } else {
-                    0.0
-                };
-                let majority = CLASSES.get(best).copied();
-                PatchTruth {
-                    majority,
-                    majority_fraction: fraction,
-                    is_pure: majority.is_some() && fraction >= pure_fraction,
-                }
-            })
-            .collect()
-    }
-}
-
 /// A rendered frame: sensor features, the left image (for pictures) and,
 /// for labelled frames, the truth.
 #[derive(Debug, Clone)]
@@ -484,7 +411,7 @@ pub struct FrameRecord {
     /// Left image `(h, w, 3)`, for the figures.
     pub left_rgb: Array3<u8>,
     /// Labelled frames only: per-patch truth (order of `sensor.patches`).
-    pub truth: Option<Vec<truth::PatchTruth>>,
+    pub truth: Option<Vec<PatchMajority>>,
     /// Labelled frames only: the true class image, for the figures.
     pub true_class: Option<Array2<u8>>,
 }
@@ -612,9 +539,10 @@ pub fn simulate_data_set(
             let sensor = sensor::frame_patches(k, times[k], &render.frame, camera, odometry)?;
             let is_labelled = k % config.label_every == 0;
             let truth = is_labelled.then(|| {
-                truth::patch_truths(
+                patch_majorities(
                     &render.true_class,
                     &sensor.pixel_indices,
+                    &CLASSES,
                     config.pure_patch_fraction,
                 )
             });

@@ -8,7 +8,9 @@
 //! [`validate_ground_truth`]; [`write_log`] writes a log and its truth
 //! together; the true class images of stereo frames
 //! ([`read_true_class_image`], [`write_true_class_image`]);
-//! [`sample::rover_log`] is the truth of `terra_log::sample::rover_log`.
+//! [`sample::rover_log`] is the truth of `terra_log::sample::rover_log`;
+//! [`label`] turns truth into the labels scoring needs (the class under the
+//! wheel over an interval, the majority class of a frame's patches).
 //!
 //! Place in the data flow (ARCHITECTURE.md, layer 1, above `terra_log`):
 //! written by `terra_sim`, read by `terra_run`'s evaluation side and by
@@ -32,6 +34,7 @@
 #![deny(missing_docs)]
 
 mod images;
+pub mod label;
 mod read;
 pub mod sample;
 mod types;

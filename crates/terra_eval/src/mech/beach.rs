@@ -23,10 +23,10 @@ use terra_truth::WheelStateSample;
 use super::{BoundResult, Placement, mean, num};
 use crate::data::{simulate_traverse, with_drive};
 use crate::error::{EvalError, Result};
-use crate::truth::{TruthLabel, label_over};
 use terra_report::bounds::{Band, TrackFigure, bounds_along_track};
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::progress;
+use terra_truth::label::{TruthLabel, label_over};
 
 /// Experiment name (output folder, CLI subcommand).
 pub const NAME: &str = "mech-beach";

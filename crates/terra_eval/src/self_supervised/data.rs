@@ -42,7 +42,7 @@ pub fn hand_labelled_segments(
     segments
         .iter()
         .map(|s| {
-            crate::truth::label_over(wheel, s.start, s.end)
+            terra_truth::label::label_over(wheel, s.start, s.end)
                 .class()
                 .and_then(class_index)
         })
@@ -208,7 +208,7 @@ pub(super) fn self_labels(
 pub(super) struct Rendered {
     pub(super) index: usize,
     pub(super) patches: Vec<PatchAppearance>,
-    pub(super) truth: Option<Vec<frame_truth::PatchTruth>>,
+    pub(super) truth: Option<Vec<PatchMajority>>,
 }
 
 /// Which range frames stay out of the remote memory: those within
@@ -279,9 +279,10 @@ pub(super) fn render_stereo(
                 let render = cameras.render_stereo(k);
                 let s = sensor::frame_patches(k, times[k], &render.frame, camera, odometry)?;
                 let truth = (k % label_every == 0).then(|| {
-                    frame_truth::patch_truths(
+                    patch_majorities(
                         &render.true_class,
                         &s.pixel_indices,
+                        &CLASSES,
                         config.data.pure_patch_fraction,
                     )
                 });

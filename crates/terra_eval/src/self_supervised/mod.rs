@@ -91,12 +91,12 @@ use crate::error::{EvalError, Result};
 use crate::sensors::{self, VibrationSegment};
 use crate::visual_data::{
     CLASSES, DataSetConfig, DataSetSpec, class_index, scenario_for, sensor, thesis_data_sets,
-    truth as frame_truth,
 };
 use terra_report::output::{OutputDir, pct};
 use terra_report::plot::image_panels;
 use terra_report::progress::bar;
 use terra_report::stats::MeanStd;
+use terra_truth::label::{PatchMajority, patch_majorities};
 
 mod data;
 mod local;
