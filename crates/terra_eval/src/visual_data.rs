@@ -36,6 +36,7 @@ use terra_sim::{LightingSpec, RangeSource, Scenario};
 
 use crate::error::{EvalError, Result};
 use terra_report::progress::bar;
+use terra_system::frames::{SensorFrame, frame_patches};
 use terra_truth::label::{PatchMajority, patch_majorities};
 
 /// The visual classes of the beach, in the order of every per-class list.
@@ -317,97 +318,12 @@ pub fn scenario_for(spec: &DataSetSpec, config: &DataSetConfig) -> Result<Scenar
     Ok(s)
 }
 
-/// The sensor path: stereo frame → per-patch appearance, with the pose
-/// estimate from odometry, through the learner's own code
-/// (`terra_system::frames::stereo_frame_appearances`). Reads nothing of the truth.
-pub mod sensor {
-    use terra_core::Timestamp;
-    use terra_core::appearance::PatchAppearance;
-    use terra_core::frames::Pose;
-    use terra_log::{CameraInfo, PoseSample, StereoFrame};
-    use terra_vision::FrameOptions;
-
-    /// What the rover made of one stereo frame.
-    #[derive(Debug, Clone, PartialEq)]
-    pub struct SensorFrame {
-        /// Stereo frame index in the log.
-        pub index: usize,
-        /// Frame time.
-        pub time: Timestamp,
-        /// Image width, px.
-        pub width: usize,
-        /// Image height, px.
-        pub height: usize,
-        /// One entry per 20 cm patch with range, sorted by patch index.
-        pub patches: Vec<PatchAppearance>,
-        /// Row-major pixel indices of each patch (same order as `patches`).
-        pub pixel_indices: Vec<Vec<u32>>,
-        /// Pixels with range.
-        pub valid_range_pixels: usize,
-        /// Patches with 1-2 points (no geometry; Table E-2).
-        pub patches_without_geometry: usize,
-        /// Where the pose came from (`odometry` or a fallback).
-        pub pose_source: &'static str,
-    }
-
-    /// The odometry pose at or just before `t`.
-    pub fn pose_estimate_at(odometry: Option<&[PoseSample]>, t: Timestamp) -> (Pose, &'static str) {
-        match odometry {
-            Some(o) if !o.is_empty() => {
-                let i = o.partition_point(|s| s.t <= t).saturating_sub(1);
-                (o[i].pose, "odometry")
-            }
-            _ => (Pose::default(), "start pose (the log has no odometry)"),
-        }
-    }
-
-    /// Color, texture and geometry features of every patch of one frame,
-    /// every pixel kept.
-    ///
-    /// # Errors
-    /// A message naming the frame when its arrays disagree with the camera entry.
-    pub fn frame_patches(
-        index: usize,
-        time: Timestamp,
-        frame: &StereoFrame,
-        camera: &CameraInfo,
-        odometry: Option<&[PoseSample]>,
-    ) -> Result<SensorFrame, String> {
-        let (pose, pose_source) = pose_estimate_at(odometry, time);
-        let seen = terra_system::frames::stereo_frame_appearances(
-            frame,
-            camera,
-            &pose.world_from_rover(),
-            time,
-            &FrameOptions::default(),
-        )
-        .map_err(|e| format!("stereo frame {index}: {e}"))?;
-        let pixel_indices = seen
-            .table
-            .patches
-            .iter()
-            .map(|entry| seen.table.pixels_of(entry).to_vec())
-            .collect();
-        Ok(SensorFrame {
-            index,
-            time,
-            width: seen.table.width,
-            height: seen.table.height,
-            valid_range_pixels: seen.valid_pixel_count,
-            patches_without_geometry: seen.patches_without_geometry,
-            patches: seen.patches,
-            pixel_indices,
-            pose_source,
-        })
-    }
-}
-
 /// A rendered frame: sensor features, the left image (for pictures) and,
 /// for labelled frames, the truth.
 #[derive(Debug, Clone)]
 pub struct FrameRecord {
     /// The sensor path's result.
-    pub sensor: sensor::SensorFrame,
+    pub sensor: SensorFrame,
     /// Left image `(h, w, 3)`, for the figures.
     pub left_rgb: Array3<u8>,
     /// Labelled frames only: per-patch truth (order of `sensor.patches`).
@@ -536,7 +452,7 @@ pub fn simulate_data_set(
         .par_iter()
         .map(|&k| {
             let render = cameras.render_stereo(k);
-            let sensor = sensor::frame_patches(k, times[k], &render.frame, camera, odometry)?;
+            let sensor = frame_patches(k, times[k], &render.frame, camera, odometry)?;
             let is_labelled = k % config.label_every == 0;
             let truth = is_labelled.then(|| {
                 patch_majorities(

@@ -14,8 +14,9 @@
 //! learner's estimate.
 
 use terra_core::Timestamp;
-use terra_core::frames::Isometry;
-use terra_log::{CameraInfo, Manifest, STEREO_CAMERA, StereoFrame};
+use terra_core::appearance::PatchAppearance;
+use terra_core::frames::{Isometry, Pose};
+use terra_log::{CameraInfo, Manifest, PoseSample, STEREO_CAMERA, StereoFrame};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics, WheelCylinder};
 use terra_vision::patches::RangeImage;
 use terra_vision::{FrameAppearances, FrameOptions, RgbImage, VisionError};
@@ -461,4 +462,83 @@ impl BellyRegion {
         }
         Ok(mask)
     }
+}
+
+/// What the rover made of one stereo frame: per-patch appearance with each
+/// patch's pixels, placed with the pose estimate from odometry (never the
+/// true pose).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorFrame {
+    /// Stereo frame index in the log.
+    pub index: usize,
+    /// Frame time.
+    pub time: Timestamp,
+    /// Image width, px.
+    pub width: usize,
+    /// Image height, px.
+    pub height: usize,
+    /// One entry per 20 cm patch with range, sorted by patch index.
+    pub patches: Vec<PatchAppearance>,
+    /// Row-major pixel indices of each patch (same order as `patches`).
+    pub pixel_indices: Vec<Vec<u32>>,
+    /// Pixels with range.
+    pub valid_range_pixels: usize,
+    /// Patches with 1-2 points (no geometry; Table E-2).
+    pub patches_without_geometry: usize,
+    /// Where the pose came from (`odometry` or a fallback).
+    pub pose_source: &'static str,
+}
+
+/// The odometry pose at or just before `t` (the first one before the first
+/// sample), and where it came from: `"odometry"`, or the start pose when
+/// the log has no odometry.
+pub fn odometry_pose_at(odometry: Option<&[PoseSample]>, t: Timestamp) -> (Pose, &'static str) {
+    match odometry {
+        Some(o) if !o.is_empty() => {
+            let i = o.partition_point(|s| s.t <= t).saturating_sub(1);
+            (o[i].pose, "odometry")
+        }
+        _ => (Pose::default(), "start pose (the log has no odometry)"),
+    }
+}
+
+/// Color, texture and geometry features of every patch of one frame,
+/// every pixel kept, and the pixels of each patch (for pictures and for
+/// scoring against a true class image).
+///
+/// # Errors
+/// A message naming the frame when its arrays disagree with the camera entry.
+pub fn frame_patches(
+    index: usize,
+    time: Timestamp,
+    frame: &StereoFrame,
+    camera: &CameraInfo,
+    odometry: Option<&[PoseSample]>,
+) -> Result<SensorFrame, String> {
+    let (pose, pose_source) = odometry_pose_at(odometry, time);
+    let seen = stereo_frame_appearances(
+        frame,
+        camera,
+        &pose.world_from_rover(),
+        time,
+        &FrameOptions::default(),
+    )
+    .map_err(|e| format!("stereo frame {index}: {e}"))?;
+    let pixel_indices = seen
+        .table
+        .patches
+        .iter()
+        .map(|entry| seen.table.pixels_of(entry).to_vec())
+        .collect();
+    Ok(SensorFrame {
+        index,
+        time,
+        width: seen.table.width,
+        height: seen.table.height,
+        valid_range_pixels: seen.valid_pixel_count,
+        patches_without_geometry: seen.patches_without_geometry,
+        patches: seen.patches,
+        pixel_indices,
+        pose_source,
+    })
 }

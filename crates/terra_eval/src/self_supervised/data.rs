@@ -277,7 +277,13 @@ pub(super) fn render_stereo(
             .par_iter()
             .map(|&k| {
                 let render = cameras.render_stereo(k);
-                let s = sensor::frame_patches(k, times[k], &render.frame, camera, odometry)?;
+                let s = terra_system::frames::frame_patches(
+                    k,
+                    times[k],
+                    &render.frame,
+                    camera,
+                    odometry,
+                )?;
                 let truth = (k % label_every == 0).then(|| {
                     patch_majorities(
                         &render.true_class,

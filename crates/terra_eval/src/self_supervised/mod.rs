@@ -90,7 +90,7 @@ use terra_system::proprio::{ProprioClass, ProprioOutcome, VibrationLabeler};
 use crate::error::{EvalError, Result};
 use crate::sensors::{self, VibrationSegment};
 use crate::visual_data::{
-    CLASSES, DataSetConfig, DataSetSpec, class_index, scenario_for, sensor, thesis_data_sets,
+    CLASSES, DataSetConfig, DataSetSpec, class_index, scenario_for, thesis_data_sets,
 };
 use terra_report::output::{OutputDir, pct};
 use terra_report::plot::image_panels;

@@ -26,8 +26,6 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use ndarray::Array3;
 use serde::Serialize;
-use terra_core::Timestamp;
-use terra_core::frames::Pose;
 use terra_core::grid::PatchIndex;
 use terra_log::{STEREO_CAMERA, read_sensor_log_with};
 use terra_vision::camera::{CameraModel, PinholeIntrinsics};
@@ -145,7 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         _ => None,
     };
-    let (pose, pose_source) = pose_at(log.odometry.as_deref(), t);
+    let (pose, pose_source) = terra_system::frames::odometry_pose_at(log.odometry.as_deref(), t);
     let wheel_radius_m = log.manifest.rover.wheel_radius_m;
 
     // Patch of every pixel: from range where valid, else from the flat ground plane.
@@ -312,15 +310,4 @@ fn match_pair_range(
 
 fn blend(a: [u8; 3], b: [u8; 3]) -> [u8; 3] {
     [0, 1, 2].map(|k| ((u16::from(a[k]) + u16::from(b[k])) / 2) as u8)
-}
-
-/// The odometry pose at or just before `t` (the first one before the first sample).
-fn pose_at(odometry: Option<&[terra_log::PoseSample]>, t: Timestamp) -> (Pose, &'static str) {
-    match odometry {
-        Some(o) if !o.is_empty() => {
-            let i = o.partition_point(|s| s.t <= t).saturating_sub(1);
-            (o[i].pose, "odometry")
-        }
-        _ => (Pose::default(), "start pose (log has no odometry)"),
-    }
 }
