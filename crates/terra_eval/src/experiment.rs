@@ -20,6 +20,26 @@ pub struct Overrides {
     pub stereo_range: Option<terra_sim::RangeSource>,
 }
 
+impl Overrides {
+    /// Apply the distance, the first seed and the stereo range to the
+    /// Chapter 3 / 5.1 data sets (`data`, and the config's `first_seed`).
+    pub fn apply_to_data_sets(
+        &self,
+        data: &mut crate::visual_data::DataSetConfig,
+        first_seed: &mut u64,
+    ) {
+        if let Some(d) = self.distance_m {
+            data.distance_m = d;
+        }
+        if let Some(r) = self.stereo_range {
+            data.stereo_range = r;
+        }
+        if let Some(s) = self.seed {
+            *first_seed = s;
+        }
+    }
+}
+
 /// One thesis result regenerated on simulated data.
 pub trait Experiment {
     /// Settings; `Default` is the thesis-sized run.
@@ -144,6 +164,35 @@ pub(crate) use experiment;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_data_set_experiment_takes_the_stereo_range_and_seed() {
+        use terra_sim::RangeSource;
+        let o = Overrides {
+            distance_m: Some(3.0),
+            seed: Some(77),
+            show_progress: false,
+            stereo_range: Some(RangeSource::Model),
+        };
+        let mut c = crate::self_supervised::SelfSupervisedConfig::default();
+        <crate::self_supervised::SelfSupervised as Experiment>::apply(&mut c, &o);
+        assert_eq!(
+            (c.data.stereo_range, c.data.distance_m, c.first_seed),
+            (RangeSource::Model, 3.0, 77)
+        );
+        let mut c = crate::novelty::NoveltyConfig::default();
+        <crate::novelty::Novelty as Experiment>::apply(&mut c, &o);
+        assert_eq!(
+            (c.data.stereo_range, c.first_seed),
+            (RangeSource::Model, 77)
+        );
+        let mut c = crate::visual_classifier::VisualClassifierConfig::default();
+        <crate::visual_classifier::VisualClassifierExperiment as Experiment>::apply(&mut c, &o);
+        assert_eq!(
+            (c.data.stereo_range, c.first_seed),
+            (RangeSource::Model, 77)
+        );
+    }
 
     #[test]
     fn names_are_unique_and_found() {

@@ -61,17 +61,7 @@ crate::experiment::experiment!(
     NoveltyConfig,
     NoveltyReport,
     "Table 3-2, Figs. 3-6, 3-7",
-    |c, o| {
-        if let Some(d) = o.distance_m {
-            c.data.distance_m = d;
-        }
-        if let Some(r) = o.stereo_range {
-            c.data.stereo_range = r;
-        }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
-    }
+    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
 );
 
 /// The detectors, in table order (as the thesis's Table 3-2).
@@ -1180,15 +1170,11 @@ pub fn markdown(r: &NoveltyReport) -> String {
         s,
         "\nFigures: `fig3-6_novelty_roc_rock.png`, `fig3-7_novelty_roc_grass.png` (all data sets pooled), `novelty_frame.png` (one test frame, each detector's vote per patch). Data: `novelty.json`."
     );
-    if !r.warnings.is_empty() {
-        let _ = writeln!(s, "\n## Warnings\n");
-        for w in r.warnings.iter().take(30) {
-            let _ = writeln!(s, "* {w}");
-        }
-        if r.warnings.len() > 30 {
-            let _ = writeln!(s, "* ... {} more in novelty.json", r.warnings.len() - 30);
-        }
-    }
+    s.push_str(&terra_report::table::warnings_section(
+        &r.warnings,
+        30,
+        "novelty.json",
+    ));
     s
 }
 

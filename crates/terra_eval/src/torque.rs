@@ -608,19 +608,11 @@ pub fn markdown(r: &TorqueReport) -> String {
             ours(sas)
         );
     }
-    if !r.warnings.is_empty() {
-        let _ = writeln!(s, "\n## Warnings\n");
-        for w in r.warnings.iter().take(30) {
-            let _ = writeln!(s, "* {w}");
-        }
-        if r.warnings.len() > 30 {
-            let _ = writeln!(
-                s,
-                "* ... {} more in torque-clustering.json",
-                r.warnings.len() - 30
-            );
-        }
-    }
+    s.push_str(&terra_report::table::warnings_section(
+        &r.warnings,
+        30,
+        "torque-clustering.json",
+    ));
     let _ = writeln!(
         s,
         "\nFigures: `fig2-6_torque_driving.png`, `fig2-7_torque_slip.png`. Data: `torque-clustering.json`."

@@ -58,17 +58,7 @@ crate::experiment::experiment!(
     VisualClassifierConfig,
     VisualClassifierReport,
     "Table 3-1, Fig. 3-5",
-    |c, o| {
-        if let Some(d) = o.distance_m {
-            c.data.distance_m = d;
-        }
-        if let Some(r) = o.stereo_range {
-            c.data.stereo_range = r;
-        }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
-    }
+    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
 );
 
 /// The mode sets of the table: fused, then each mode alone.
@@ -820,19 +810,11 @@ pub fn markdown(r: &VisualClassifierReport) -> String {
             "\nFig. 3-5 (`fig3-5_visual_roc.png`): per-class ROC of data set {rep} (median fused %TP), sweeping the unclassified threshold; `visual_classifier_frame.png`: one of its test frames, predicted vs true class."
         );
     }
-    if !r.warnings.is_empty() {
-        let _ = writeln!(s, "\n## Warnings\n");
-        for w in r.warnings.iter().take(30) {
-            let _ = writeln!(s, "* {w}");
-        }
-        if r.warnings.len() > 30 {
-            let _ = writeln!(
-                s,
-                "* ... {} more in visual-classifier.json",
-                r.warnings.len() - 30
-            );
-        }
-    }
+    s.push_str(&terra_report::table::warnings_section(
+        &r.warnings,
+        30,
+        "visual-classifier.json",
+    ));
     s
 }
 

@@ -204,6 +204,35 @@ pub const RATE_ROWS: [RateRow; 6] = [
     },
 ];
 
+/// The "Warnings" section of a markdown report: `\n## Warnings\n\n` and one
+/// bullet per warning, at most `shown` of them and then a line pointing to
+/// `json_name` for the rest; empty without warnings.
+///
+/// ```
+/// let w: Vec<String> = (0..3).map(|k| format!("w{k}")).collect();
+/// let md = terra_report::table::warnings_section(&w, 2, "x.json");
+/// assert_eq!(md, "\n## Warnings\n\n* w0\n* w1\n* ... 1 more in x.json\n");
+/// assert!(terra_report::table::warnings_section(&[], 2, "x.json").is_empty());
+/// ```
+pub fn warnings_section<S: AsRef<str>>(warnings: &[S], shown: usize, json_name: &str) -> String {
+    if warnings.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("\n## Warnings\n\n");
+    for w in warnings.iter().take(shown) {
+        s.push_str("* ");
+        s.push_str(w.as_ref());
+        s.push('\n');
+    }
+    if warnings.len() > shown {
+        s.push_str(&format!(
+            "* ... {} more in {json_name}\n",
+            warnings.len() - shown
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -121,14 +121,7 @@ crate::experiment::experiment!(
     SelfSupervisedConfig,
     SelfSupervisedReport,
     "Tables 5-1, 5-2, Figs. 5-8 to 5-10",
-    |c, o| {
-        if let Some(d) = o.distance_m {
-            c.data.distance_m = d;
-        }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
-    }
+    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
 );
 
 /// The thesis's vibration SVM cost (2.1.2.2).

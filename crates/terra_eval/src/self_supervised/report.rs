@@ -392,19 +392,11 @@ pub fn markdown(r: &SelfSupervisedReport) -> String {
             "\nFigs. 5-8, 5-9, 5-10 (`fig5-8_local_roc.png`, `fig5-9_manual_roc.png`, `fig5-10_remote_roc.png`): per-class ROC curves of data set {rep} (all classes in its test frames, median manual %TP). `belly_training_pixels.png`: one of its belly frames with the local training pixels tinted."
         );
     }
-    if !r.warnings.is_empty() {
-        let _ = writeln!(s, "\n## Warnings\n");
-        for w in r.warnings.iter().take(30) {
-            let _ = writeln!(s, "* {w}");
-        }
-        if r.warnings.len() > 30 {
-            let _ = writeln!(
-                s,
-                "* ... {} more in self-supervised.json",
-                r.warnings.len() - 30
-            );
-        }
-    }
+    s.push_str(&terra_report::table::warnings_section(
+        &r.warnings,
+        30,
+        "self-supervised.json",
+    ));
     s
 }
 

@@ -86,12 +86,6 @@ pub struct BorealtcArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// Stereo range of the Chapter 3 and 5.1 data sets (visual-classifier,
-    /// novelty, self-supervised): `matched` (render the right image and
-    /// match the pair, as the built-in beach does; the default) or `model`
-    /// (the range error model; about half the time).
-    #[arg(long, value_parser = ["model", "matched"])]
-    pub stereo_range: Option<String>,
 }
 
 fn run_borealtc(a: &BorealtcArgs) -> anyhow::Result<()> {
