@@ -43,34 +43,80 @@ pub fn read_array2<A: NpyElement>(path: &Path, columns: Option<usize>) -> Result
         Some(c) => format!("{} array of shape (N, {c})", A::DTYPE),
         None => format!("2-D {} array", A::DTYPE),
     };
+    let expected_shape = columns.map_or("(rows, cols)".to_owned(), |c| format!("(N, {c})"));
+    read_checked(
+        path,
+        &expected,
+        "file listed in the manifest",
+        |found| found.len() == 2 && columns.is_none_or(|c| found[1] == c),
+        &expected_shape,
+    )
+}
+
+/// Read an array of any rank; `shape[i]` = `Some(n)` requires that axis to
+/// be `n` long. Checks rank, shape and byte count before decoding.
+pub fn read_array_nd<A, D>(path: &Path, shape: &[Option<usize>]) -> Result<Array<A, D>>
+where
+    A: NpyElement,
+    D: ndarray::Dimension,
+{
+    let expected_shape = shape
+        .iter()
+        .map(|d| d.map_or("N".to_owned(), |n| n.to_string()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let expected = format!("{} array of shape ({expected_shape})", A::DTYPE);
+    read_checked(
+        path,
+        &expected,
+        "camera frame file",
+        |found| {
+            found.len() == shape.len()
+                && found
+                    .iter()
+                    .zip(shape)
+                    .all(|(&n, want)| want.is_none_or(|w| w == n))
+        },
+        &format!("({expected_shape})"),
+    )
+}
+
+/// Read `path` as an `.npy` array whose header shape passes `shape_ok`,
+/// checking magic, header, shape and the exact data byte count before
+/// decoding (allocation follows the bytes present, never the header), and
+/// normalizing Fortran order to standard layout. `expected` and
+/// `expected_shape` word the errors; `missing_what` names the file when it
+/// is absent.
+fn read_checked<A, D>(
+    path: &Path,
+    expected: &str,
+    missing_what: &str,
+    shape_ok: impl FnOnce(&[usize]) -> bool,
+    expected_shape: &str,
+) -> Result<Array<A, D>>
+where
+    A: NpyElement,
+    D: ndarray::Dimension,
+{
     let npy_err = |message: String| LogError::Npy {
         path: path.to_owned(),
-        expected: expected.clone(),
+        expected: expected.to_owned(),
         message,
     };
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => LogError::Missing {
             path: path.to_owned(),
-            what: "file listed in the manifest".to_owned(),
+            what: missing_what.to_owned(),
         },
         _ => LogError::io(path, e),
     })?;
     let data_offset = check_preamble(&bytes).map_err(npy_err)?;
     let header = Header::from_reader(&mut &bytes[..]).map_err(|e| npy_err(e.to_string()))?;
-    if header.shape.len() != 2 {
+    if !shape_ok(&header.shape) {
         return Err(LogError::Shape {
             path: path.to_owned(),
             found: header.shape.clone(),
-            expected: columns.map_or("(rows, cols)".to_owned(), |c| format!("(N, {c})")),
-        });
-    }
-    if let Some(c) = columns
-        && header.shape[1] != c
-    {
-        return Err(LogError::Shape {
-            path: path.to_owned(),
-            found: header.shape.clone(),
-            expected: format!("(N, {c})"),
+            expected: expected_shape.to_owned(),
         });
     }
     let data_len = header
@@ -92,68 +138,8 @@ pub fn read_array2<A: NpyElement>(path: &Path, columns: Option<usize>) -> Result
             header.shape
         )));
     }
-    let array = Array2::<A>::read_npy(&bytes[..]).map_err(|e| npy_err(e.to_string()))?;
-    // Normalize Fortran-ordered input to standard layout.
-    Ok(if array.is_standard_layout() {
-        array
-    } else {
-        array.as_standard_layout().into_owned()
-    })
-}
-
-/// Read an array of any rank; `shape[i]` = `Some(n)` requires that axis to
-/// be `n` long. Checks rank, shape and byte count before decoding.
-pub fn read_array_nd<A, D>(path: &Path, shape: &[Option<usize>]) -> Result<Array<A, D>>
-where
-    A: NpyElement,
-    D: ndarray::Dimension,
-{
-    let expected_shape = shape
-        .iter()
-        .map(|d| d.map_or("N".to_owned(), |n| n.to_string()))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let expected = format!("{} array of shape ({expected_shape})", A::DTYPE);
-    let npy_err = |message: String| LogError::Npy {
-        path: path.to_owned(),
-        expected: expected.clone(),
-        message,
-    };
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => LogError::Missing {
-            path: path.to_owned(),
-            what: "camera frame file".to_owned(),
-        },
-        _ => LogError::io(path, e),
-    })?;
-    let data_offset = check_preamble(&bytes).map_err(npy_err)?;
-    let header = Header::from_reader(&mut &bytes[..]).map_err(|e| npy_err(e.to_string()))?;
-    let shape_ok = header.shape.len() == shape.len()
-        && header
-            .shape
-            .iter()
-            .zip(shape)
-            .all(|(&found, want)| want.is_none_or(|w| w == found));
-    if !shape_ok {
-        return Err(LogError::Shape {
-            path: path.to_owned(),
-            found: header.shape.clone(),
-            expected: format!("({expected_shape})"),
-        });
-    }
-    let data_len = header
-        .shape
-        .iter()
-        .try_fold(A::SIZE, |acc, &d| acc.checked_mul(d))
-        .ok_or_else(|| npy_err(format!("shape {:?} overflows", header.shape)))?;
-    let present = bytes.len() - data_offset;
-    if present != data_len {
-        return Err(npy_err(format!(
-            "shape {:?} needs {data_len} data bytes, file has {present}",
-            header.shape
-        )));
-    }
     let array = Array::<A, D>::read_npy(&bytes[..]).map_err(|e| npy_err(e.to_string()))?;
+    // Normalize Fortran-ordered input to standard layout.
     Ok(if array.is_standard_layout() {
         array
     } else {

@@ -212,7 +212,7 @@ pub const RATE_ROWS: [RateRow; 6] = [
 /// let w: Vec<String> = (0..3).map(|k| format!("w{k}")).collect();
 /// let md = terra_report::table::warnings_section(&w, 2, "x.json");
 /// assert_eq!(md, "\n## Warnings\n\n* w0\n* w1\n* ... 1 more in x.json\n");
-/// assert!(terra_report::table::warnings_section(&[], 2, "x.json").is_empty());
+/// assert!(terra_report::table::warnings_section::<&str>(&[], 2, "x.json").is_empty());
 /// ```
 pub fn warnings_section<S: AsRef<str>>(warnings: &[S], shown: usize, json_name: &str) -> String {
     if warnings.is_empty() {

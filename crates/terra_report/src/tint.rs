@@ -8,7 +8,7 @@
 //! use terra_report::tint::{UNKNOWN_RGB, tint_patches};
 //! let image = Array3::<u8>::from_elem((2, 2, 3), 100);
 //! let tinted = tint_patches(&image, &[(&[0, 3], UNKNOWN_RGB)]);
-//! assert_eq!(tinted[[0, 0, 0]], (100 + 230) / 2); // painted
+//! assert_eq!(tinted[[0, 0, 0]], 165); // painted: (100 + 230) / 2
 //! assert_eq!(tinted[[0, 1, 0]], 45); // dimmed to 45 %
 //! ```
 

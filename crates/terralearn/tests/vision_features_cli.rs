@@ -12,8 +12,20 @@ fn terralearn() -> Command {
     Command::new(env!("CARGO_BIN_EXE_terralearn"))
 }
 
-fn run(args: &[&std::ffi::OsStr]) -> std::io::Result<std::process::Output> {
-    terralearn().arg("features").args(args).output()
+/// `terralearn features KIND --in INPUT --out OUT [EXTRA...]`.
+fn run(
+    kind: &str,
+    input: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::io::Result<std::process::Output> {
+    terralearn()
+        .args(["features", kind, "--in"])
+        .arg(input)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
 }
 
 #[test]
@@ -22,13 +34,7 @@ fn color_of_red_png() -> TestResult {
     let png = dir.path().join("red.png");
     image::RgbImage::from_pixel(4, 3, image::Rgb([255, 0, 0])).save(&png)?;
     let out = dir.path().join("color.npy");
-    let o = run(&[
-        "color".as_ref(),
-        "--in".as_ref(),
-        png.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("color", &png, &out, &[])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let f: Array3<f32> = read_npy(&out)?;
     assert_eq!(f.dim(), (3, 4, 4));
@@ -49,13 +55,7 @@ fn sixteen_bit_png_is_scaled_and_grayscale_is_refused_for_color() -> TestResult 
         image::ImageBuffer::from_pixel(2, 2, image::Rgb([0, 32768, 0]));
     img.save(&png16)?;
     let out = dir.path().join("c.npy");
-    let o = run(&[
-        "color".as_ref(),
-        "--in".as_ref(),
-        png16.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("color", &png16, &out, &[])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let f: Array3<f32> = read_npy(&out)?;
     assert!((f[[0, 0, 0]] - 0.866_025_4).abs() < 1e-5 && (f[[0, 0, 1]] + 0.5).abs() < 1e-5);
@@ -63,24 +63,12 @@ fn sixteen_bit_png_is_scaled_and_grayscale_is_refused_for_color() -> TestResult 
 
     let gray = dir.path().join("gray.png");
     image::GrayImage::from_pixel(8, 8, image::Luma([100])).save(&gray)?;
-    let o = run(&[
-        "color".as_ref(),
-        "--in".as_ref(),
-        gray.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("color", &gray, &out, &[])?;
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("grayscale"));
     // Texture accepts a grayscale PNG as the gray image of eq. 3-1: constant -> zero texture.
     let tex = dir.path().join("t.npy");
-    let o = run(&[
-        "texture".as_ref(),
-        "--in".as_ref(),
-        gray.as_os_str(),
-        "--out".as_ref(),
-        tex.as_os_str(),
-    ])?;
+    let o = run("texture", &gray, &tex, &[])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let t: Array3<f32> = read_npy(&tex)?;
     assert_eq!(t.dim(), (8, 8, 9));
@@ -95,13 +83,7 @@ fn texture_of_npy_ramp_and_bad_npy_values() -> TestResult {
     let input = dir.path().join("ramp.npy");
     write_npy(&input, &ramp)?;
     let out = dir.path().join("t.npy");
-    let o = run(&[
-        "texture".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("texture", &input, &out, &[])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let t: Array3<f32> = read_npy(&out)?;
     assert_eq!(t.dim(), (64, 64, 9));
@@ -111,25 +93,13 @@ fn texture_of_npy_ramp_and_bad_npy_values() -> TestResult {
     let mut bad = ramp.clone();
     bad[[3, 5, 1]] = f32::NAN;
     write_npy(&input, &bad)?;
-    let o = run(&[
-        "texture".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("texture", &input, &out, &[])?;
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("row 3, column 5"));
 
     let two_channels = Array3::<f32>::zeros((4, 4, 2));
     write_npy(&input, &two_channels)?;
-    let o = run(&[
-        "color".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("color", &input, &out, &[])?;
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("x 3"));
     Ok(())
@@ -147,13 +117,7 @@ fn geometry_of_points_and_per_patch_table() -> TestResult {
     let input = dir.path().join("plane.npy");
     write_npy(&input, &plane)?;
     let out = dir.path().join("g.npy");
-    let o = run(&[
-        "geometry".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("geometry", &input, &out, &[])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let g: Array1<f64> = read_npy(&out)?;
     assert_eq!(g.len(), 4);
@@ -162,13 +126,7 @@ fn geometry_of_points_and_per_patch_table() -> TestResult {
 
     // Too few points: a clear error.
     write_npy(&input, &Array2::<f64>::zeros((2, 3)))?;
-    let o = run(&[
-        "geometry".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ])?;
+    let o = run("geometry", &input, &out, &[])?;
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("at least 3 points"));
 
@@ -194,14 +152,7 @@ fn geometry_of_points_and_per_patch_table() -> TestResult {
         ],
     )?;
     write_npy(&input, &pts)?;
-    let o = run(&[
-        "geometry".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-        "--per-patch".as_ref(),
-    ])?;
+    let o = run("geometry", &input, &out, &["--per-patch"])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("dropped 1 points"));
     let table: Array2<f64> = read_npy(&out)?;
@@ -214,14 +165,7 @@ fn geometry_of_points_and_per_patch_table() -> TestResult {
 
     // No valid points at all: an explicit empty table.
     write_npy(&input, &Array2::from_elem((3, 3), f64::NAN))?;
-    let o = run(&[
-        "geometry".as_ref(),
-        "--in".as_ref(),
-        input.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-        "--per-patch".as_ref(),
-    ])?;
+    let o = run("geometry", &input, &out, &["--per-patch"])?;
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("empty table"));
     let table: Array2<f64> = read_npy(&out)?;

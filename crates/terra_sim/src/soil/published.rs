@@ -57,6 +57,34 @@ const fn set(
     }
 }
 
+/// "Upland sandy loam 51 % (Wong)": in both the dry and the moist loam families.
+const UPLAND_SANDY_LOAM: WongSet = set(
+    "Upland sandy loam 51 % (Wong)",
+    1.10,
+    74.6,
+    2080.0,
+    3.3,
+    33.7,
+);
+/// "Rubicon sandy loam 43 % (Wong)": in both the dry and the moist loam families.
+const RUBICON_SANDY_LOAM: WongSet = set(
+    "Rubicon sandy loam 43 % (Wong)",
+    0.66,
+    6.9,
+    752.0,
+    3.7,
+    29.8,
+);
+/// "North Gower clayey loam 46 % (Wong)": in both the dry and the moist loam families.
+const NORTH_GOWER_CLAYEY_LOAM: WongSet = set(
+    "North Gower clayey loam 46 % (Wong)",
+    0.73,
+    41.6,
+    2471.0,
+    6.1,
+    26.6,
+);
+
 /// Wong (2008) Table 2.3: dry sand (Land Locomotion Laboratory).
 pub(crate) const DRY_SAND_LLL: WongSet = set("dry sand (LLL)", 1.1, 0.99, 1528.43, 1.04, 28.0);
 /// Wong (2008) Table 2.3: LETE sand (Wong), a dense dry sand.
@@ -79,30 +107,9 @@ pub(crate) const DRY_LOAMS: [WongSet; 6] = [
         4.83,
         20.0,
     ),
-    set(
-        "Upland sandy loam 51 % (Wong)",
-        1.10,
-        74.6,
-        2080.0,
-        3.3,
-        33.7,
-    ),
-    set(
-        "Rubicon sandy loam 43 % (Wong)",
-        0.66,
-        6.9,
-        752.0,
-        3.7,
-        29.8,
-    ),
-    set(
-        "North Gower clayey loam 46 % (Wong)",
-        0.73,
-        41.6,
-        2471.0,
-        6.1,
-        26.6,
-    ),
+    UPLAND_SANDY_LOAM,
+    RUBICON_SANDY_LOAM,
+    NORTH_GOWER_CLAYEY_LOAM,
     set("Grenville loam 24 % (Wong)", 1.01, 0.06, 5880.0, 3.1, 29.8),
 ];
 
@@ -112,30 +119,9 @@ pub(crate) const WET_LOAMS: [WongSet; 7] = [
     set("sandy loam 23 % (Michigan)", 0.4, 11.42, 808.96, 9.65, 35.0),
     set("sandy loam 26 % (Hanamoto)", 0.3, 2.79, 141.11, 13.79, 22.0),
     set("sandy loam 32 % (Hanamoto)", 0.5, 0.77, 51.91, 5.86, 11.0),
-    set(
-        "Upland sandy loam 51 % (Wong)",
-        1.10,
-        74.6,
-        2080.0,
-        3.3,
-        33.7,
-    ),
-    set(
-        "Rubicon sandy loam 43 % (Wong)",
-        0.66,
-        6.9,
-        752.0,
-        3.7,
-        29.8,
-    ),
-    set(
-        "North Gower clayey loam 46 % (Wong)",
-        0.73,
-        41.6,
-        2471.0,
-        6.1,
-        26.6,
-    ),
+    UPLAND_SANDY_LOAM,
+    RUBICON_SANDY_LOAM,
+    NORTH_GOWER_CLAYEY_LOAM,
 ];
 
 /// Clays: the family of the damp, highly cohesive modeling clay.
