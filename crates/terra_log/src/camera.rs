@@ -251,13 +251,7 @@ pub fn check_png_size(path: &Path, bytes: &[u8]) -> Result<()> {
 /// [`LogError::Missing`], [`LogError::Invalid`] for a file that is not an
 /// 8-bit RGB PNG, [`LogError::Shape`] for the wrong size.
 pub fn read_png_rgb(path: &Path, expected_hw: Option<(usize, usize)>) -> Result<Array3<u8>> {
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => LogError::Missing {
-            path: path.to_owned(),
-            what: "camera frame file".to_owned(),
-        },
-        _ => LogError::io(path, e),
-    })?;
+    let bytes = crate::read::read_bytes(path, "camera frame file")?;
     check_png_size(path, &bytes)?;
     let decoder = image::codecs::png::PngDecoder::new(std::io::Cursor::new(&bytes))
         .map_err(|e| LogError::invalid(path, format!("not a valid PNG: {e}")))?;

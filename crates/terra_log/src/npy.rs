@@ -103,13 +103,7 @@ where
         expected: expected.to_owned(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => LogError::Missing {
-            path: path.to_owned(),
-            what: missing_what.to_owned(),
-        },
-        _ => LogError::io(path, e),
-    })?;
+    let bytes = crate::read::read_bytes(path, missing_what)?;
     let data_offset = check_preamble(&bytes).map_err(npy_err)?;
     let header = Header::from_reader(&mut &bytes[..]).map_err(|e| npy_err(e.to_string()))?;
     if !shape_ok(&header.shape) {

@@ -386,14 +386,20 @@ fn read_csv_rows<T>(
     Ok(out)
 }
 
-fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+/// The bytes of `path`; [`LogError::Missing`] with `missing_what` when it
+/// does not exist, [`LogError::Io`] for any other failure.
+pub(crate) fn read_bytes(path: &Path, missing_what: &str) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => LogError::Missing {
             path: path.to_owned(),
-            what: "required file".to_owned(),
+            what: missing_what.to_owned(),
         },
         _ => LogError::io(path, e),
-    })?;
+    })
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bytes(path, "required file")?;
     String::from_utf8(bytes).map_err(|e| {
         LogError::invalid(
             path,

@@ -27,8 +27,7 @@ use anyhow::{Context, bail};
 use ndarray::Array3;
 use serde::Serialize;
 use terra_core::grid::PatchIndex;
-use terra_log::{STEREO_CAMERA, read_sensor_log_with};
-use terra_vision::camera::{CameraModel, PinholeIntrinsics};
+use terra_log::read_sensor_log_with;
 
 /// Arguments of `terralearn view`.
 #[derive(Debug, clap::Args)]
@@ -86,22 +85,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let t = times[args.frame];
-    let info = log
-        .manifest
-        .cameras
-        .iter()
-        .find(|c| c.name == STEREO_CAMERA)
-        .context("manifest lists stereo frames but no stereo_left camera")?;
-    let k = PinholeIntrinsics::new(
-        info.fx_px,
-        info.fy_px,
-        info.cx_px,
-        info.cy_px,
-        info.width_px,
-        info.height_px,
-    )
-    .context("the manifest's stereo_left intrinsics")?;
-    let camera = CameraModel::new(k, info.body_from_camera.to_isometry());
+    let info = terra_system::frames::stereo_camera_info(&log.manifest)?;
+    // The same checks as the learner's (finite mount, unit rotation).
+    let camera = terra_system::frames::camera_model(info)?;
     let pair = terra_log::read_stereo_pair(&args.log_dir, &log.manifest, args.frame)
         .with_context(|| format!("reading stereo frame {}", args.frame))?;
     let (h, w, _) = pair.left_rgb.dim();
