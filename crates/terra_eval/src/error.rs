@@ -67,14 +67,6 @@ pub enum EvalError {
     /// Drawing a figure or writing a report file failed (`terra_report`).
     #[error(transparent)]
     Report(#[from] terra_report::ReportError),
-    /// Drawing a figure failed.
-    #[error("drawing figure {path}: {message}")]
-    Plot {
-        /// PNG file.
-        path: PathBuf,
-        /// The plotting library's message.
-        message: String,
-    },
 }
 
 /// Result with [`EvalError`].

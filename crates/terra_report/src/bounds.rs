@@ -5,17 +5,10 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::{ReportError, Result};
-use crate::plot::color;
+use crate::error::Result;
+use crate::plot::{color, draw_legend, plot_err};
 
 use crate::font::{FONT_NAME, register as register_font};
-
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
-    ReportError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
-}
 
 /// DP/W range of the per-case figures; CRAS bounds for deep sinkage
 /// reach far beyond it and are drawn at its edge.
@@ -168,14 +161,7 @@ pub fn bounds_by_case(
         .map_err(|e| plot_err(path, e))?
         .label("measured DP/W (force sensor)")
         .legend(|(x, y)| Circle::new((x + 9, y), 5, BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT_NAME, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 13, path)?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }
@@ -312,14 +298,7 @@ pub fn bounds_along_track(path: &Path, fig: &TrackFigure<'_>) -> Result<()> {
         .map_err(|e| plot_err(path, e))?
         .label("no bound (no matching terrain / no sinkage)")
         .legend(|(x, y)| Cross::new((x + 9, y), 5, BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT_NAME, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 13, path)?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }

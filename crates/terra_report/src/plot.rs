@@ -55,11 +55,29 @@ pub struct Axes {
     pub y: (f64, f64),
 }
 
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
+pub(crate) fn plot_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
+}
+
+/// Draw the series legend of `chart` at `position` in the figures' one
+/// style (white box, black border, the embedded font at `font_px`).
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_px: u32,
+    path: &Path,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT_NAME, font_px))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| plot_err(path, e))
 }
 
 /// A line chart (ROC curves, classified-vs-confidence), optionally with
@@ -112,14 +130,7 @@ pub fn line_chart(
             .label(s.name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font((FONT_NAME, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 15, path)?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }
@@ -220,14 +231,7 @@ pub fn interval_chart(
             .label(name.as_str())
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT_NAME, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 15, path)?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }
@@ -306,14 +310,7 @@ pub fn scatter_panels(path: &Path, title: &str, panels: &[ScatterPanel]) -> Resu
                 .label(format!("{name} ({})", points.len()))
                 .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT_NAME, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| plot_err(path, e))?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 14, path)?;
     }
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())

@@ -43,7 +43,7 @@ pub enum RunError {
         message: String,
     },
     /// A value is out of range (options, map layers, poses).
-    #[error("invalid experiment configuration: {0}")]
+    #[error("invalid configuration: {0}")]
     Config(String),
     /// Reading or writing a file failed.
     #[error("writing {path}: {source}")]
