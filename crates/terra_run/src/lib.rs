@@ -25,6 +25,13 @@
 //!   50 % faults (`run --fault-sweep`, docs/faults.md);
 //! * [`moments`] — the moments of Figs. 5-12 to 5-14, snapshot frames,
 //!   distance by odometry.
+//! * [`mcap_out`] — `run --mcap-out`: the map as a `foxglove_msgs/Grid`,
+//!   the path and the new labels at every snapshot, through
+//!   `terra_ros::BagWriter`, renamed into place when complete;
+//! * `memory` — a long traverse keeps only what it still reads: once the
+//!   events exist the log's 26.7 Hz streams are dropped and given back to
+//!   the kernel (`malloc_trim` on glibc), and the truth side is reduced to
+//!   the true poses, a per-patch index and first-touch times.
 //!
 //! Place in the data flow (ARCHITECTURE.md, layer 3): above `terra_system`
 //! and `terra_sim`, below the binary. **Boundary:** the learner is fed

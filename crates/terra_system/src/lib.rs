@@ -31,6 +31,13 @@
 //!   (`on_odometry`, `on_proprio`, `on_stereo_frame`, `map`, `report`),
 //!   instantiated by [`learner::LearnerConfig::traction`] (5.2) or
 //!   [`learner::LearnerConfig::vibration_supervised`] (5.1).
+//!   Retraining waits until some class's feature sets changed by
+//!   [`learner::LearnerConfig::retrain_min_change`] (10 %) of what it had at
+//!   the last training; after a retrain every mapped patch's remembered
+//!   view is classified again ([`learner::Reclassify::Memory`], the 5.2
+//!   default) or a cell keeps its latest frame's verdict
+//!   ([`learner::Reclassify::LatestFrame`], as in the thesis). Every skip
+//!   is counted in [`learner::LearnerReport`].
 //! * [`windows`] — hand-labelled feature windows cut from recorded logs
 //!   (a robot's own recordings with terrain annotations): the Chapter 2
 //!   classifiers' data on real sensors.
