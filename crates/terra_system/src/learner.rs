@@ -1506,7 +1506,7 @@ impl Learner {
             .zip(novel)
             .zip(patches)
             .map(|((pk, pn), a)| match (pk, pn) {
-                (Some(pk), Some(p_novel)) => two_stage(&pk, p_novel),
+                (Some(pk), Some(p_novel)) => terra_learn::visual::two_stage(&pk, p_novel),
                 _ => unknown(a),
             })
             .collect()
@@ -1560,19 +1560,6 @@ fn wrap_angle_rad(angle: f64) -> f64 {
     if a > std::f64::consts::PI { a - tau } else { a }
 }
 
-/// Eqs. 5-1 and 5-2: `P(class) = P(class | known) (1 - P(novel))`,
-/// `P(Unknown) = P(novel)`; the result sums to 1 when `p_known` does.
-fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
-    let p_novel = p_novel.clamp(0.0, 1.0);
-    let total: f64 = p_known.iter().sum();
-    let mut out: Vec<f64> = p_known
-        .iter()
-        .map(|&p| if total > 0.0 { p / total } else { 0.0 } * (1.0 - p_novel))
-        .collect();
-    out.push(if total > 0.0 { p_novel } else { 1.0 });
-    out
-}
-
 /// Whether a count is zero (serde: omit zero counts).
 fn is_zero(n: &usize) -> bool {
     *n == 0
@@ -1581,16 +1568,6 @@ fn is_zero(n: &usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn two_stage_follows_eqs_5_1_and_5_2() {
-        let p = two_stage(&[0.5, 0.3, 0.2], 0.25);
-        assert!((p[0] - 0.375).abs() < 1e-12);
-        assert!((p[3] - 0.25).abs() < 1e-12);
-        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        // Nothing known: all Unknown.
-        assert_eq!(two_stage(&[0.0, 0.0], 0.0), vec![0.0, 0.0, 1.0]);
-    }
 
     /// The learner can move to a worker thread (a live rover's pipeline).
     #[test]

@@ -37,10 +37,41 @@ impl ClassProbabilities {
     }
 }
 
-/// Combine the known-class posterior with the novelty detector's output
-/// (eqs. 5-1, 5-2): `P(Known) = 1 - p_novel`, where `p_novel` is the share
-/// of the patch's voting pixels judged novel. A patch the detector could not
-/// score (`None`: no geometry or no pixels) is entirely Unknown.
+/// Eqs. 5-1 and 5-2, the one place they are written: `p_known[i]` is
+/// `P(class i | Known)` (any class order), `p_novel` the novelty detector's
+/// `P(Novel)`. Returns `[P(class 1), ..., P(class k), P(Unknown)]` with
+/// `P(class i) = P(class i | Known) (1 - P(Novel))` and
+/// `P(Unknown) = P(Novel)`. The known posteriors are normalized to sum 1
+/// first (a classifier's, up to rounding); `p_novel` is clamped to `[0, 1]`.
+/// No known-class mass, or a non-finite `p_novel` (a patch the detector
+/// could not score), makes the patch entirely Unknown.
+///
+/// ```
+/// use terra_learn::visual::two_stage;
+/// let p = two_stage(&[0.5, 0.3, 0.2], 0.25);
+/// assert!((p[0] - 0.375).abs() < 1e-12 && (p[3] - 0.25).abs() < 1e-12);
+/// assert_eq!(two_stage(&[0.0, 0.0], 0.0), vec![0.0, 0.0, 1.0]);
+/// assert_eq!(two_stage(&[0.6, 0.4], f64::NAN), vec![0.0, 0.0, 1.0]);
+/// ```
+pub fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
+    let total: f64 = p_known.iter().sum();
+    if !(total > 0.0 && p_novel.is_finite()) {
+        let mut out = vec![0.0; p_known.len() + 1];
+        out[p_known.len()] = 1.0;
+        return out;
+    }
+    let p_novel = p_novel.clamp(0.0, 1.0);
+    let mut out: Vec<f64> = p_known
+        .iter()
+        .map(|&p| (p / total) * (1.0 - p_novel))
+        .collect();
+    out.push(p_novel);
+    out
+}
+
+/// [`two_stage`] for a classified patch and its novelty score: a patch the
+/// detector could not score (`None`: no geometry or no pixels) is entirely
+/// Unknown.
 ///
 /// # Example
 /// ```
@@ -63,17 +94,11 @@ pub fn two_stage_probabilities(
     known: &PatchClassification,
     novelty: Option<&NoveltyScore>,
 ) -> ClassProbabilities {
-    let p_novel = novelty.map_or(1.0, |n| {
-        if n.p_novel.is_finite() {
-            n.p_novel.clamp(0.0, 1.0)
-        } else {
-            1.0
-        }
-    });
-    let p_known = 1.0 - p_novel;
+    let mut p_class = two_stage(&known.posterior, novelty.map_or(f64::NAN, |n| n.p_novel));
+    let p_unknown = p_class.pop().unwrap_or(1.0);
     ClassProbabilities {
         labels: known.labels.clone(),
-        p_class: known.posterior.iter().map(|&p| p * p_known).collect(),
-        p_unknown: p_novel,
+        p_class,
+        p_unknown,
     }
 }

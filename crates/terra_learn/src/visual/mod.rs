@@ -114,7 +114,7 @@ pub use classifier::{
 };
 pub use common::{FeatureScaling, Mode, ModeSet};
 pub use error::{Result, VisualError};
-pub use fusion::{ClassProbabilities, two_stage_probabilities};
+pub use fusion::{ClassProbabilities, two_stage, two_stage_probabilities};
 pub use novelty::{
     DEFAULT_VOTE_PIXELS, MIN_NOVELTY_ROWS, NoveltyDetector, NoveltyParams, NoveltyScore,
     NoveltyScorer,
