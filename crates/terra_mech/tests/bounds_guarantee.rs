@@ -65,7 +65,7 @@ fn generate(
 /// Solve W(k, c) = W_m, T(k, c) = T_m for (k, c) at fixed other
 /// parameters and angles; returns (k, c, DP/W) if (k, c) is in the box.
 fn eliminate(
-    mut p: BekkerParams,
+    p: BekkerParams,
     wheel: &WheelGeometry,
     slip: f64,
     theta1: f64,
@@ -73,28 +73,15 @@ fn eliminate(
     load_n: f64,
     torque_nm: f64,
 ) -> Result<Option<(f64, f64, f64)>, MechError> {
-    p.k_pa_per_m_n = 1.0;
-    p.cohesion_pa = 0.0;
-    let a = forces_at_angles(&p, wheel, slip, theta1, theta2)?;
-    p.cohesion_pa = 1.0e3;
-    let ac = forces_at_angles(&p, wheel, slip, theta1, theta2)?;
-    let (lk, tk, dk) = (a.load_n, a.torque_nm, a.drawbar_pull_n);
-    let (lc, tc, dc) = (
-        (ac.load_n - a.load_n) / 1.0e3,
-        (ac.torque_nm - a.torque_nm) / 1.0e3,
-        (ac.drawbar_pull_n - a.drawbar_pull_n) / 1.0e3,
-    );
-    let det = lk * tc - lc * tk;
-    if det == 0.0 || !det.is_finite() {
-        return Ok(None);
-    }
-    let k = (load_n * tc - lc * torque_nm) / det;
-    let c = (lk * torque_nm - tk * load_n) / det;
     let (lo, hi) = (TABLE_4_2_BOX.lower, TABLE_4_2_BOX.upper);
-    if k < lo.k_pa_per_m_n || k > hi.k_pa_per_m_n || c < lo.cohesion_pa || c > hi.cohesion_pa {
-        return Ok(None);
-    }
-    Ok(Some((k, c, (dk * k + dc * c) / load_n)))
+    Ok(
+        eliminate_unboxed(p, wheel, slip, theta1, theta2, load_n, torque_nm)?.filter(
+            |&(k, c, _)| {
+                (lo.k_pa_per_m_n..=hi.k_pa_per_m_n).contains(&k)
+                    && (lo.cohesion_pa..=hi.cohesion_pa).contains(&c)
+            },
+        ),
+    )
 }
 
 #[test]

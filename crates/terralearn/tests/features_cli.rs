@@ -1,13 +1,9 @@
 //! `terralearn features` on plain files.
 
-use std::process::Command;
+mod common;
 
 use ndarray::{Array1, Array2};
 use ndarray_npy::{read_npy, write_npy};
-
-fn terralearn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_terralearn"))
-}
 
 #[test]
 fn vibration_features_from_npy_rows_and_continuous_signal() -> Result<(), Box<dyn std::error::Error>>
@@ -19,12 +15,7 @@ fn vibration_features_from_npy_rows_and_continuous_signal() -> Result<(), Box<dy
     let rows_path = dir.path().join("segments.npy");
     write_npy(&rows_path, &rows)?;
     let out_path = dir.path().join("features.npy");
-    let status = terralearn()
-        .args(["features", "vibration", "--in"])
-        .arg(&rows_path)
-        .arg("--out")
-        .arg(&out_path)
-        .status()?;
+    let status = common::features("vibration", &rows_path, &out_path, &[])?.status;
     assert!(status.success());
     let features: Array2<f64> = read_npy(&out_path)?;
     assert_eq!(features.dim(), (3, 558));
@@ -35,12 +26,7 @@ fn vibration_features_from_npy_rows_and_continuous_signal() -> Result<(), Box<dy
     let signal_path = dir.path().join("signal.npy");
     write_npy(&signal_path, &signal)?;
     let out2 = dir.path().join("features2.npy");
-    let status = terralearn()
-        .args(["features", "vibration", "--in"])
-        .arg(&signal_path)
-        .arg("--out")
-        .arg(&out2)
-        .status()?;
+    let status = common::features("vibration", &signal_path, &out2, &[])?.status;
     assert!(status.success());
     let features2: Array2<f64> = read_npy(&out2)?;
     assert_eq!(features, features2);
@@ -65,28 +51,25 @@ fn torque_features_and_bad_input() -> Result<(), Box<dyn std::error::Error>> {
         "t_start_s,t_end_s,behavior\n0.0,4.0,incremental_slip\n5.0,9.0,incremental_slip\n",
     )?;
     let out = dir.path().join("tf.npy");
-    let status = terralearn()
-        .args(["features", "torque", "--in"])
-        .arg(&series_path)
-        .arg("--states")
-        .arg(&states)
-        .arg("--out")
-        .arg(&out)
-        .status()?;
+    let status = common::features(
+        "torque",
+        &series_path,
+        &out,
+        &["--states".as_ref(), states.as_os_str()],
+    )?
+    .status;
     assert!(status.success());
     let f: Array2<f64> = read_npy(&out)?;
     assert_eq!(f.dim(), (2, 5));
     assert!(f[[0, 2]] >= f[[0, 0]] && f[[0, 0]] >= f[[0, 3]]);
 
     std::fs::write(&states, "start,end\n0,1\n")?;
-    let output = terralearn()
-        .args(["features", "torque", "--in"])
-        .arg(&series_path)
-        .arg("--states")
-        .arg(&states)
-        .arg("--out")
-        .arg(&out)
-        .output()?;
+    let output = common::features(
+        "torque",
+        &series_path,
+        &out,
+        &["--states".as_ref(), states.as_os_str()],
+    )?;
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(

@@ -3,29 +3,18 @@
 mod common;
 use common::TestResult;
 
-use std::process::Command;
-
 use ndarray::{Array1, Array2, Array3};
 use ndarray_npy::{read_npy, write_npy};
 
-fn terralearn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_terralearn"))
-}
-
-/// `terralearn features KIND --in INPUT --out OUT [EXTRA...]`.
+/// `terralearn features KIND --in INPUT --out OUT [--per-patch]`.
 fn run(
     kind: &str,
     input: &std::path::Path,
     out: &std::path::Path,
     extra: &[&str],
 ) -> std::io::Result<std::process::Output> {
-    terralearn()
-        .args(["features", kind, "--in"])
-        .arg(input)
-        .arg("--out")
-        .arg(out)
-        .args(extra)
-        .output()
+    let extra: Vec<&std::ffi::OsStr> = extra.iter().map(|e| e.as_ref()).collect();
+    common::features(kind, input, out, &extra)
 }
 
 #[test]

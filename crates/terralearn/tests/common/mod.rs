@@ -1,7 +1,8 @@
 //! Helpers shared by the command-line tests (each test binary uses some).
 #![allow(dead_code)]
 
-use std::process::Output;
+use std::path::Path;
+use std::process::{Command, Output};
 
 /// Result of a test that may fail with any error.
 pub type TestResult = Result<(), Box<dyn std::error::Error>>;
@@ -28,4 +29,20 @@ pub fn success_stdout(out: &Output) -> Result<String, Box<dyn std::error::Error>
         String::from_utf8_lossy(&out.stdout)
     );
     Ok(String::from_utf8(out.stdout.clone())?)
+}
+
+/// `terralearn features KIND --in INPUT [EXTRA...] --out OUT`.
+pub fn features(
+    kind: &str,
+    input: &Path,
+    out: &Path,
+    extra: &[&std::ffi::OsStr],
+) -> std::io::Result<Output> {
+    Command::new(BIN)
+        .args(["features", kind, "--in"])
+        .arg(input)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
 }
