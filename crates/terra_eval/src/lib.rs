@@ -11,7 +11,7 @@
 //! Place in the data flow (ARCHITECTURE.md, layer 3): on top of everything.
 //! **Boundary:** reads truth (`terra_truth::GroundTruth`) only to score. The two
 //! paths are separate modules: [`sensors`] reads only `SensorLog` (features),
-//! [`truth`] reads only `GroundTruth` (labels); [`data::Traverse`] carries
+//! [`terra_truth::label`] reads only `GroundTruth` (labels); [`data::Traverse`] carries
 //! both side by side, read back from disk by `terra_log::read_sensor_log` and
 //! `terra_truth::read_ground_truth`.
 //!

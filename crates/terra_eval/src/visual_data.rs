@@ -16,11 +16,11 @@
 //! every fifth image pair).
 //!
 //! Two paths, kept apart:
-//! * [`sensor`] — what the rover measured: left RGB + range → color,
+//! * [`terra_system::frames::frame_patches`] — what the rover measured: left RGB + range → color,
 //!   texture and geometry features per 20 cm patch
 //!   ([`terra_core::appearance::PatchAppearance`]), the patch found with the
 //!   pose **estimate** from the log's odometry, never the true pose.
-//! * [`truth`] — what only the simulator knows: the true class image of a
+//! * [`terra_truth::label::patch_majorities`] — what only the simulator knows: the true class image of a
 //!   labelled frame → per-patch majority class; patches whose majority
 //!   covers less than [`DataSetConfig::pure_patch_fraction`] of their pixels
 //!   are *mixed*, excluded from scoring and counted.

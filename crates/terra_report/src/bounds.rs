@@ -196,7 +196,7 @@ pub struct TrackFigure<'a> {
 /// Draw a [`TrackFigure`] (Fig. 4-16) to the PNG `path`.
 ///
 /// # Errors
-/// [`ReportError::Plot`].
+/// [`crate::ReportError::Plot`].
 pub fn bounds_along_track(path: &Path, fig: &TrackFigure<'_>) -> Result<()> {
     register_font();
     let x0 = fig.bands.iter().map(|b| b.x0).fold(f64::INFINITY, f64::min);
