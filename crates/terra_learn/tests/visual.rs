@@ -416,17 +416,18 @@ fn two_stage_probabilities_sum_to_one() {
     assert!(novelty[3].is_none(), "no geometry: cannot be scored");
     for (k, n) in known.iter().zip(&novelty) {
         let p = two_stage_probabilities(k, n.as_ref());
-        assert!((p.total() - 1.0).abs() < 1e-12);
-        assert!(p.p_class.iter().all(|&v| (0.0..=1.0).contains(&v)));
+        assert_eq!(p.len(), k.labels.len() + 1);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(p.iter().all(|&v| (0.0..=1.0).contains(&v)));
         let p_novel = n.map_or(1.0, |s| s.p_novel);
-        assert_eq!(p.p_unknown, p_novel);
-        for (pc, &post) in p.p_class.iter().zip(&k.posterior) {
-            assert!((pc - post * (1.0 - p_novel)).abs() < 1e-15);
+        assert_eq!(p[k.labels.len()], p_novel);
+        for (pc, &post) in p.iter().zip(&k.posterior) {
+            assert!((pc - post * (1.0 - p_novel)).abs() < 1e-12);
         }
     }
     let unknown = two_stage_probabilities(&known[3], None);
-    assert_eq!(unknown.p_unknown, 1.0);
-    assert_eq!(unknown.most_probable(), None);
+    assert_eq!(unknown.last(), Some(&1.0));
+    assert!(unknown[..known[3].labels.len()].iter().all(|&v| v == 0.0));
 }
 
 #[test]

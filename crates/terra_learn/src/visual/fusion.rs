@@ -1,41 +1,10 @@
 //! Probabilities for the learner (5.2.2.3): the two stages combined,
-//! eqs. 5-1 and 5-2.
+//! eqs. 5-1 and 5-2, as the one representation the learner hands to the
+//! map: `[P(class 1), ..., P(class k), P(Unknown)]` (`terra_map`'s
+//! `FrameObservation::probabilities`, in its legend's order).
 
 use super::classifier::PatchClassification;
 use super::novelty::NoveltyScore;
-
-/// `[P(class 1), ..., P(class k), P(Unknown)]` of one patch.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClassProbabilities {
-    /// Known class labels (ascending, as the classifier's).
-    pub labels: Vec<i32>,
-    /// `P(class) = P(class | Known) P(Known)` (eq. 5-1).
-    pub p_class: Vec<f64>,
-    /// `P(Unknown) = P(Novel)` (eq. 5-2).
-    pub p_unknown: f64,
-}
-
-impl ClassProbabilities {
-    /// Sum of all probabilities (1 up to rounding).
-    pub fn total(&self) -> f64 {
-        self.p_class.iter().sum::<f64>() + self.p_unknown
-    }
-
-    /// The most probable outcome: `Some(label)` or `None` for Unknown
-    /// (Unknown wins ties).
-    pub fn most_probable(&self) -> Option<i32> {
-        let mut best: Option<(i32, f64)> = None;
-        for (&l, &p) in self.labels.iter().zip(&self.p_class) {
-            if best.is_none_or(|(_, bp)| p > bp) {
-                best = Some((l, p));
-            }
-        }
-        match best {
-            Some((l, p)) if p > self.p_unknown => Some(l),
-            _ => None,
-        }
-    }
-}
 
 /// Eqs. 5-1 and 5-2, the one place they are written: `p_known[i]` is
 /// `P(class i | Known)` (any class order), `p_novel` the novelty detector's
@@ -69,7 +38,8 @@ pub fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
     out
 }
 
-/// [`two_stage`] for a classified patch and its novelty score: a patch the
+/// [`two_stage`] for a classified patch and its novelty score, in the
+/// classifier's label order (`known.labels`), *Unknown* last: a patch the
 /// detector could not score (`None`: no geometry or no pixels) is entirely
 /// Unknown.
 ///
@@ -86,19 +56,13 @@ pub fn two_stage(p_known: &[f64], p_novel: f64) -> Vec<f64> {
 /// };
 /// let novelty = NoveltyScore { p_novel: 0.2, score: -0.3, pixels_used: 32 };
 /// let p = two_stage_probabilities(&known, Some(&novelty));
-/// assert!((p.p_class[0] - 0.6).abs() < 1e-12);
-/// assert!((p.total() - 1.0).abs() < 1e-12);
-/// assert_eq!(two_stage_probabilities(&known, None).p_unknown, 1.0);
+/// assert!((p[0] - 0.6).abs() < 1e-12 && (p[2] - 0.2).abs() < 1e-12);
+/// assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+/// assert_eq!(two_stage_probabilities(&known, None), vec![0.0, 0.0, 1.0]);
 /// ```
 pub fn two_stage_probabilities(
     known: &PatchClassification,
     novelty: Option<&NoveltyScore>,
-) -> ClassProbabilities {
-    let mut p_class = two_stage(&known.posterior, novelty.map_or(f64::NAN, |n| n.p_novel));
-    let p_unknown = p_class.pop().unwrap_or(1.0);
-    ClassProbabilities {
-        labels: known.labels.clone(),
-        p_class,
-        p_unknown,
-    }
+) -> Vec<f64> {
+    two_stage(&known.posterior, novelty.map_or(f64::NAN, |n| n.p_novel))
 }

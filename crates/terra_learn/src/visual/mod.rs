@@ -19,8 +19,8 @@
 //!   [`MixtureBaseline`] (one mixture per mode, components by
 //!   cross-validation, naive-Bayes fusion of eqs. 3-40 to 3-42). All three
 //!   detectors implement [`NoveltyScorer`].
-//! * [`two_stage_probabilities`] (5.2.2.3, eqs. 5-1, 5-2):
-//!   `[P(class)..., P(Unknown)]` for the learner.
+//! * [`two_stage`] and [`two_stage_probabilities`] (5.2.2.3, eqs. 5-1,
+//!   5-2): `[P(class)..., P(Unknown)]` for the learner and the map.
 //!
 //! # Choices beyond the thesis
 //! * **Standardisation.** The thesis's `gamma = 1` and `C = 10` presume
@@ -94,7 +94,7 @@
 //! assert_eq!(known.modes_used, ModeSet::ALL);
 //! let novelty = detector.patch_novelty(&patch(1))?;
 //! let p = two_stage_probabilities(&known, novelty.as_ref());
-//! assert!((p.total() - 1.0).abs() < 1e-9);
+//! assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
 //! assert!(detector.patch_novelty(&patch(3))?.is_some_and(|n| n.p_novel > 0.5));
 //! # Ok::<(), terra_learn::visual::VisualError>(())
 //! ```
@@ -114,7 +114,7 @@ pub use classifier::{
 };
 pub use common::{FeatureScaling, Mode, ModeSet};
 pub use error::{Result, VisualError};
-pub use fusion::{ClassProbabilities, two_stage, two_stage_probabilities};
+pub use fusion::{two_stage, two_stage_probabilities};
 pub use novelty::{
     DEFAULT_VOTE_PIXELS, MIN_NOVELTY_ROWS, NoveltyDetector, NoveltyParams, NoveltyScore,
     NoveltyScorer,
