@@ -900,27 +900,18 @@ impl Learner {
         (terra_log::seconds_between(s.t, time) <= self.config.max_pose_age_s).then_some(s)
     }
 
-    /// The patches under the right-front wheel during `[start, end]` by
-    /// the pose estimate; `None` without a pose.
+    /// The patches under the right-front wheel during `[start, end)` by
+    /// the pose estimate ([`crate::proprio::patches_under`]); a label
+    /// shorter than the pose interval takes the pose at its end. `None`
+    /// without a pose.
     fn wheel_patches(&self, start: Timestamp, end: Timestamp) -> Option<Vec<PatchIndex>> {
-        let lo = self.poses.partition_point(|s| s.t < start);
-        let hi = self.poses.partition_point(|s| s.t <= end);
-        let mut patches: Vec<PatchIndex> = self.poses[lo..hi.max(lo)]
-            .iter()
-            .map(|s| {
-                let p = s.pose.point_in_world(self.wheel_in_rover_m);
-                PatchIndex::from_position_m(p[0], p[1])
-            })
-            .collect();
-        if patches.is_empty() {
-            // A short interval between two samples: the pose at its end.
-            let s = self.pose_at(end)?;
-            let p = s.pose.point_in_world(self.wheel_in_rover_m);
-            patches.push(PatchIndex::from_position_m(p[0], p[1]));
+        let patches = crate::proprio::patches_under(&self.poses, self.wheel_in_rover_m, start, end);
+        if !patches.is_empty() {
+            return Some(patches);
         }
-        patches.sort_unstable();
-        patches.dedup();
-        Some(patches)
+        let s = self.pose_at(end)?;
+        let p = s.pose.point_in_world(self.wheel_in_rover_m);
+        Some(vec![PatchIndex::from_position_m(p[0], p[1])])
     }
 
     /// A proprioceptive outcome: a label, or a segment/cycle without one.

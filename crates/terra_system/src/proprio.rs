@@ -214,13 +214,25 @@ pub fn right_front_wheel_in_rover_m(log_manifest: &terra_log::Manifest) -> Optio
 /// right of the body origin (manifest geometry). Sorted, without repeats;
 /// empty when the log has no odometry or geometry.
 pub fn wheel_patches(log: &SensorLog, from: Timestamp, to: Timestamp) -> Vec<PatchIndex> {
-    let (Some(odo), Some(wheel_in_rover_m)) = (
+    match (
         log.odometry.as_deref(),
         right_front_wheel_in_rover_m(&log.manifest),
-    ) else {
-        return Vec::new();
-    };
-    let mut patches: Vec<_> = odo[terra_log::samples_between_by(odo, |s| s.t, from, to)]
+    ) {
+        (Some(odo), Some(wheel_in_rover_m)) => patches_under(odo, wheel_in_rover_m, from, to),
+        _ => Vec::new(),
+    }
+}
+
+/// The one rule for the patches under a wheel: the patch of the wheel's
+/// contact point `wheel_in_rover_m` at every pose sample of `poses`
+/// (sorted by time) in `[from, to)`, sorted, without repeats.
+pub fn patches_under(
+    poses: &[terra_log::PoseSample],
+    wheel_in_rover_m: [f64; 3],
+    from: Timestamp,
+    to: Timestamp,
+) -> Vec<PatchIndex> {
+    let mut patches: Vec<_> = poses[terra_log::samples_between_by(poses, |s| s.t, from, to)]
         .iter()
         .map(|s| {
             let p = s.pose.point_in_world(wheel_in_rover_m);
