@@ -711,6 +711,26 @@ mod tests {
     }
 
     #[test]
+    fn patches_under_the_wheel_take_from_and_leave_to_out() {
+        use terra_core::frames::Pose;
+        // One pose a second, 0.3 m apart along x: patches 0, 1, 3, 4 (x = 0, 0.3, 0.6, 0.9).
+        let poses: Vec<terra_log::PoseSample> = (0..4)
+            .map(|k| terra_log::PoseSample {
+                t: Timestamp::from_secs_f64(f64::from(k)),
+                pose: Pose::from_xyz_rpy([0.3 * f64::from(k), 0.0, 0.0], [0.0; 3]),
+            })
+            .collect();
+        let ts = Timestamp::from_secs_f64;
+        let forward = |v: Vec<PatchIndex>| v.iter().map(|p| p.forward).collect::<Vec<_>>();
+        assert_eq!(
+            forward(patches_under(&poses, [0.05, 0.05, 0.0], ts(1.0), ts(3.0))),
+            vec![1, 3]
+        );
+        assert!(patches_under(&poses, [0.0; 3], ts(3.5), ts(9.0)).is_empty());
+        assert!(patches_under(&poses, [0.0; 3], ts(2.0), ts(1.0)).is_empty());
+    }
+
+    #[test]
     fn wheel_patches_empty_without_odometry() {
         let mut log = terra_log::sample::rover_log(5.0);
         log.odometry = None;
