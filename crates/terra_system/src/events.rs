@@ -172,15 +172,46 @@ impl LogEvents {
     /// Every event in time order; at one instant poses come before labels
     /// before frames, as [`sort_events`] puts them.
     pub fn iter(&self) -> impl Iterator<Item = Event> + '_ {
-        let mut poses = self.odometry.iter().peekable();
-        let mut others = self.others.iter().peekable();
-        std::iter::from_fn(move || match (poses.peek(), others.peek()) {
+        let mut cursor = EventCursor::default();
+        std::iter::from_fn(move || self.next_event(&mut cursor))
+    }
+
+    /// The event at `cursor`, moving it on (`None` at the end): a driver
+    /// that feeds the events a few at a time (the Python `Learner.step`)
+    /// keeps only the cursor.
+    pub fn next_event(&self, cursor: &mut EventCursor) -> Option<Event> {
+        let pose = self.odometry.get(cursor.poses);
+        let other = self.others.get(cursor.others);
+        match (pose, other) {
             // A pose ranks first at equal times.
-            (Some(p), Some(o)) if p.t <= o.time() => poses.next().copied().map(Event::Odometry),
-            (_, Some(_)) => others.next().cloned(),
-            (Some(_), None) => poses.next().copied().map(Event::Odometry),
+            (Some(p), Some(o)) if p.t > o.time() => {
+                cursor.others += 1;
+                Some(o.clone())
+            }
+            (Some(p), _) => {
+                cursor.poses += 1;
+                Some(Event::Odometry(*p))
+            }
+            (None, Some(o)) => {
+                cursor.others += 1;
+                Some(o.clone())
+            }
             (None, None) => None,
-        })
+        }
+    }
+}
+
+/// A position in [`LogEvents`] ([`LogEvents::next_event`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EventCursor {
+    poses: usize,
+    others: usize,
+}
+
+impl EventCursor {
+    /// Events taken so far.
+    pub fn taken(&self) -> usize {
+        self.poses + self.others
     }
 }
 

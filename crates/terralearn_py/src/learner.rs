@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use terra_core::{Timestamp, TractionClass, frames::Pose};
 use terra_log::{PoseSample, StereoFrame};
-use terra_system::events::{Event, FrameSource};
+use terra_system::events::{EventCursor, FrameSource, LogEvents};
 use terra_system::learner::{Learner, LearnerConfig, Reclassify};
 use terra_system::proprio::{ProprioClass, ProprioLabel, ProprioOutcome};
 
@@ -26,9 +26,10 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
 struct State {
     learner: Learner,
-    /// The log's events (`events_from_repaired_log`), fed by `step`.
-    events: Vec<Event>,
-    next: usize,
+    /// The log's events (`repaired_log_events`: the odometry held once),
+    /// fed by `step` from `next`.
+    events: LogEvents,
+    next: EventCursor,
     frames: Box<dyn FrameSource + Send>,
     /// Latest time fed, for the final flush.
     last_time: Timestamp,
@@ -88,7 +89,7 @@ impl PyLearner {
             let mut learner = Learner::new(config, &sensor_log.manifest)
                 .map_err(|e| rust_err("building the 5.2 learner for this log", &e))?;
             let events = learner
-                .events_from_repaired_log(&mut sensor_log)
+                .repaired_log_events(&mut sensor_log)
                 .map_err(|e| rust_err("reading the proprioceptive events of the log", &e))?;
             Ok::<_, PyErr>((learner, events))
         })?;
@@ -96,7 +97,7 @@ impl PyLearner {
             state: Mutex::new(State {
                 learner,
                 events,
-                next: 0,
+                next: EventCursor::default(),
                 frames,
                 last_time: Timestamp::ZERO,
             }),
@@ -107,7 +108,7 @@ impl PyLearner {
     #[getter]
     fn events_left(&self) -> PyResult<usize> {
         let s = self.lock()?;
-        Ok(s.events.len() - s.next)
+        Ok(s.events.len() - s.next.taken())
     }
 
     /// Feed the next `n` events of the log (all with `None`); returns the
@@ -118,17 +119,19 @@ impl PyLearner {
         let mut guard = self.lock()?;
         let s = &mut *guard;
         let reports = py.detach(|| {
-            let end = n.map_or(s.events.len(), |n| (s.next + n).min(s.events.len()));
+            let total = s.events.len();
+            let end = n.map_or(total, |n| (s.next.taken() + n).min(total));
             let mut reports = Vec::new();
-            while s.next < end {
-                let event = &s.events[s.next];
-                s.next += 1;
+            while s.next.taken() < end {
+                let Some(event) = s.events.next_event(&mut s.next) else {
+                    break;
+                };
                 s.last_time = s.last_time.max(event.time());
-                if let Some(r) = s.learner.on_event(event, s.frames.as_mut()) {
+                if let Some(r) = s.learner.on_event(&event, s.frames.as_mut()) {
                     reports.push(r);
                 }
             }
-            if s.next == s.events.len() && end > 0 {
+            if s.next.taken() == total && end > 0 {
                 s.learner.flush_labels(s.last_time);
             }
             reports
