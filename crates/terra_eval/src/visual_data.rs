@@ -452,7 +452,8 @@ pub fn simulate_data_set(
         .par_iter()
         .map(|&k| {
             let render = cameras.render_stereo(k);
-            let sensor = frame_patches(k, times[k], &render.frame, camera, odometry)?;
+            let sensor = frame_patches(k, times[k], &render.frame, camera, odometry)
+                .map_err(|e| format!("stereo frame {k}: {e}"))?;
             let is_labelled = k % config.label_every == 0;
             let truth = is_labelled.then(|| {
                 patch_majorities(

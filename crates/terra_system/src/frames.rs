@@ -507,14 +507,15 @@ pub fn odometry_pose_at(odometry: Option<&[PoseSample]>, t: Timestamp) -> (Pose,
 /// scoring against a true class image).
 ///
 /// # Errors
-/// A message naming the frame when its arrays disagree with the camera entry.
+/// As [`stereo_frame_appearances`]: the frame's arrays disagree with the
+/// camera entry, or the camera entry is unusable.
 pub fn frame_patches(
     index: usize,
     time: Timestamp,
     frame: &StereoFrame,
     camera: &CameraInfo,
     odometry: Option<&[PoseSample]>,
-) -> Result<SensorFrame, String> {
+) -> Result<SensorFrame> {
     let (pose, pose_source) = odometry_pose_at(odometry, time);
     let seen = stereo_frame_appearances(
         frame,
@@ -522,8 +523,7 @@ pub fn frame_patches(
         &pose.world_from_rover(),
         time,
         &FrameOptions::default(),
-    )
-    .map_err(|e| format!("stereo frame {index}: {e}"))?;
+    )?;
     let pixel_indices = seen
         .table
         .patches

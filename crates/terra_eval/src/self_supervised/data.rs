@@ -283,7 +283,8 @@ pub(super) fn render_stereo(
                     &render.frame,
                     camera,
                     odometry,
-                )?;
+                )
+                .map_err(|e| format!("stereo frame {k}: {e}"))?;
                 let truth = (k % label_every == 0).then(|| {
                     patch_majorities(
                         &render.true_class,
