@@ -34,13 +34,12 @@ use std::path::{Path, PathBuf};
 
 use ndarray::Array2;
 use serde::Serialize;
-use terra_core::learn::Fit;
+use terra_core::learn::argmax;
 use terra_import::{ImportedRun, Mapping, import_runs};
 use terra_learn::metrics::{
-    RocCurve, mean_confidence_interval, roc_one_vs_rest, roc_unclassified_sweep,
+    ConfusionMatrix, RocCurve, mean_confidence_interval, roc_one_vs_rest, roc_unclassified_sweep,
 };
-use terra_learn::svm::{Kernel, SvmParams, grid_search_with_folds, grouped_folds};
-use terra_learn::{Dataset, Standardizer};
+use terra_learn::svm::{Candidate, NestedOutcome, NestedSearch, grouped_folds, nested_grouped_cv};
 use terra_log::SensorLog;
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 pub use terra_system::windows::{ChannelSet, RunSummary};
@@ -451,10 +450,7 @@ fn coverage_curve(probabilities: ndarray::ArrayView2<'_, f64>, labels: &[i32]) -
         .outer_iter()
         .zip(labels)
         .map(|(row, &y)| {
-            let (best, p) = row
-                .iter()
-                .enumerate()
-                .fold((0, f64::MIN), |m, (c, &v)| if v > m.1 { (c, v) } else { m });
+            let (best, p) = argmax(row.iter().copied()).unwrap_or((0, f64::NAN));
             (p, best as i32 == y)
         })
         .collect();
@@ -617,117 +613,69 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
                 variants.push((r, bw, weights));
             }
         }
-        let mut probabilities = Array2::<f64>::zeros((labels.len(), k));
-        let mut predicted = vec![0i32; labels.len()];
-        let (mut fold_accuracy, mut chosen, mut chosen_inner, mut chosen_nfft) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut chosen_weighting = Vec::new();
-        let mut per_fold_tp: Vec<Vec<f64>> = vec![Vec::new(); k];
-        for f in 0..config.folds {
-            let train: Vec<usize> = (0..labels.len()).filter(|&i| outer[i] != f).collect();
-            let test: Vec<usize> = (0..labels.len()).filter(|&i| outer[i] == f).collect();
-            let train_y: Vec<i32> = train.iter().map(|&i| labels[i]).collect();
-            let train_g: Vec<usize> = train.iter().map(|&i| groups[i]).collect();
-            let inner = grouped_folds(
-                &train_g,
-                &train_y,
-                config.inner_folds,
-                config.seed + 1 + f as u64,
-            )
-            .map_err(|e| EvalError::learn(format!("inner folds of fold {f}"), e))?;
-            // Choose nfft, C and gamma on the training runs only.
-            let mut best: Option<(usize, terra_learn::svm::GridCell)> = None;
-            for (v, (r, _, weights)) in variants.iter().enumerate() {
-                let x = &matrices[*r];
-                let d = x.ncols();
-                let st = Standardizer::fit_weighted(x.view(), &train, weights);
-                let train_data = Dataset::new(st.apply(x.view(), &train), train_y.clone())
-                    .map_err(|e| EvalError::learn("training data", e))?;
-                let base = SvmParams::c_svc(Kernel::Rbf {
-                    gamma: 1.0 / d as f64,
-                })
-                .seed(config.seed);
-                let gammas: Vec<f64> = config
-                    .grid_gamma_per_feature
-                    .iter()
-                    .map(|g| g / d as f64)
-                    .collect();
-                let gs =
-                    grid_search_with_folds(&base, &train_data, &config.grid_c, &gammas, &inner)
-                        .map_err(|e| EvalError::learn(format!("grid search of fold {f}"), e))?;
-                if best.is_none_or(|(_, b)| gs.best.accuracy > b.accuracy) {
-                    best = Some((v, gs.best));
-                }
-            }
-            // Invariant: at least one nfft rule (checked), so `best` is set.
-            let Some((v, cell)) = best else {
-                return Err(EvalError::Config("no nfft rule".into()));
-            };
-            let (r, bw, weights) = &variants[v];
-            let x = &matrices[*r];
-            let st = Standardizer::fit_weighted(x.view(), &train, weights);
-            let train_data = Dataset::new(st.apply(x.view(), &train), train_y.clone())
-                .map_err(|e| EvalError::learn("training data", e))?;
-            let test_x = st.apply(x.view(), &test);
-            let model = SvmParams::c_svc(Kernel::Rbf { gamma: cell.gamma })
-                .c(cell.c)
-                .seed(config.seed)
-                .probability(true)
-                .fit(&train_data)
-                .map_err(|e| EvalError::learn(format!("training fold {f}"), e))?;
-            let (pred, prob) = model
-                .predict_labels_and_probabilities(test_x.view())
-                .map_err(|e| EvalError::learn(format!("predicting fold {f}"), e))?;
-            let model_labels = model.labels();
-            for (row, &i) in test.iter().enumerate() {
-                predicted[i] = pred[row];
-                for (col, &l) in model_labels.iter().enumerate() {
-                    if let Ok(c) = usize::try_from(l)
-                        && c < k
-                    {
-                        probabilities[[i, c]] = prob[[row, col]];
-                    }
-                }
-            }
-            let correct = test.iter().filter(|&&i| predicted[i] == labels[i]).count();
-            fold_accuracy.push(correct as f64 / test.len().max(1) as f64);
-            for (c, tp) in per_fold_tp.iter_mut().enumerate() {
-                let of_c: Vec<usize> = test
-                    .iter()
-                    .copied()
-                    .filter(|&i| labels[i] == c as i32)
-                    .collect();
-                if !of_c.is_empty() {
-                    let hits = of_c.iter().filter(|&&i| predicted[i] == labels[i]).count();
-                    tp.push(hits as f64 / of_c.len() as f64);
-                }
-            }
-            chosen.push((cell.c, cell.gamma));
-            chosen_inner.push(cell.accuracy);
-            chosen_nfft.push(extractors[*r].config().nfft);
-            chosen_weighting.push(*bw);
-            bar.inc(1);
-        }
-        let mut confusion = vec![vec![0usize; k]; k];
-        for (&y, &p) in labels.iter().zip(&predicted) {
-            if let (Ok(y), Ok(p)) = (usize::try_from(y), usize::try_from(p))
-                && y < k
-                && p < k
-            {
-                confusion[y][p] += 1;
-            }
-        }
+        let candidates: Vec<Candidate<'_>> = variants
+            .iter()
+            .map(|(r, _, weights)| Candidate {
+                x: matrices[*r].view(),
+                weights,
+            })
+            .collect();
         let class_ids: Vec<i32> = (0..k as i32).collect();
+        let search = NestedSearch {
+            c_values: &config.grid_c,
+            gamma_per_feature: &config.grid_gamma_per_feature,
+            inner_folds: config.inner_folds,
+            seed: config.seed,
+        };
+        let nested = nested_grouped_cv(
+            &candidates,
+            &labels,
+            &groups,
+            &outer,
+            config.folds,
+            &class_ids,
+            &search,
+            |_| bar.inc(1),
+        )
+        .map_err(|e| EvalError::learn("nested cross-validation", e))?;
+        let NestedOutcome {
+            predicted,
+            probabilities,
+            choices,
+        } = nested;
+        let mut fold_accuracy = Vec::new();
+        let mut per_fold_tp: Vec<Vec<f64>> = vec![Vec::new(); k];
+        // Labels and predictions are class indices 0..k.
+        let confusion_of = |rows: &mut dyn Iterator<Item = usize>| {
+            ConfusionMatrix::from_pairs(
+                k,
+                rows.map(|i| (labels[i] as usize, usize::try_from(predicted[i]).ok())),
+            )
+        };
+        for f in 0..config.folds {
+            let fold = confusion_of(&mut (0..labels.len()).filter(|&i| outer[i] == f));
+            fold_accuracy.push(fold.accuracy().unwrap_or(0.0));
+            for (c, tp) in per_fold_tp.iter_mut().enumerate() {
+                tp.extend(fold.recall(c));
+            }
+        }
+        let chosen = choices.iter().map(|c| (c.cell.c, c.cell.gamma)).collect();
+        let chosen_inner = choices.iter().map(|c| c.cell.accuracy).collect();
+        let chosen_nfft = choices
+            .iter()
+            .map(|c| extractors[variants[c.candidate].0].config().nfft)
+            .collect();
+        let chosen_weighting = choices.iter().map(|c| variants[c.candidate].1).collect();
+        let confusion = confusion_of(&mut (0..labels.len()));
         let rocs = roc_unclassified_sweep(probabilities.view(), &labels, &class_ids).ok();
         let one_vs_rest = roc_one_vs_rest(probabilities.view(), &labels, &class_ids).ok();
         let per_class: Vec<ClassResult> = (0..k)
             .map(|c| {
-                let n: usize = confusion[c].iter().sum();
                 let curve: Option<&RocCurve> = rocs.as_ref().map(|r| &r[c]);
                 ClassResult {
                     class: data.cut.classes[c].clone(),
-                    n,
-                    tp_rate: confusion[c][c] as f64 / n.max(1) as f64,
+                    n: confusion.positives(c),
+                    tp_rate: confusion.recall(c).unwrap_or(0.0),
                     tp_rate_ci: mean_confidence_interval(&per_fold_tp[c], 0.95)
                         .ok()
                         .map(|ci| [ci.estimate, ci.lower, ci.upper]),
@@ -738,14 +686,6 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
                 }
             })
             .collect();
-        let pooled = labels
-            .iter()
-            .zip(&predicted)
-            .filter(|(y, p)| y == p)
-            .count() as f64
-            / labels.len().max(1) as f64;
-        let present: Vec<&ClassResult> = per_class.iter().filter(|c| c.n > 0).collect();
-        let balanced = present.iter().map(|c| c.tp_rate).sum::<f64>() / present.len().max(1) as f64;
         let ci = mean_confidence_interval(&fold_accuracy, 0.95)
             .map(|ci| [ci.estimate, ci.lower, ci.upper])
             .unwrap_or([f64::NAN; 3]);
@@ -759,11 +699,11 @@ pub fn run(config: &BorealTcConfig) -> Result<BorealTcReport> {
             chosen_weighting,
             fold_accuracy,
             mean_accuracy: ci,
-            pooled_accuracy: pooled,
-            balanced_accuracy: balanced,
+            pooled_accuracy: confusion.accuracy().unwrap_or(0.0),
+            balanced_accuracy: confusion.balanced_accuracy().unwrap_or(0.0),
             chosen,
             chosen_inner_accuracy: chosen_inner,
-            confusion,
+            confusion: confusion.decided_rows(),
             per_class,
         });
     }

@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use terra_core::TerrainClass;
 use terra_core::grid::PatchIndex;
-use terra_core::learn::Fit;
+use terra_core::learn::{Fit, argmax};
 use terra_learn::Dataset;
 use terra_learn::metrics::{RocPoint, posterior_sweep, roc_one_vs_rest, roc_unclassified_sweep};
 use terra_learn::svm::{Kernel, SvmParams, grid_search};
@@ -532,18 +532,12 @@ fn run_classifier(name: &str, c: f64, gamma: f64, setup: &LooSetup<'_>) -> Resul
                     .fit(&train)
                     .map_err(|e| e.to_string())?;
                 let x = to_array(&test.features, d);
-                let prob = model
-                    .predict_probabilities(x.view())
+                // Columns in `classes` order; a class absent from training
+                // has probability 0.
+                let class_labels: Vec<i32> = classes.iter().map(|&c| class_label(c)).collect();
+                let p = model
+                    .predict_probabilities_for(x.view(), &class_labels)
                     .map_err(|e| e.to_string())?;
-                // Reorder probability columns to `classes`; a class absent
-                // from training has probability 0.
-                let model_labels = model.labels();
-                let mut p = Array2::zeros((prob.nrows(), classes.len()));
-                for (j, &cls) in classes.iter().enumerate() {
-                    if let Some(m) = model_labels.iter().position(|&l| l == class_label(cls)) {
-                        p.column_mut(j).assign(&prob.column(m));
-                    }
-                }
                 Ok((held_out, p, test.labels.clone()))
             })();
             progress.inc(1);
@@ -598,12 +592,7 @@ impl PatchAgreement {
         let mut labels = PatchLabels::new();
         let mut truth = Vec::new();
         for (i, row) in prob.outer_iter().enumerate() {
-            let mut best = 0;
-            for (j, &v) in row.iter().enumerate() {
-                if v > row[best] {
-                    best = j;
-                }
-            }
+            let best = argmax(row.iter().copied()).map_or(0, |b| b.0);
             let predicted = class_label(classes[best]);
             labels.observe_segment(data.patches[i].iter().copied(), predicted);
             truth.push((data.patches[i].clone(), data.labels[i]));
@@ -653,13 +642,8 @@ fn score(
         .outer_iter()
         .zip(labels)
         .map(|(row, &y)| {
-            let mut best = 0;
-            for (j, &v) in row.iter().enumerate() {
-                if v > row[best] {
-                    best = j;
-                }
-            }
-            (row[best], class_labels[best] == y)
+            let (best, p) = argmax(row.iter().copied()).unwrap_or((0, f64::NAN));
+            (p, class_labels[best] == y)
         })
         .collect();
     let cov = coverage(&top);

@@ -31,7 +31,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 use terra_core::appearance::PatchAppearance;
-use terra_learn::metrics::RocCurve;
+use terra_learn::metrics::{ConfusionMatrix, RocCurve};
 use terra_learn::visual::{
     MIN_ROWS_PER_CLASS, ModeSet, PatchClassification, VisualClassifier, VisualClassifierParams,
 };
@@ -339,22 +339,19 @@ fn score(
     modes: ModeSet,
 ) -> ModeScore {
     let k = CLASSES.len();
-    let mut confusion = vec![vec![0usize; k + 1]; k];
     let decisions: Vec<(Option<usize>, f64)> =
         classified.iter().map(|c| decide(c, modes)).collect();
-    for (&(p, _), &t) in decisions.iter().zip(truth) {
-        confusion[t][p.unwrap_or(k)] += 1;
-    }
+    let confusion =
+        ConfusionMatrix::from_pairs(k, decisions.iter().zip(truth).map(|(&(p, _), &t)| (t, p)));
     let n = truth.len();
-    let correct: usize = (0..k).map(|c| confusion[c][c]).sum();
-    let unusable: usize = (0..k).map(|c| confusion[c][k]).sum();
+    let (correct, unusable) = (confusion.correct(), confusion.undecided());
     let wrong = n - correct - unusable;
     let frac = |x: usize| if n > 0 { x as f64 / n as f64 } else { 0.0 };
     let per_class = (0..k)
         .map(|c| {
-            let positives = confusion[c].iter().sum::<usize>();
+            let positives = confusion.positives(c);
             let negatives = n - positives;
-            let fp: usize = (0..k).filter(|&t| t != c).map(|t| confusion[t][c]).sum();
+            let fp = confusion.false_positives(c);
             let scores: Vec<f64> = decisions
                 .iter()
                 .map(|&(p, s)| if p == Some(c) { s } else { f64::NEG_INFINITY })
@@ -363,8 +360,7 @@ fn score(
             ClassScore {
                 class: CLASSES[c].name().to_string(),
                 patches: positives,
-                true_positive_rate: (positives > 0)
-                    .then(|| confusion[c][c] as f64 / positives as f64),
+                true_positive_rate: confusion.recall(c),
                 false_positive_rate: (negatives > 0).then(|| fp as f64 / negatives as f64),
                 auc: RocCurve::from_scores(&scores, &is_pos)
                     .ok()
@@ -381,7 +377,7 @@ fn score(
         false_positive: fp,
         tp_over_tp_plus_fp: (tp + fp > 0.0).then(|| tp / (tp + fp)),
         per_class,
-        confusion,
+        confusion: confusion.rows_with_undecided(),
     }
 }
 

@@ -46,6 +46,7 @@ use std::collections::BTreeMap;
 
 use terra_core::appearance::{GEOMETRY_DIM, PatchAppearance};
 use terra_core::grid::PatchIndex;
+use terra_core::learn::argmax;
 use terra_core::{Timestamp, TractionClass};
 
 use crate::fusion::{
@@ -197,12 +198,7 @@ impl ClassLegend {
                 })
             }
             Fusion::MostProbable => {
-                let mut best = 0;
-                for (i, &v) in probabilities.iter().enumerate() {
-                    if v > probabilities[best] {
-                        best = i;
-                    }
-                }
+                let best = argmax(probabilities.iter().copied()).map_or(0, |b| b.0);
                 Ok(Fused {
                     // Invariant: best < probability_len() <= 255.
                     code: best as u8,

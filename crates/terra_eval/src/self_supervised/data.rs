@@ -3,6 +3,7 @@
 //! segments) and the rendered range and labelled frames.
 
 use super::*;
+use terra_learn::metrics::ConfusionMatrix;
 
 /// The scenario of one data set: [`scenario_for`] with the belly camera on.
 pub(super) fn scenario(
@@ -162,7 +163,7 @@ pub(super) fn self_labels(
     let k = CLASSES.len();
     let mut labels = Vec::new();
     let mut per_class = vec![0; k];
-    let mut confusion = vec![vec![0usize; k]; k];
+    let mut confusion = ConfusionMatrix::new(k);
     let mut skipped = 0;
     for (s, hand) in t.segments.iter().zip(&t.hand_labels) {
         match labeler.label_segment(s) {
@@ -177,7 +178,7 @@ pub(super) fn self_labels(
                 };
                 per_class[ci] += 1;
                 if let Some(h) = hand {
-                    confusion[*h][ci] += 1;
+                    confusion.add(*h, Some(ci));
                 }
                 labels.push(SelfLabel {
                     start: l.start,
@@ -188,8 +189,6 @@ pub(super) fn self_labels(
             _ => skipped += 1,
         }
     }
-    let scored: usize = confusion.iter().flatten().sum();
-    let right: usize = (0..k).map(|c| confusion[c][c]).sum();
     Ok((
         labels,
         VibrationSummary {
@@ -197,8 +196,8 @@ pub(super) fn self_labels(
             segments: t.segments.len(),
             labelled_per_class: per_class,
             skipped,
-            accuracy: (scored > 0).then(|| right as f64 / scored as f64),
-            confusion,
+            accuracy: confusion.accuracy(),
+            confusion: confusion.decided_rows(),
         },
     ))
 }

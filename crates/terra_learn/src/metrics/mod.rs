@@ -5,7 +5,8 @@
 //! and its best point (5.1.4.1, Tables 5-1 and 5-2), the threshold sweep on
 //! the decided class's posterior behind it and behind the classified-vs-
 //! confidence curve (2.1.4), and 95 % confidence intervals of a mean
-//! (Student t) and of a standard deviation (chi-square).
+//! (Student t) and of a standard deviation (chi-square); the confusion
+//! matrix with an "undecided" column and the rates read from it.
 //!
 //! # Example
 //! ```
@@ -19,11 +20,13 @@
 
 mod ci;
 mod clustering;
+mod confusion;
 mod roc;
 mod sweep;
 
 pub use ci::{ConfidenceInterval, mean_confidence_interval, std_dev_confidence_interval};
 pub use clustering::{ClusteringAccuracy, best_permutation_accuracy, max_clustering_accuracy};
+pub use confusion::ConfusionMatrix;
 pub use roc::{RocCurve, RocPoint, roc_one_vs_rest, roc_unclassified_sweep};
 pub use sweep::{Decision, OperatingPoint, SweepStep, best_point, combined_roc, posterior_sweep};
 

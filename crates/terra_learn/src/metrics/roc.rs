@@ -1,6 +1,7 @@
 //! ROC curves (threshold sweeps), P(A) and the best operating point.
 
 use ndarray::ArrayView2;
+use terra_core::learn::argmax;
 
 use super::MetricsError;
 
@@ -214,15 +215,7 @@ pub fn roc_unclassified_sweep(
     check_shapes(probabilities, labels, classes)?;
     let argmax: Vec<(usize, f64)> = probabilities
         .outer_iter()
-        .map(|row| {
-            let mut best = 0;
-            for (c, &v) in row.iter().enumerate() {
-                if v > row[best] {
-                    best = c;
-                }
-            }
-            (best, row[best])
-        })
+        .map(|row| argmax(row.iter().copied()).unwrap_or((0, f64::NAN)))
         .collect();
     classes
         .iter()

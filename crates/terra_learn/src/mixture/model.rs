@@ -6,7 +6,7 @@ use rand::seq::index::sample;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use terra_core::learn::{Fit, Predict};
+use terra_core::learn::{Fit, Predict, argmax};
 
 use super::error::GmmError;
 use super::params::{GmmInit, GmmParams};
@@ -367,15 +367,7 @@ impl Predict<ArrayView2<'_, f64>> for GaussianMixture {
     fn predict(&self, x: ArrayView2<'_, f64>) -> Self::Output {
         let r = self.responsibilities(x)?;
         Ok(r.outer_iter()
-            .map(|row| {
-                let mut best = 0;
-                for (c, &v) in row.iter().enumerate() {
-                    if v > row[best] {
-                        best = c;
-                    }
-                }
-                best
-            })
+            .map(|row| argmax(row.iter().copied()).map_or(0, |b| b.0))
             .collect())
     }
 }

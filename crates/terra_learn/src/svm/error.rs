@@ -57,6 +57,16 @@ pub enum SvmError {
         "training produced a non-finite model ({0}); reduce C or gamma, or rescale the features"
     )]
     NonFiniteModel(String),
+    /// A step of one fold of a cross-validation failed.
+    #[error("{step} of fold {fold}: {source}")]
+    InFold {
+        /// Fold index.
+        fold: usize,
+        /// What failed (e.g. "grid search").
+        step: &'static str,
+        /// Why.
+        source: Box<SvmError>,
+    },
     /// Reading or writing a file failed.
     #[error("I/O error: {0}")]
     Io(#[from] std::io::Error),

@@ -8,7 +8,9 @@
 //! * [`SvmModel`] — the fitted model: [`SvmModel::decision_values`],
 //!   [`SvmModel::predict_labels`], [`SvmModel::predict_probabilities`],
 //!   computed by the batch engine of the `predict` module.
-//! * [`cross_validate`], [`grid_search`] — model selection.
+//! * [`cross_validate`], [`grid_search`] — model selection;
+//!   [`nested_grouped_cv`] — nested cross-validation by recording, every
+//!   choice made on the training recordings of its fold.
 //! * [`read_data`], [`write_data`], [`read_model`], [`write_model`] — LIBSVM
 //!   text formats.
 //!
@@ -66,6 +68,7 @@ mod error;
 pub(crate) mod exp;
 mod format;
 mod model;
+mod nested;
 mod params;
 mod parts;
 mod predict;
@@ -77,6 +80,7 @@ mod train;
 pub use error::{Result, SvmError};
 pub use format::{MAX_FEATURE_INDEX, SparseData, read_data, read_model, write_data, write_model};
 pub use model::SvmModel;
+pub use nested::{Candidate, FoldChoice, NestedOutcome, NestedSearch, nested_grouped_cv};
 pub use params::{DEFAULT_SEED, Kernel, SvmKind, SvmParams};
 pub use parts::ModelParts;
 pub use select::{

@@ -1,7 +1,7 @@
 //! [`SvmModel`]: a fitted SVM (C-SVC or one-class), in LIBSVM's layout.
 
 use ndarray::{Array2, ArrayView2};
-use terra_core::learn::{DecisionFunction, Predict};
+use terra_core::learn::{DecisionFunction, Predict, argmax};
 
 use super::error::{Result, SvmError};
 use super::params::{Kernel, SvmKind};
@@ -195,18 +195,54 @@ impl SvmModel {
                 .labels_from_decision_values(&self.parts, dec.view()),
             SvmKind::CSvc => prob
                 .outer_iter()
-                .map(|row| {
-                    let mut best = 0;
-                    for (k, &p) in row.iter().enumerate() {
-                        if p > row[best] {
-                            best = k;
-                        }
-                    }
-                    self.parts.labels[best]
-                })
+                .map(|row| self.parts.labels[argmax(row.iter().copied()).map_or(0, |b| b.0)])
                 .collect(),
         };
         Ok((labels, prob))
+    }
+
+    /// [`predict_probabilities`](Self::predict_probabilities) with the
+    /// columns in the order of `labels` instead of the model's: column `j`
+    /// is the probability of `labels[j]`, 0 for a label the model was not
+    /// trained on (a class missing from a cross-validation fold's training
+    /// data).
+    ///
+    /// # Errors
+    /// As [`predict_probabilities`](Self::predict_probabilities).
+    pub fn predict_probabilities_for(
+        &self,
+        x: ArrayView2<'_, f64>,
+        labels: &[i32],
+    ) -> Result<Array2<f64>> {
+        Ok(self.columns_for(self.predict_probabilities(x)?, labels))
+    }
+
+    /// [`predict_labels_and_probabilities`](Self::predict_labels_and_probabilities)
+    /// with the probability columns in the order of `labels`, as
+    /// [`predict_probabilities_for`](Self::predict_probabilities_for).
+    ///
+    /// # Errors
+    /// As [`predict_probabilities`](Self::predict_probabilities).
+    pub fn predict_labels_and_probabilities_for(
+        &self,
+        x: ArrayView2<'_, f64>,
+        labels: &[i32],
+    ) -> Result<(Vec<i32>, Array2<f64>)> {
+        let (predicted, prob) = self.predict_labels_and_probabilities(x)?;
+        Ok((predicted, self.columns_for(prob, labels)))
+    }
+
+    /// `prob` (columns in [`labels`](Self::labels) order) rearranged to
+    /// `labels` order.
+    fn columns_for(&self, prob: Array2<f64>, labels: &[i32]) -> Array2<f64> {
+        let own = self.labels();
+        let mut out = Array2::zeros((prob.nrows(), labels.len()));
+        for (j, l) in labels.iter().enumerate() {
+            if let Some(m) = own.iter().position(|o| o == l) {
+                out.column_mut(j).assign(&prob.column(m));
+            }
+        }
+        out
     }
 
     fn check_input(&self, x: ArrayView2<'_, f64>) -> Result<()> {

@@ -6,7 +6,7 @@
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
 use terra_core::appearance::{FULL_DIM, PatchAppearance};
-use terra_core::learn::Fit;
+use terra_core::learn::{Fit, argmax};
 
 use crate::Dataset;
 use crate::svm::{Kernel, SvmModel, SvmParams};
@@ -168,14 +168,9 @@ impl VisualClassifierParams {
                 .collect::<Result<Vec<f64>>>()?;
             accuracy.push((mode, per_c));
         }
-        let mut best = 0;
         let mean =
             |i: usize| accuracy.iter().map(|(_, a)| a[i]).sum::<f64>() / accuracy.len() as f64;
-        for i in 0..c_values.len() {
-            if mean(i) > mean(best) {
-                best = i;
-            }
-        }
+        let best = argmax((0..c_values.len()).map(mean)).map_or(0, |b| b.0);
         Ok(CTuning {
             c_values: c_values.to_vec(),
             accuracy,
@@ -455,12 +450,7 @@ impl PatchClassification {
         for p in &mut posterior {
             *p /= total;
         }
-        let mut best = 0;
-        for (c, &p) in posterior.iter().enumerate() {
-            if p > posterior[best] {
-                best = c;
-            }
-        }
+        let best = argmax(posterior.iter().copied()).map_or(0, |b| b.0);
         Self {
             labels: labels.to_vec(),
             best: labels[best],
