@@ -67,8 +67,8 @@ pub use channels::{Channel, ChannelStream, TerrainAnnotation, annotation_coverin
 pub use error::{LogError, Result};
 pub use manifest::{
     BELLY_CAMERA_RATE_HZ, CameraInfo, FORMAT_NAME, FORMAT_VERSION, Frames, Manifest,
-    PROPRIO_RATE_HZ, Platform, RigidTransform, RoverGeometry, SensorInfo, StreamKind, TestbedRun,
-    TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER,
+    PROPRIO_RATE_HZ, Platform, RIGHT_FRONT, RigidTransform, RoverGeometry, SensorInfo, StreamKind,
+    TestbedRun, TimeSpan, Units, VIBRATION_RATE_HZ, WHEEL_ORDER, wheel_positions_in_rover_m,
 };
 pub use read::{ReadOptions, read_manifest, read_sensor_log, read_sensor_log_with};
 pub use secs::{samples_between, samples_between_by, seconds_between, secs_f64};

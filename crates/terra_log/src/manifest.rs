@@ -22,6 +22,24 @@ pub const FORMAT_VERSION: u32 = 3;
 /// rear-left, rear-right.
 pub const WHEEL_ORDER: [&str; 4] = ["FL", "FR", "RL", "RR"];
 
+/// Index of the right-front wheel (the instrumented one: torque, sinkage,
+/// contact microphone, belly camera) in [`WHEEL_ORDER`].
+pub const RIGHT_FRONT: usize = 1;
+
+/// Wheel-centre positions in the rover body frame `[forward, right, down]`,
+/// m, in [`WHEEL_ORDER`]: half a wheelbase ahead of or behind the body
+/// origin, half a track to either side, at its height. The one rule for
+/// where a wheel is, for the simulator and the learner alike.
+///
+/// ```
+/// use terra_log::{RIGHT_FRONT, wheel_positions_in_rover_m};
+/// assert_eq!(wheel_positions_in_rover_m(0.6, 0.4)[RIGHT_FRONT], [0.3, 0.2, 0.0]);
+/// ```
+pub fn wheel_positions_in_rover_m(wheelbase_m: f64, track_m: f64) -> [[f64; 3]; 4] {
+    let (a, b) = (wheelbase_m / 2.0, track_m / 2.0);
+    [[a, -b, 0.0], [a, b, 0.0], [-a, -b, 0.0], [-a, b, 0.0]]
+}
+
 /// The nominal rate of the 26.7 Hz TORTOISE control-computer streams
 /// (torque, encoders, tilt, relative sinkage, odometry; thesis 2.2.2.2, 5.1.3).
 pub const PROPRIO_RATE_HZ: f64 = 26.7;
@@ -140,6 +158,14 @@ pub struct RoverGeometry {
 }
 
 impl RoverGeometry {
+    /// Centre of wheel `wheel` (index into [`WHEEL_ORDER`]) in the body
+    /// frame, as [`wheel_positions_in_rover_m`]; `None` without a wheelbase
+    /// and track, or for an index past the fourth wheel.
+    pub fn wheel_in_rover_m(&self, wheel: usize) -> Option<[f64; 3]> {
+        let p = wheel_positions_in_rover_m(self.wheelbase_m?, self.track_m?);
+        p.get(wheel).copied()
+    }
+
     /// TORTOISE's wheel and body dimensions (Table A-1): 20 cm diameter,
     /// 5.1 cm wide wheels with 20 grousers of 1.0 cm; 80 cm long and 50 cm
     /// wide overall, hence a wheelbase of 0.60 m and a track of 0.449 m

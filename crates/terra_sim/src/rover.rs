@@ -83,10 +83,10 @@ impl RoverGeometry {
         }
     }
 
-    /// Wheel-centre positions in the body frame `[forward, right]`, m, FL FR RL RR.
-    pub fn wheel_positions_in_rover(&self) -> [[f64; 2]; 4] {
-        let (a, b) = (self.wheelbase_m / 2.0, self.track_m / 2.0);
-        [[a, -b], [a, b], [-a, -b], [-a, b]]
+    /// Wheel-centre positions in the body frame `[forward, right, down]`,
+    /// m, FL FR RL RR ([`terra_log::wheel_positions_in_rover_m`]).
+    pub fn wheel_positions_in_rover_m(&self) -> [[f64; 3]; 4] {
+        terra_log::wheel_positions_in_rover_m(self.wheelbase_m, self.track_m)
     }
 
     /// Static load per wheel on level ground, N, FL FR RL RR.
@@ -185,8 +185,8 @@ pub fn wheel_ground_points(
     yaw_rad: f64,
 ) -> [[f64; 2]; 4] {
     let (c, s) = (yaw_rad.cos(), yaw_rad.sin());
-    geom.wheel_positions_in_rover()
-        .map(|[f, r]| [x_m + f * c - r * s, y_m + f * s + r * c])
+    geom.wheel_positions_in_rover_m()
+        .map(|[f, r, _]| [x_m + f * c - r * s, y_m + f * s + r * c])
 }
 
 #[cfg(test)]

@@ -82,11 +82,6 @@ use crate::proprio::{
     VibrationLabeler,
 };
 
-/// Right-front wheel contact point in the body frame when the manifest
-/// lacks the rover geometry: TORTOISE's half wheelbase and half track
-/// (Table A-1), `[forward, right, down]` m.
-const TORTOISE_RIGHT_FRONT_IN_ROVER_M: [f64; 3] = [0.30, 0.2245, 0.0];
-
 /// Errors that stop the learner from being built.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -666,8 +661,12 @@ impl Learner {
         config.check()?;
         let camera = crate::frames::stereo_camera_info(manifest)?.clone();
         crate::frames::camera_model(&camera)?;
+        // Without the rover's geometry in the manifest: TORTOISE's (Table A-1).
         let wheel_in_rover_m = crate::proprio::right_front_wheel_in_rover_m(manifest)
-            .unwrap_or(TORTOISE_RIGHT_FRONT_IN_ROVER_M);
+            .or_else(|| {
+                terra_log::RoverGeometry::tortoise().wheel_in_rover_m(terra_log::RIGHT_FRONT)
+            })
+            .unwrap_or_default();
         let legend = config.legend()?;
         let class_labels = config.classes.iter().map(|c| c.label()).collect();
         let memory = AppearanceMemory::new(config.memory)?;

@@ -20,7 +20,7 @@
 
 use serde::{Deserialize, Serialize};
 use terra_core::{TerrainClass, Timestamp};
-use terra_log::{BehaviorState, SensorLog};
+use terra_log::{BehaviorState, RIGHT_FRONT, SensorLog};
 use terra_mech::{AbsoluteSinkageMeasurement, RelativeSinkageMeasurement, SlipMeasurement};
 use thiserror::Error;
 
@@ -31,9 +31,6 @@ pub const ROVER_SETTLE_FRACTION: f64 = 0.5;
 /// Fraction of a testbed run skipped as the start-up transient (the wheel
 /// sinks in and torque rises over the first few centimetres of the bin).
 pub const TESTBED_SETTLE_FRACTION: f64 = 0.25;
-
-/// Index of the right-front (instrumented) wheel in `terra_log::WHEEL_ORDER`.
-const RIGHT_FRONT: usize = 1;
 
 /// What keeps a log from yielding measurements at all.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -237,11 +234,7 @@ pub fn slip_state_measurements(
         .map(|w| w[RIGHT_FRONT])
         .filter(|w| w.is_finite() && *w > 0.0)
         .ok_or(MeasureError::MissingWheelLoad)?;
-    let offset = [
-        0.5 * rover.wheelbase_m.unwrap_or(0.0),
-        0.5 * rover.track_m.unwrap_or(0.0),
-        0.0,
-    ];
+    let offset = rover.wheel_in_rover_m(RIGHT_FRONT).unwrap_or([0.0; 3]);
     let odometry = log.odometry.as_deref();
     let mut out = Vec::new();
     for interval in behavior.iter().filter(|b| b.state == state) {

@@ -200,12 +200,11 @@ pub fn driving_windows(log: &SensorLog, window_s: f64, settle_s: f64) -> Option<
     Some(out)
 }
 
-/// Position of the right-front wheel's contact point in the rover body
-/// frame: half a wheelbase ahead and half a track to the right of the body
-/// origin, `[forward, right, down]` m. `None` without the geometry.
+/// Position of the right-front wheel in the rover body frame,
+/// `[forward, right, down]` m ([`terra_log::wheel_positions_in_rover_m`]).
+/// `None` without the geometry.
 pub fn right_front_wheel_in_rover_m(log_manifest: &terra_log::Manifest) -> Option<[f64; 3]> {
-    let rover = &log_manifest.rover;
-    Some([0.5 * rover.wheelbase_m?, 0.5 * rover.track_m?, 0.0])
+    log_manifest.rover.wheel_in_rover_m(terra_log::RIGHT_FRONT)
 }
 
 /// The 20 cm patches under the right-front wheel during `[from, to)`, as

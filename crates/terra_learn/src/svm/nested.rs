@@ -231,8 +231,7 @@ mod tests {
             |f| {
                 folds_seen.push(f);
             },
-        )
-        ?;
+        )?;
         assert_eq!(folds_seen, vec![0, 1]);
         assert!(
             out.choices.iter().all(|c| c.candidate == 1),

@@ -73,7 +73,7 @@ impl Wheel {
     pub(crate) fn right_front(g: &RoverGeometry, angle_rad: f64) -> Self {
         Wheel {
             shape: WheelCylinder {
-                center_in_rover_m: [g.wheelbase_m / 2.0, g.track_m / 2.0, 0.0],
+                center_in_rover_m: g.wheel_positions_in_rover_m()[terra_log::RIGHT_FRONT],
                 radius_m: g.wheel_radius_m + g.grouser_height_m,
                 half_width_m: g.wheel_width_m / 2.0,
             },
