@@ -10,6 +10,7 @@ use terra_sim::Scenario;
 use terra_truth::GroundTruth;
 
 use crate::error::{EvalError, Result};
+use terra_run::RunError;
 
 /// One simulated traverse as the experiments see it: what the rover
 /// measured, and (separately) what only the simulator knows.
@@ -29,10 +30,10 @@ pub struct Traverse {
 /// both parts back, and remove the folder (a 15 m traverse is about 50 MB).
 ///
 /// # Errors
-/// [`EvalError::Simulation`], [`EvalError::Log`], or
-/// [`EvalError::Missing`] when the log has no truth part.
+/// [`RunError::Simulation`], [`RunError::Log`], or
+/// [`RunError::Missing`] when the log has no truth part.
 pub fn simulate_traverse(scenario: &Scenario, seed: u64, work_dir: &Path) -> Result<Traverse> {
-    let sim_error = |message: String| EvalError::Simulation {
+    let sim_error = |message: String| RunError::Simulation {
         scenario: scenario.name.clone(),
         seed,
         message,
@@ -42,7 +43,7 @@ pub fn simulate_traverse(scenario: &Scenario, seed: u64, work_dir: &Path) -> Res
     let dir = work_dir.join(&name);
     sim.write(&dir).map_err(|e| sim_error(e.to_string()))?;
     drop(sim);
-    let log_error = |source| EvalError::Log {
+    let log_error = |source| RunError::Log {
         path: dir.clone(),
         source,
     };
@@ -50,7 +51,7 @@ pub fn simulate_traverse(scenario: &Scenario, seed: u64, work_dir: &Path) -> Res
     let sensors = terra_log::read_sensor_log(&dir).map_err(log_error)?;
     let truth = terra_truth::read_ground_truth(&dir)
         .map_err(log_error)?
-        .ok_or_else(|| EvalError::Missing {
+        .ok_or_else(|| RunError::Missing {
             log: name.clone(),
             what: "the truth part (truth/)",
         })?;

@@ -35,6 +35,7 @@ use crate::sensors;
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::plot::{Axes, ScatterPanel, scatter_panels};
 use terra_report::progress::bar;
+use terra_run::RunError;
 use terra_truth::label as truth;
 
 /// Experiment name (CLI and default output folder).
@@ -267,14 +268,14 @@ fn run_behavior(
     for i in 0..count {
         let t = simulate_traverse(&scenario, first_seed + i as u64, work)?;
         // Sensor path: torque features of the high-slip states and of normal driving.
-        let cycles = sensors::slip_cycles(&t.sensors).ok_or(EvalError::Missing {
+        let cycles = sensors::slip_cycles(&t.sensors).ok_or(RunError::Missing {
             log: t.name.clone(),
             what: "the torque or behavior stream",
         })?;
         let driving = sensors::driving_windows(&t.sensors, DRIVING_WINDOW_S, DRIVING_SETTLE_S)
             .unwrap_or_default();
         // Truth path: class under the wheel over the interval each feature uses.
-        let wheel = t.truth.wheel_state.as_deref().ok_or(EvalError::Missing {
+        let wheel = t.truth.wheel_state.as_deref().ok_or(RunError::Missing {
             log: t.name.clone(),
             what: "truth/wheel_state.npy",
         })?;
@@ -416,7 +417,7 @@ pub fn run(config: &TorqueConfig, out: &mut OutputDir) -> Result<TorqueReport> {
         ));
     }
     let base = Scenario::load(&config.scenario).map_err(|e| EvalError::Config(e.to_string()))?;
-    let work = tempfile::tempdir().map_err(|source| EvalError::Io {
+    let work = tempfile::tempdir().map_err(|source| RunError::Io {
         path: std::env::temp_dir(),
         source,
     })?;

@@ -44,6 +44,7 @@ use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::pca::Pca;
 use terra_report::plot::{Axes, ScatterPanel, Series, line_chart, scatter_panels};
 use terra_report::progress::bar;
+use terra_run::RunError;
 use terra_truth::label as truth;
 
 /// Experiment name (CLI and default output folder).
@@ -372,16 +373,13 @@ fn labelled_segments(
 ) -> Result<(Labelled, TraverseSegments)> {
     // Sensor path: features from the microphone only.
     let segments = sensors::vibration_segments(&t.sensors, extractor, segment_len)
-        .map_err(|e| EvalError::Learn {
-            what: format!("vibration of {}", t.name),
-            message: e.to_string(),
-        })?
-        .ok_or(EvalError::Missing {
+        .map_err(|e| EvalError::learn(format!("vibration of {}", t.name), e))?
+        .ok_or(RunError::Missing {
             log: t.name.clone(),
             what: "the vibration stream",
         })?;
     // Truth path: the class under the right-front wheel.
-    let wheel = t.truth.wheel_state.as_deref().ok_or(EvalError::Missing {
+    let wheel = t.truth.wheel_state.as_deref().ok_or(RunError::Missing {
         log: t.name.clone(),
         what: "truth/wheel_state.npy",
     })?;
@@ -737,7 +735,7 @@ pub fn run(config: &VibrationConfig, out: &mut OutputDir) -> Result<VibrationRep
         BehaviorKind::Normal,
         config.tuning_distance_m,
     )?;
-    let work = tempfile::tempdir().map_err(|source| EvalError::Io {
+    let work = tempfile::tempdir().map_err(|source| RunError::Io {
         path: std::env::temp_dir(),
         source,
     })?;

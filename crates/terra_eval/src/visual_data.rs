@@ -30,12 +30,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 use terra_core::TerrainClass;
 use terra_core::Timestamp;
-use terra_core::appearance::PatchAppearance;
 use terra_sim::scenario::{BehaviorKind, FeatureShape, FeatureSpec};
 use terra_sim::{LightingSpec, RangeSource, Scenario};
 
 use crate::error::{EvalError, Result};
 use terra_report::progress::bar;
+use terra_run::RunError;
 use terra_system::frames::{SensorFrame, frame_patches};
 use terra_truth::label::{PatchMajority, patch_majorities};
 
@@ -403,7 +403,7 @@ pub fn simulate_data_set(
     show_progress: bool,
 ) -> Result<DataSet> {
     let scenario = scenario_for(spec, config)?;
-    let sim_error = |message: String| EvalError::Simulation {
+    let sim_error = |message: String| RunError::Simulation {
         scenario: scenario.name.clone(),
         seed: spec.seed,
         message,
@@ -438,7 +438,7 @@ pub fn simulate_data_set(
         .cameras
         .iter()
         .find(|c| c.name == terra_log::STEREO_CAMERA)
-        .ok_or(EvalError::Missing {
+        .ok_or(RunError::Missing {
             log: scenario.name.clone(),
             what: "the stereo camera in the manifest",
         })?;
@@ -542,16 +542,6 @@ pub fn tint_true_classes(rgb: &Array3<u8>, true_class: &Array2<u8>) -> Array3<u8
             .and_then(class_index)
             .map(terra_report::tint::class_rgb)
     })
-}
-
-/// Pixels `(row-major index)` of the appearance patches, with unused pixel
-/// features dropped: the smallest borrow the figures need.
-pub fn patch_pixels(frame: &FrameRecord) -> impl Iterator<Item = (&PatchAppearance, &[u32])> {
-    frame
-        .sensor
-        .patches
-        .iter()
-        .zip(frame.sensor.pixel_indices.iter().map(Vec::as_slice))
 }
 
 /// The class legend of the pictures: beach classes, then the magenta

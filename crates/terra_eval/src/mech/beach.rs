@@ -26,6 +26,7 @@ use crate::error::{EvalError, Result};
 use terra_report::bounds::{Band, TrackFigure, bounds_along_track};
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::progress;
+use terra_run::RunError;
 use terra_truth::label::{TruthLabel, label_over};
 
 /// Experiment name (output folder, CLI subcommand).
@@ -219,7 +220,7 @@ pub fn run(config: &MechBeachConfig, out: &mut OutputDir) -> Result<MechBeachRep
         let name = scenario.name.clone();
         scenario = with_drive(scenario, &name, BehaviorKind::IncrementalSlip, d)?;
     }
-    let work = tempfile::tempdir().map_err(|source| EvalError::Io {
+    let work = tempfile::tempdir().map_err(|source| RunError::Io {
         path: std::env::temp_dir(),
         source,
     })?;

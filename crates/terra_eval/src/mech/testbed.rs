@@ -26,6 +26,7 @@ use crate::error::{EvalError, Result};
 use terra_report::bounds::{EstimatorBounds, bounds_by_case};
 use terra_report::output::OutputDir;
 use terra_report::progress;
+use terra_run::RunError;
 
 /// Experiment name (output folder, CLI subcommand).
 pub const NAME: &str = "mech-testbed";
@@ -245,7 +246,7 @@ pub fn run(config: &MechTestbedConfig, out: &mut OutputDir) -> Result<MechTestbe
     if let (Some(max), Some(tb)) = (config.max_combos, scenario.testbed.as_mut()) {
         tb.combos.truncate(max.max(1));
     }
-    let work = tempfile::tempdir().map_err(|source| EvalError::Io {
+    let work = tempfile::tempdir().map_err(|source| RunError::Io {
         path: std::env::temp_dir(),
         source,
     })?;
@@ -312,11 +313,12 @@ pub fn run(config: &MechTestbedConfig, out: &mut OutputDir) -> Result<MechTestbe
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let table_4_5 = vec![
-        margin_row("CRAS", (0.53, 0.84), &cases, |c| &c.cras),
-        margin_row("BRS", (0.43, 0.10), &cases, |c| &c.brs),
-        margin_row("BAS", (0.21, 0.23), &cases, |c| &c.bas),
-    ];
+    let picks: [fn(&CaseResult) -> &BoundResult; 3] = [|c| &c.cras, |c| &c.brs, |c| &c.bas];
+    let table_4_5 = THESIS_TABLE_4_5
+        .iter()
+        .zip(picks)
+        .map(|(&(name, lo, hi), pick)| margin_row(name, (lo, hi), &cases, pick))
+        .collect();
     let report = MechTestbedReport {
         config: config.clone(),
         log: traverse.name.clone(),

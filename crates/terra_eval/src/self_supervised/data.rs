@@ -52,13 +52,13 @@ pub fn hand_labelled_segments(
 
 pub(super) fn simulate(spec: &DataSetSpec, config: &SelfSupervisedConfig) -> Result<Traverse> {
     let scenario = scenario(spec, config)?;
-    let sim = terra_sim::simulate(&scenario, spec.seed).map_err(|e| EvalError::Simulation {
+    let sim = terra_sim::simulate(&scenario, spec.seed).map_err(|e| RunError::Simulation {
         scenario: scenario.name.clone(),
         seed: spec.seed,
         message: e.to_string(),
     })?;
     // Sensor path: the microphone's 1 s segments and their features.
-    let v = sim.log.vibration.as_ref().ok_or(EvalError::Missing {
+    let v = sim.log.vibration.as_ref().ok_or(RunError::Missing {
         log: scenario.name.clone(),
         what: "the vibration stream",
     })?;
@@ -68,15 +68,9 @@ pub(super) fn simulate(spec: &DataSetSpec, config: &SelfSupervisedConfig) -> Res
         segment_len: rate,
         ..Default::default()
     })
-    .map_err(|e| EvalError::Learn {
-        what: format!("vibration features of {}", scenario.name),
-        message: e.to_string(),
-    })?;
+    .map_err(|e| EvalError::learn(format!("vibration features of {}", scenario.name), e))?;
     let segments = sensors::vibration_segments(&sim.log, &extractor, rate)
-        .map_err(|e| EvalError::Learn {
-            what: format!("vibration of {}", scenario.name),
-            message: e.to_string(),
-        })?
+        .map_err(|e| EvalError::learn(format!("vibration of {}", scenario.name), e))?
         .unwrap_or_default();
     let hand_labels = hand_labelled_segments(&sim.truth, &segments);
     Ok(Traverse {
@@ -118,10 +112,7 @@ pub(super) fn vibration_svm(
             x[[i, j]] = *v;
         }
     }
-    let data = Dataset::new(x, labels).map_err(|e| EvalError::Learn {
-        what: what(),
-        message: e.to_string(),
-    })?;
+    let data = Dataset::new(x, labels).map_err(|e| EvalError::learn(what(), e))?;
     let model = SvmParams::c_svc(Kernel::Rbf {
         gamma: config.vibration_gamma,
     })
@@ -129,10 +120,7 @@ pub(super) fn vibration_svm(
     .probability(true)
     .seed(config.vibration_seed)
     .fit(&data)
-    .map_err(|e| EvalError::Learn {
-        what: what(),
-        message: e.to_string(),
-    })?;
+    .map_err(|e| EvalError::learn(what(), e))?;
     Ok((model, counts))
 }
 
@@ -156,10 +144,8 @@ pub(super) fn self_labels(
         .iter()
         .filter_map(|&l| u8::try_from(l).ok().and_then(TerrainClass::from_code))
         .collect();
-    let labeler = VibrationLabeler::new(model, classes).map_err(|e| EvalError::Learn {
-        what: format!("vibration labeler for {}", t.spec.name),
-        message: e.to_string(),
-    })?;
+    let labeler = VibrationLabeler::new(model, classes)
+        .map_err(|e| EvalError::learn(format!("vibration labeler for {}", t.spec.name), e))?;
     let k = CLASSES.len();
     let mut labels = Vec::new();
     let mut per_class = vec![0; k];
@@ -248,7 +234,7 @@ pub(super) fn render_stereo(
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Rendered>, usize, usize)> {
     let name = &t.spec.name;
-    let cameras = t.sim.cameras.clone().ok_or_else(|| EvalError::Simulation {
+    let cameras = t.sim.cameras.clone().ok_or_else(|| RunError::Simulation {
         scenario: name.clone(),
         seed: t.spec.seed,
         message: "the scenario rendered no cameras".into(),

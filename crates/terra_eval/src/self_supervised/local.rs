@@ -30,7 +30,7 @@ pub(super) fn local_training_set(
     let mask = config.belly_region.mask(&t.sim.log.manifest).map_err(|e| {
         EvalError::learn(format!("the belly pixels next to the wheel in {name}"), e)
     })?;
-    let cameras = t.sim.cameras.clone().ok_or_else(|| EvalError::Simulation {
+    let cameras = t.sim.cameras.clone().ok_or_else(|| RunError::Simulation {
         scenario: name.clone(),
         seed: t.spec.seed,
         message: "the scenario rendered no cameras".into(),

@@ -96,6 +96,7 @@ use terra_report::output::{OutputDir, pct};
 use terra_report::plot::image_panels;
 use terra_report::progress::bar;
 use terra_report::stats::MeanStd;
+use terra_run::RunError;
 use terra_truth::label::{PatchMajority, patch_majorities};
 
 mod data;
