@@ -21,6 +21,18 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// Set `distance_m` to the distance given, if one was; whether it was.
+    pub fn set_distance(&self, distance_m: &mut f64) -> bool {
+        self.distance_m.map(|d| *distance_m = d).is_some()
+    }
+
+    /// Set `seed` to the seed given, if one was.
+    pub fn set_seed(&self, seed: &mut u64) {
+        if let Some(s) = self.seed {
+            *seed = s;
+        }
+    }
+
     /// Apply the distance, the first seed and the stereo range to the
     /// Chapter 3 / 5.1 data sets (`data`, and the config's `first_seed`).
     pub fn apply_to_data_sets(
@@ -28,15 +40,11 @@ impl Overrides {
         data: &mut crate::visual_data::DataSetConfig,
         first_seed: &mut u64,
     ) {
-        if let Some(d) = self.distance_m {
-            data.distance_m = d;
-        }
+        self.set_distance(&mut data.distance_m);
         if let Some(r) = self.stereo_range {
             data.stereo_range = r;
         }
-        if let Some(s) = self.seed {
-            *first_seed = s;
-        }
+        self.set_seed(first_seed);
     }
 }
 
@@ -129,7 +137,7 @@ pub fn find(name: &str) -> Option<&'static Entry> {
 /// Implements [`Experiment`] for a unit type over a module's `NAME`,
 /// config (`Default` + `tiny()`), `run` and `markdown`.
 macro_rules! experiment {
-    ($(#[$doc:meta])* $ty:ident, $config:ty, $report:ty, $regenerates:expr, |$c:ident, $o:ident| $apply:block) => {
+    ($(#[$doc:meta])* $ty:ident($config:ty => $report:ty), $regenerates:expr, |$c:ident, $o:ident| $apply:block) => {
         $(#[$doc])*
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
         pub struct $ty;
@@ -192,6 +200,32 @@ mod tests {
             (c.data.stereo_range, c.first_seed),
             (RangeSource::Model, 77)
         );
+    }
+
+    #[test]
+    fn traverse_experiments_take_the_distance_and_seed_and_keep_them_when_none_is_given() {
+        let o = Overrides {
+            distance_m: Some(3.0),
+            seed: Some(9),
+            ..Overrides::default()
+        };
+        let mut c = crate::vibration::VibrationConfig::default();
+        <crate::vibration::Vibration as Experiment>::apply(&mut c, &o);
+        assert_eq!((c.distance_m, c.first_seed), (3.0, 9));
+        assert!(c.tuning_distance_m <= 3.0);
+        let mut c = crate::mech::beach::MechBeachConfig::default();
+        <crate::mech::beach::MechBeach as Experiment>::apply(&mut c, &o);
+        assert_eq!((c.distance_m, c.first_seed), (Some(3.0), 9));
+        let mut c = crate::learning_system::LearningSystemConfig::default();
+        <crate::learning_system::LearningSystem as Experiment>::apply(&mut c, &o);
+        assert_eq!((c.distance_m, c.seed), (3.0, 9));
+        let mut c = crate::mech::testbed::MechTestbedConfig::default();
+        <crate::mech::testbed::MechTestbed as Experiment>::apply(&mut c, &o);
+        assert_eq!(c.seed, 9);
+        let before = crate::torque::TorqueConfig::default();
+        let mut c = before.clone();
+        <crate::torque::TorqueClustering as Experiment>::apply(&mut c, &Overrides::default());
+        assert_eq!(c, before);
     }
 
     #[test]

@@ -24,21 +24,14 @@ use crate::error::{EvalError, Result};
 /// Experiment name (output folder `results/learning-system/`).
 pub const NAME: &str = "learning-system";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Figs. 5-12 to 5-14 (the 5.2 terrain learning system on a simulated 10 m beach traverse) and the accuracy of its DP/W map against truth.
-    LearningSystem,
-    LearningSystemConfig,
-    LearningSystemReport,
-    "Figs. 5-12 to 5-14, map accuracy vs. truth",
+    LearningSystem(LearningSystemConfig => LearningSystemReport), "Figs. 5-12 to 5-14, map accuracy vs. truth",
     |c, o| {
-        if let Some(d) = o.distance_m {
-            c.distance_m = d;
-        }
-        if let Some(s) = o.seed {
-            c.seed = s;
-        }
+        o.set_distance(&mut c.distance_m);
+        o.set_seed(&mut c.seed);
     }
-);
+}
 
 /// Settings of the experiment.
 #[derive(Debug, Clone, PartialEq)]

@@ -55,14 +55,13 @@ use terra_report::tint::{UNKNOWN_RGB, tint_patches};
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "novelty";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Table 3-2, Figs. 3-6 and 3-7 (two-class SVM vs one-class SVM vs mixture of Gaussians novelty detection).
-    Novelty,
-    NoveltyConfig,
-    NoveltyReport,
-    "Table 3-2, Figs. 3-6, 3-7",
-    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
-);
+    Novelty(NoveltyConfig => NoveltyReport), "Table 3-2, Figs. 3-6, 3-7",
+    |c, o| {
+        o.apply_to_data_sets(&mut c.data, &mut c.first_seed);
+    }
+}
 
 /// The detectors, in table order (as the thesis's Table 3-2).
 pub const DETECTORS: [&str; 3] = [

@@ -41,21 +41,14 @@ use terra_truth::label as truth;
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "torque-clustering";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Table 2-2 (k-means on torque features under induced slip) and Figs. 2-6, 2-7.
-    TorqueClustering,
-    TorqueConfig,
-    TorqueReport,
-    "Table 2-2, Figs. 2-6, 2-7",
+    TorqueClustering(TorqueConfig => TorqueReport), "Table 2-2, Figs. 2-6, 2-7",
     |c, o| {
-        if let Some(d) = o.distance_m {
-            c.distance_m = d;
-        }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
+        o.set_distance(&mut c.distance_m);
+        o.set_seed(&mut c.first_seed);
     }
-);
+}
 
 /// Window of normal-driving torque statistics for Fig. 2-6, s.
 pub const DRIVING_WINDOW_S: f64 = 2.0;

@@ -50,22 +50,16 @@ use terra_truth::label as truth;
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "vibration";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Fig. 2-4 (vibration classifier ROC, fraction classified vs. confidence) and Fig. 2-5 (PCA).
-    Vibration,
-    VibrationConfig,
-    VibrationReport,
-    "Fig. 2-4, Fig. 2-5",
+    Vibration(VibrationConfig => VibrationReport), "Fig. 2-4, Fig. 2-5",
     |c, o| {
-        if let Some(d) = o.distance_m {
-            c.distance_m = d;
-            c.tuning_distance_m = c.tuning_distance_m.min(d);
+        if o.set_distance(&mut c.distance_m) {
+            c.tuning_distance_m = c.tuning_distance_m.min(c.distance_m);
         }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
+        o.set_seed(&mut c.first_seed);
     }
-);
+}
 
 /// The thesis's SVM parameters (2.1.2.2).
 pub const THESIS_C: f64 = 100.0;

@@ -52,14 +52,13 @@ use terra_report::tint::{UNKNOWN_RGB, class_rgb, tint_patches};
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "visual-classifier";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Table 3-1 and Fig. 3-5 (visual terrain classifier on six simulated beach data sets).
-    VisualClassifierExperiment,
-    VisualClassifierConfig,
-    VisualClassifierReport,
-    "Table 3-1, Fig. 3-5",
-    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
-);
+    VisualClassifierExperiment(VisualClassifierConfig => VisualClassifierReport), "Table 3-1, Fig. 3-5",
+    |c, o| {
+        o.apply_to_data_sets(&mut c.data, &mut c.first_seed);
+    }
+}
 
 /// The mode sets of the table: fused, then each mode alone.
 const MODE_SETS: [(&str, ModeSet); 4] = [

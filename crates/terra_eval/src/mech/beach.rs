@@ -32,21 +32,14 @@ use terra_truth::label::{TruthLabel, label_over};
 /// Experiment name (output folder, CLI subcommand).
 pub const NAME: &str = "mech-beach";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Fig. 4-16 (BAS DP/W bounds along simulated beach traverses, with the true DP/W).
-    MechBeach,
-    MechBeachConfig,
-    MechBeachReport,
-    "Fig. 4-16",
+    MechBeach(MechBeachConfig => MechBeachReport), "Fig. 4-16",
     |c, o| {
-        if let Some(d) = o.distance_m {
-            c.distance_m = Some(d);
-        }
-        if let Some(s) = o.seed {
-            c.first_seed = s;
-        }
+        c.distance_m = o.distance_m.or(c.distance_m);
+        o.set_seed(&mut c.first_seed);
     }
-);
+}
 
 /// Settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]

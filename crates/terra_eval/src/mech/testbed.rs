@@ -31,18 +31,13 @@ use terra_run::RunError;
 /// Experiment name (output folder, CLI subcommand).
 pub const NAME: &str = "mech-testbed";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Table 4-5, Figs. 4-12 to 4-15 (CRAS, BRS, BAS DP/W bounds on the simulated testbed; no traverse distance).
-    MechTestbed,
-    MechTestbedConfig,
-    MechTestbedReport,
-    "Table 4-5, Figs. 4-12 to 4-15",
+    MechTestbed(MechTestbedConfig => MechTestbedReport), "Table 4-5, Figs. 4-12 to 4-15",
     |c, o| {
-        if let Some(s) = o.seed {
-            c.seed = s;
-        }
+        o.set_seed(&mut c.seed);
     }
-);
+}
 
 /// Table 4-5 as printed: (estimator, lower-bound margin, upper-bound margin).
 pub const THESIS_TABLE_4_5: [(&str, f64, f64); 3] = [

@@ -116,14 +116,13 @@ pub use terra_system::frames::BellyRegion;
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "self-supervised";
 
-crate::experiment::experiment!(
+crate::experiment::experiment! {
     /// The experiment: Tables 5-1, 5-2 and Figs. 5-8 to 5-10 (self-supervised local and remote training vs manual supervision).
-    SelfSupervised,
-    SelfSupervisedConfig,
-    SelfSupervisedReport,
-    "Tables 5-1, 5-2, Figs. 5-8 to 5-10",
-    |c, o| { o.apply_to_data_sets(&mut c.data, &mut c.first_seed) }
-);
+    SelfSupervised(SelfSupervisedConfig => SelfSupervisedReport), "Tables 5-1, 5-2, Figs. 5-8 to 5-10",
+    |c, o| {
+        o.apply_to_data_sets(&mut c.data, &mut c.first_seed);
+    }
+}
 
 /// The thesis's vibration SVM cost (2.1.2.2).
 pub const VIBRATION_C: f64 = crate::vibration::THESIS_C;
