@@ -119,67 +119,50 @@ pub struct DataSetResult {
 /// One column of Tables 5-1 / 5-2: rates at the best point, over data sets.
 pub type TableColumn = RateColumn;
 
-/// A thesis column: `[value, lower, upper]` fractions per row.
+/// A thesis column: its title and `[value, lower, upper]` fractions per row.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ThesisColumn {
     /// Column title.
     pub name: &'static str,
-    /// Mean %TP.
-    pub mean_tp: [f64; 3],
-    /// St. dev. of %TP.
-    pub std_tp: [f64; 3],
-    /// Mean %FP.
-    pub mean_fp: [f64; 3],
-    /// St. dev. of %FP.
-    pub std_fp: [f64; 3],
-    /// Mean %TP/(%TP+%FP).
-    pub mean_ratio: [f64; 3],
-    /// St. dev. of %TP/(%TP+%FP).
-    pub std_ratio: [f64; 3],
-}
-
-impl ThesisColumn {
-    /// Its numbers as [`ThesisRates`].
-    pub fn rates(&self) -> ThesisRates {
-        ThesisRates {
-            mean_tp: self.mean_tp,
-            std_tp: self.std_tp,
-            mean_fp: self.mean_fp,
-            std_fp: self.std_fp,
-            mean_ratio: self.mean_ratio,
-            std_ratio: self.std_ratio,
-        }
-    }
+    /// Its numbers (written inline in the JSON).
+    #[serde(flatten)]
+    pub rates: ThesisRates,
 }
 
 /// Table 5-1 of the thesis: local, manual, manual (color only).
 pub const THESIS_TABLE_5_1: [ThesisColumn; 3] = [
     ThesisColumn {
         name: "local training (color only)",
-        mean_tp: [0.427, 0.0, 0.924],
-        std_tp: [0.474, 0.269, 1.0],
-        mean_fp: [0.073, 0.0, 0.189],
-        std_fp: [0.073, 0.041, 0.272],
-        mean_ratio: [0.76, 0.30, 1.0],
-        std_ratio: [0.29, 0.16, 1.0],
+        rates: ThesisRates {
+            mean_tp: [0.427, 0.0, 0.924],
+            std_tp: [0.474, 0.269, 1.0],
+            mean_fp: [0.073, 0.0, 0.189],
+            std_fp: [0.073, 0.041, 0.272],
+            mean_ratio: [0.76, 0.30, 1.0],
+            std_ratio: [0.29, 0.16, 1.0],
+        },
     },
     ThesisColumn {
         name: "manually supervised",
-        mean_tp: [0.942, 0.911, 0.973],
-        std_tp: [0.029, 0.018, 0.072],
-        mean_fp: [0.047, 0.015, 0.080],
-        std_fp: [0.031, 0.019, 0.076],
-        mean_ratio: [0.96, 0.94, 0.98],
-        std_ratio: [0.02, 0.01, 0.04],
+        rates: ThesisRates {
+            mean_tp: [0.942, 0.911, 0.973],
+            std_tp: [0.029, 0.018, 0.072],
+            mean_fp: [0.047, 0.015, 0.080],
+            std_fp: [0.031, 0.019, 0.076],
+            mean_ratio: [0.96, 0.94, 0.98],
+            std_ratio: [0.02, 0.01, 0.04],
+        },
     },
     ThesisColumn {
         name: "manually supervised (color only)",
-        mean_tp: [0.966, 0.952, 0.979],
-        std_tp: [0.013, 0.008, 0.031],
-        mean_fp: [0.033, 0.019, 0.048],
-        std_fp: [0.014, 0.009, 0.034],
-        mean_ratio: [0.97, 0.95, 0.98],
-        std_ratio: [0.01, 0.01, 0.03],
+        rates: ThesisRates {
+            mean_tp: [0.966, 0.952, 0.979],
+            std_tp: [0.013, 0.008, 0.031],
+            mean_fp: [0.033, 0.019, 0.048],
+            std_fp: [0.014, 0.009, 0.034],
+            mean_ratio: [0.97, 0.95, 0.98],
+            std_ratio: [0.01, 0.01, 0.03],
+        },
     },
 ];
 
@@ -189,30 +172,36 @@ pub const THESIS_TABLE_5_1: [ThesisColumn; 3] = [
 pub const THESIS_TABLE_5_2: [ThesisColumn; 3] = [
     ThesisColumn {
         name: "remote training",
-        mean_tp: [0.947, 0.910, 0.983],
-        std_tp: [0.035, 0.022, 0.085],
-        mean_fp: [0.053, 0.015, 0.091],
-        std_fp: [0.036, 0.022, 0.088],
-        mean_ratio: [0.95, 0.92, 0.99],
-        std_ratio: [0.03, 0.02, 0.08],
+        rates: ThesisRates {
+            mean_tp: [0.947, 0.910, 0.983],
+            std_tp: [0.035, 0.022, 0.085],
+            mean_fp: [0.053, 0.015, 0.091],
+            std_fp: [0.036, 0.022, 0.088],
+            mean_ratio: [0.95, 0.92, 0.99],
+            std_ratio: [0.03, 0.02, 0.08],
+        },
     },
     ThesisColumn {
         name: "manually supervised",
-        mean_tp: [0.942, 0.911, 0.973],
-        std_tp: [0.029, 0.018, 0.072],
-        mean_fp: [0.038, 0.020, 0.055],
-        std_fp: [0.017, 0.010, 0.041],
-        mean_ratio: [0.96, 0.94, 0.98],
-        std_ratio: [0.02, 0.01, 0.04],
+        rates: ThesisRates {
+            mean_tp: [0.942, 0.911, 0.973],
+            std_tp: [0.029, 0.018, 0.072],
+            mean_fp: [0.038, 0.020, 0.055],
+            std_fp: [0.017, 0.010, 0.041],
+            mean_ratio: [0.96, 0.94, 0.98],
+            std_ratio: [0.02, 0.01, 0.04],
+        },
     },
     ThesisColumn {
         name: "manually supervised (prior data set)",
-        mean_tp: [0.691, 0.297, 1.0],
-        std_tp: [0.376, 0.234, 0.921],
-        mean_fp: [0.113, 0.0, 0.246],
-        std_fp: [0.126, 0.079, 0.310],
-        mean_ratio: [0.85, 0.66, 1.0],
-        std_ratio: [0.16, 0.09, 0.45],
+        rates: ThesisRates {
+            mean_tp: [0.691, 0.297, 1.0],
+            std_tp: [0.376, 0.234, 0.921],
+            mean_fp: [0.113, 0.0, 0.246],
+            std_fp: [0.126, 0.079, 0.310],
+            mean_ratio: [0.85, 0.66, 1.0],
+            std_ratio: [0.16, 0.09, 0.45],
+        },
     },
 ];
 
@@ -267,7 +256,7 @@ pub(super) fn table(s: &mut String, title: &str, ours: &[TableColumn], thesis: &
     for row in RATE_ROWS {
         let mut cells = vec![row.label.to_string()];
         for (o, t) in ours.iter().zip(thesis) {
-            cells.push(row.thesis_text(&t.rates()));
+            cells.push(row.thesis_text(&t.rates));
             cells.push(row.ours_text(o));
         }
         table.row(cells);
