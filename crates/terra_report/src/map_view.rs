@@ -430,21 +430,12 @@ fn draw_plan(root: &Area<'_>, layers: &MapLayers, opts: &PlanViewOptions) -> Dra
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .map(|p| to_px(p[0], p[1]))
         .collect();
-    if path.len() >= 2 {
-        root.draw(&PathElement::new(
-            path.clone(),
-            RGBColor(30, 60, 200).stroke_width(2),
-        ))?;
-    }
-    if let Some(&last) = path.last() {
-        root.draw(&Circle::new(last, 7, RGBColor(30, 60, 200).filled()))?;
-        root.draw(&Circle::new(last, 7, WHITE.stroke_width(2)))?;
-        root.draw(&Text::new(
-            "rover",
-            (last.0 + 10, last.1),
-            label.pos(Pos::new(HPos::Left, VPos::Center)),
-        ))?;
-    }
+    draw_rover_path(
+        root,
+        path,
+        (10, 0),
+        label.pos(Pos::new(HPos::Left, VPos::Center)),
+    )?;
 
     draw_legend(root, layers, opts.dpw_range, w - bar_w, top, h - bottom)
 }
@@ -826,21 +817,38 @@ fn draw_oblique(root: &Area<'_>, layers: &MapLayers, opts: &ObliqueViewOptions) 
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .map(|p| screen(p[0], p[1], surface(p[0], p[1])))
         .collect();
+    draw_rover_path(
+        root,
+        path,
+        (10, -16),
+        TextStyle::from((FONT_NAME, 13.0).into_font()).color(&BLACK),
+    )
+}
+
+/// The rover's path in pixels (a blue line) and its last position (a
+/// ringed dot, "rover" written at `label_offset_px` from it).
+fn draw_rover_path(
+    root: &Area<'_>,
+    path: Vec<(i32, i32)>,
+    label_offset_px: (i32, i32),
+    label: TextStyle<'_>,
+) -> DrawResult {
+    let Some(&last) = path.last() else {
+        return Ok(());
+    };
     if path.len() >= 2 {
         root.draw(&PathElement::new(
-            path.clone(),
+            path,
             RGBColor(30, 60, 200).stroke_width(2),
         ))?;
     }
-    if let Some(&last) = path.last() {
-        root.draw(&Circle::new(last, 7, RGBColor(30, 60, 200).filled()))?;
-        root.draw(&Circle::new(last, 7, WHITE.stroke_width(2)))?;
-        root.draw(&Text::new(
-            "rover",
-            (last.0 + 10, last.1 - 16),
-            TextStyle::from((FONT_NAME, 13.0).into_font()).color(&BLACK),
-        ))?;
-    }
+    root.draw(&Circle::new(last, 7, RGBColor(30, 60, 200).filled()))?;
+    root.draw(&Circle::new(last, 7, WHITE.stroke_width(2)))?;
+    root.draw(&Text::new(
+        "rover",
+        (last.0 + label_offset_px.0, last.1 + label_offset_px.1),
+        label,
+    ))?;
     Ok(())
 }
 

@@ -194,6 +194,82 @@ fn features_from_covariance(cov: &Matrix3<f64>, height_range_m: f64, n: usize) -
     }
 }
 
+/// Columns of [`patch_geometry_table`]: the patch index, its point count,
+/// whether it has geometry (1) or too few points (0, features 0), then the
+/// four [`GeometryFeatures`].
+pub const PATCH_TABLE_COLUMNS: [&str; 4 + GEOMETRY_FEATURE_COUNT] = [
+    "forward_index",
+    "right_index",
+    "point_count",
+    "has_geometry",
+    "slope_rad",
+    "residual_m2",
+    "height_variance_m2",
+    "height_range_m",
+];
+
+/// Geometry features of every 20 cm patch that world-frame points fall in
+/// (`[forward, right, down]` m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatchGeometryTable {
+    /// One row per patch in patch-index order, columns
+    /// [`PATCH_TABLE_COLUMNS`].
+    pub rows: Vec<[f64; PATCH_TABLE_COLUMNS.len()]>,
+    /// Patches with fewer than [`MIN_POINTS_FOR_GEOMETRY`] points (or
+    /// degenerate ones): their features are 0.
+    pub without_geometry: usize,
+    /// Points left out for a NaN or infinite coordinate.
+    pub dropped_non_finite: usize,
+}
+
+/// Group `points_in_world_m` by 20 cm patch and compute each patch's
+/// geometry features (`terralearn features geometry --per-patch` and the
+/// Python binding's `geometry_features(per_patch=True)`).
+///
+/// ```
+/// use terra_vision::geometry::patch_geometry_table;
+/// let pts = [[0.05, 0.05, 0.0], [0.15, 0.05, 0.0], [0.05, 0.15, 0.0], [0.5, 0.5, f64::NAN]];
+/// let t = patch_geometry_table(&pts);
+/// assert_eq!(t.rows.len(), 1);
+/// assert_eq!((t.rows[0][2], t.rows[0][3]), (3.0, 1.0));
+/// assert_eq!(t.dropped_non_finite, 1);
+/// ```
+pub fn patch_geometry_table(points_in_world_m: &[[f64; 3]]) -> PatchGeometryTable {
+    use terra_core::grid::PatchIndex;
+    let mut by_patch: std::collections::BTreeMap<PatchIndex, Vec<[f64; 3]>> =
+        std::collections::BTreeMap::new();
+    let mut dropped_non_finite = 0;
+    for &p in points_in_world_m {
+        if p.iter().all(|v| v.is_finite()) {
+            by_patch
+                .entry(PatchIndex::from_position_m(p[0], p[1]))
+                .or_default()
+                .push(p);
+        } else {
+            dropped_non_finite += 1;
+        }
+    }
+    let mut rows = vec![[0.0; PATCH_TABLE_COLUMNS.len()]; by_patch.len()];
+    let mut without_geometry = 0;
+    for (row, (index, pts)) in rows.iter_mut().zip(&by_patch) {
+        row[0] = f64::from(index.forward);
+        row[1] = f64::from(index.right);
+        row[2] = pts.len() as f64;
+        match geometry_from_points(pts) {
+            Ok(g) => {
+                row[3] = 1.0;
+                row[4..].copy_from_slice(&g.to_array());
+            }
+            Err(_) => without_geometry += 1,
+        }
+    }
+    PatchGeometryTable {
+        rows,
+        without_geometry,
+        dropped_non_finite,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

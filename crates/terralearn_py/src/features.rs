@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use terra_signal::torque::{TORQUE_FEATURE_COUNT, features_from_state};
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
-use terra_vision::geometry::{GEOMETRY_FEATURE_COUNT, geometry_from_points};
+use terra_vision::geometry::{geometry_from_points, patch_geometry_table};
 use terra_vision::{Image, RgbImage};
 
 use pyo3::exceptions::PyTypeError;
@@ -382,45 +382,7 @@ pub fn geometry_features<'py>(
         let a = Array1::from(g.to_array().to_vec()).into_pyarray(py);
         return Ok((a.into_any(), 0));
     }
-    let finite: Vec<[f64; 3]> = pts
-        .iter()
-        .copied()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
-        .collect();
-    let dropped = pts.len() - finite.len();
-    let table = py.detach(|| patch_table(finite))?;
-    Ok((table.into_pyarray(py).into_any(), dropped))
-}
-
-/// One row per 20 cm patch, as the CLI's `--per-patch`.
-fn patch_table(points: Vec<[f64; 3]>) -> PyResult<Array2<f64>> {
-    let mut by_patch: std::collections::BTreeMap<terra_core::grid::PatchIndex, Vec<[f64; 3]>> =
-        std::collections::BTreeMap::new();
-    for p in points {
-        by_patch
-            .entry(terra_core::grid::PatchIndex::from_position_m(p[0], p[1]))
-            .or_default()
-            .push(p);
-    }
-    const COLUMNS: usize = 4 + GEOMETRY_FEATURE_COUNT;
-    let mut rows = Vec::with_capacity(by_patch.len() * COLUMNS);
-    for (index, pts) in &by_patch {
-        rows.extend([
-            f64::from(index.forward),
-            f64::from(index.right),
-            pts.len() as f64,
-        ]);
-        match geometry_from_points(pts) {
-            Ok(g) => {
-                rows.push(1.0);
-                rows.extend(g.to_array());
-            }
-            Err(_) => {
-                rows.push(0.0);
-                rows.extend([0.0; GEOMETRY_FEATURE_COUNT]);
-            }
-        }
-    }
-    Array2::from_shape_vec((by_patch.len(), COLUMNS), rows)
-        .map_err(|e| rust_err("assembling the patch table", &e))
+    let t = py.detach(|| patch_geometry_table(&pts));
+    let table = Array2::from(t.rows);
+    Ok((table.into_pyarray(py).into_any(), t.dropped_non_finite))
 }

@@ -11,7 +11,7 @@ use terra_log::io::read_npy_checked as read_npy;
 use terra_signal::torque::{TORQUE_FEATURE_COUNT, features_from_state};
 use terra_signal::vibration::{VibrationFeatureConfig, VibrationFeatures};
 use terra_vision::color::color_from_rgb;
-use terra_vision::geometry::{GEOMETRY_FEATURE_COUNT, geometry_from_points};
+use terra_vision::geometry::{PatchGeometryTable, geometry_from_points, patch_geometry_table};
 use terra_vision::texture::{texture_from_gray, texture_from_rgb};
 use terra_vision::{Image, RgbImage};
 
@@ -639,55 +639,24 @@ fn run_geometry(input: &Path, out: &Path, per_patch: bool) -> Result<()> {
         );
         return Ok(());
     }
-    let finite: Vec<[f64; 3]> = points
-        .iter()
-        .copied()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
-        .collect();
-    let dropped = points.len() - finite.len();
+    let PatchGeometryTable {
+        rows,
+        without_geometry: without,
+        dropped_non_finite: dropped,
+    } = patch_geometry_table(&points);
     if dropped > 0 {
         eprintln!(
             "warning: {}: dropped {dropped} points with NaN or infinite coordinates",
             input.display()
         );
     }
-    let mut by_patch: std::collections::BTreeMap<terra_core::grid::PatchIndex, Vec<[f64; 3]>> =
-        std::collections::BTreeMap::new();
-    for p in finite {
-        by_patch
-            .entry(terra_core::grid::PatchIndex::from_position_m(p[0], p[1]))
-            .or_default()
-            .push(p);
-    }
-    const COLUMNS: usize = 4 + GEOMETRY_FEATURE_COUNT;
-    let mut rows = Vec::with_capacity(by_patch.len() * COLUMNS);
-    let mut without = 0usize;
-    for (index, pts) in &by_patch {
-        rows.extend([
-            f64::from(index.forward),
-            f64::from(index.right),
-            pts.len() as f64,
-        ]);
-        match geometry_from_points(pts) {
-            Ok(g) => {
-                rows.push(1.0);
-                rows.extend(g.to_array());
-            }
-            Err(_) => {
-                without += 1;
-                rows.push(0.0);
-                rows.extend([0.0; GEOMETRY_FEATURE_COUNT]);
-            }
-        }
-    }
-    let table = Array2::from_shape_vec((by_patch.len(), COLUMNS), rows)
-        .context("assembling patch table")?;
+    let table = Array2::from(rows);
     write_npy(out, &table).with_context(|| format!("writing {}", out.display()))?;
     println!(
         "wrote {} ({} patches x [forward_index, right_index, point_count, has_geometry, slope_rad, residual_m2, height_variance_m2, height_range_m]; {without} patches with fewer than 3 points{})",
         out.display(),
-        by_patch.len(),
-        if by_patch.is_empty() {
+        table.nrows(),
+        if table.nrows() == 0 {
             "; no valid points: empty table"
         } else {
             ""
