@@ -227,51 +227,53 @@ pub fn pose_from_row(r: &[f64]) -> PoseSample {
     }
 }
 
-/// Read an `(N, cols)` float64 stream and map rows; time stamps must be finite
-/// and within ±10^9 s (so the nanosecond conversion cannot saturate).
-pub fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> {
+/// Read an `(N, cols)` float64 stream whose column 0 is time: time stamps
+/// must be finite and within ±10^9 s (so the nanosecond conversion cannot
+/// saturate).
+fn read_timed_array(path: &Path, cols: usize) -> Result<Array2<f64>> {
     let a: Array2<f64> = read_array2(path, Some(cols))?;
-    let mut out = Vec::with_capacity(a.nrows());
-    for (k, row) in a.rows().into_iter().enumerate() {
-        // Invariant: read_array2 returns standard layout, so each row is contiguous.
-        let r = row
-            .as_slice()
-            .ok_or_else(|| LogError::invalid(path, "non-contiguous row"))?;
-        if !r[0].is_finite() || r[0].abs() > MAX_ABS_TIME_S {
-            return Err(LogError::invalid(
-                path,
-                format!(
-                    "row {k}: time stamp t_s = {} is not a finite time within ±1e9 s",
-                    r[0]
-                ),
-            ));
-        }
-        out.push(f(r));
+    if let Some((k, t)) = a
+        .column(0)
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !t.is_finite() || t.abs() > MAX_ABS_TIME_S)
+    {
+        return Err(LogError::invalid(
+            path,
+            format!("row {k}: time stamp t_s = {t} is not a finite time within ±1e9 s"),
+        ));
     }
-    Ok(out)
+    Ok(a)
+}
+
+/// The rows of `a` as slices.
+fn slices<'a>(path: &Path, a: &'a Array2<f64>) -> Result<Vec<&'a [f64]>> {
+    // Invariant: read_array2 returns standard layout, so each row is contiguous.
+    a.rows()
+        .into_iter()
+        .map(|row| {
+            row.to_slice()
+                .ok_or_else(|| LogError::invalid(path, "non-contiguous row"))
+        })
+        .collect()
+}
+
+/// Read an `(N, cols)` float64 stream and map rows; time stamps checked as
+/// in [`read_timed_array`].
+pub fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> {
+    let a = read_timed_array(path, cols)?;
+    Ok(slices(path, &a)?.into_iter().map(f).collect())
 }
 
 /// Read a channel stream `(N, 1 + channels)`: time stamps checked as in
 /// [`rows`], values may be NaN (no measurement).
 fn read_channel_stream(path: &Path, channels: Vec<crate::Channel>) -> Result<ChannelStream> {
     let n = channels.len();
-    let a: Array2<f64> = read_array2(path, Some(1 + n))?;
+    let a = read_timed_array(path, 1 + n)?;
     let mut stream = ChannelStream::new(channels);
     stream.times.reserve(a.nrows());
     stream.values.reserve(a.nrows() * n);
-    for (k, row) in a.rows().into_iter().enumerate() {
-        let r = row
-            .as_slice()
-            .ok_or_else(|| LogError::invalid(path, "non-contiguous row"))?;
-        if !r[0].is_finite() || r[0].abs() > MAX_ABS_TIME_S {
-            return Err(LogError::invalid(
-                path,
-                format!(
-                    "row {k}: time stamp t_s = {} is not a finite time within ±1e9 s",
-                    r[0]
-                ),
-            ));
-        }
+    for r in slices(path, &a)? {
         stream.times.push(ts(r[0]));
         stream.values.extend_from_slice(&r[1..]);
     }

@@ -139,3 +139,26 @@ fn bad_label_files_are_csv_errors_with_lines() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn a_stream_time_stamp_that_is_nan_or_beyond_1e9_s_is_an_error_naming_file_and_row() -> TestResult {
+    use ndarray::Array2;
+    use terra_log::io::{read_array2, write_array2};
+    for (log, file) in [
+        (sample::rover_log(5.0), "torque.npy"),
+        (sample::channel_log(12.0), "vibration_channels.npy"),
+    ] {
+        for bad in [f64::NAN, 2e9] {
+            let dir = tempfile::tempdir()?;
+            write_sensor_log(dir.path(), &log)?;
+            let path = dir.path().join(file);
+            let mut a: Array2<f64> = read_array2(&path, None)?;
+            a[[3, 0]] = bad;
+            write_array2(&path, &a)?;
+            let e = err_of(dir.path());
+            assert!(e.path().ends_with(file), "{e}");
+            assert!(e.to_string().contains("row 3: time stamp"), "{e}");
+        }
+    }
+    Ok(())
+}
