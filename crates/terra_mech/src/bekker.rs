@@ -221,6 +221,15 @@ impl ContactIntegrals {
     }
 }
 
+/// Check the load (finite, positive) and slip every wheel–terrain model takes.
+pub(crate) fn check_load_and_slip(load_n: f64, slip: f64) -> Result<()> {
+    check_finite("load_n", load_n)?;
+    if load_n <= 0.0 {
+        return Err(MechError::NonPositiveLoad { load_n });
+    }
+    check_slip(slip).map(|_| ())
+}
+
 /// Check a slip ratio: finite and in [-1, 1].
 pub(crate) fn check_slip(slip: f64) -> Result<f64> {
     check_finite("slip", slip)?;
@@ -306,6 +315,23 @@ pub(crate) struct Equilibrium {
     pub theta1: f64,
     pub theta2: f64,
     pub forces: ContactForces,
+}
+
+impl Equilibrium {
+    /// The state of `wheel` at this equilibrium on deformable terrain.
+    pub(crate) fn wheel_state(&self, wheel: &WheelGeometry, slip: f64) -> WheelState {
+        WheelState {
+            torque_nm: self.forces.torque_nm,
+            drawbar_pull_n: self.forces.drawbar_pull_n,
+            sinkage_m: wheel.sinkage_from_theta1(self.theta1),
+            load_n: self.forces.load_n,
+            slip,
+            theta1_rad: self.theta1,
+            theta2_rad: self.theta2,
+            theta_m_rad: self.forces.theta_m_rad,
+            contact: ContactKind::Deformable,
+        }
+    }
 }
 
 /// Solve the equilibrium sinkage: the smallest theta1 in (0, pi/2] whose
@@ -469,24 +495,9 @@ impl WheelTerrainModel for BekkerModel {
     fn wheel_state(&self, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<WheelState> {
         self.params.validate()?;
         wheel.validate()?;
-        check_finite("load_n", load_n)?;
-        if load_n <= 0.0 {
-            return Err(MechError::NonPositiveLoad { load_n });
-        }
-        check_slip(slip)?;
+        check_load_and_slip(load_n, slip)?;
         let factor = self.rear_angle.theta2_factor()?;
         let model = StressModel::bekker(&self.params, wheel, slip);
-        let eq = solve_equilibrium(load_n, factor, |_| model)?;
-        Ok(WheelState {
-            torque_nm: eq.forces.torque_nm,
-            drawbar_pull_n: eq.forces.drawbar_pull_n,
-            sinkage_m: wheel.sinkage_from_theta1(eq.theta1),
-            load_n: eq.forces.load_n,
-            slip,
-            theta1_rad: eq.theta1,
-            theta2_rad: eq.theta2,
-            theta_m_rad: eq.forces.theta_m_rad,
-            contact: ContactKind::Deformable,
-        })
+        Ok(solve_equilibrium(load_n, factor, |_| model)?.wheel_state(wheel, slip))
     }
 }

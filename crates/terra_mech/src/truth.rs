@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::bekker::{RearAngleRule, StressModel, check_slip, solve_equilibrium};
+use crate::bekker::{RearAngleRule, StressModel, check_load_and_slip, solve_equilibrium};
 use crate::error::{MechError, Result, check_finite};
 use crate::geometry::WheelGeometry;
 use crate::params::BekkerParams;
@@ -238,28 +238,13 @@ impl RockContact {
 impl WheelTerrainModel for TruthWheelModel {
     fn wheel_state(&self, wheel: &WheelGeometry, load_n: f64, slip: f64) -> Result<WheelState> {
         wheel.validate()?;
-        check_finite("load_n", load_n)?;
-        if load_n <= 0.0 {
-            return Err(MechError::NonPositiveLoad { load_n });
-        }
-        check_slip(slip)?;
+        check_load_and_slip(load_n, slip)?;
         match self {
             TruthWheelModel::Soil(soil) => {
                 soil.validate()?;
                 let factor = soil.rear_angle.theta2_factor()?;
                 let model = soil.stress_model(wheel, slip);
-                let eq = solve_equilibrium(load_n, factor, |_| model)?;
-                Ok(WheelState {
-                    torque_nm: eq.forces.torque_nm,
-                    drawbar_pull_n: eq.forces.drawbar_pull_n,
-                    sinkage_m: wheel.sinkage_from_theta1(eq.theta1),
-                    load_n: eq.forces.load_n,
-                    slip,
-                    theta1_rad: eq.theta1,
-                    theta2_rad: eq.theta2,
-                    theta_m_rad: eq.forces.theta_m_rad,
-                    contact: ContactKind::Deformable,
-                })
+                Ok(solve_equilibrium(load_n, factor, |_| model)?.wheel_state(wheel, slip))
             }
             TruthWheelModel::Rock(rock) => {
                 rock.validate()?;

@@ -120,14 +120,6 @@ impl OneClassBaseline {
 }
 
 impl NoveltyScorer for OneClassBaseline {
-    fn patch_novelty(&self, patch: &PatchAppearance) -> Result<Option<NoveltyScore>> {
-        Ok(self
-            .voter
-            .patch_novelties(std::slice::from_ref(patch))?
-            .pop()
-            .flatten())
-    }
-
     fn patch_novelties(&self, patches: &[PatchAppearance]) -> Result<Vec<Option<NoveltyScore>>> {
         self.voter.patch_novelties(patches)
     }
@@ -361,13 +353,6 @@ impl MixtureBaseline {
 }
 
 impl NoveltyScorer for MixtureBaseline {
-    fn patch_novelty(&self, patch: &PatchAppearance) -> Result<Option<NoveltyScore>> {
-        Ok(self
-            .patch_novelties(std::slice::from_ref(patch))?
-            .pop()
-            .flatten())
-    }
-
     fn patch_novelties(&self, patches: &[PatchAppearance]) -> Result<Vec<Option<NoveltyScore>>> {
         check_patches(patches)?;
         let (x, spans) = voting_rows(patches, self.params.vote_pixels, self.params.seed)?;

@@ -49,10 +49,16 @@ pub trait NoveltyScorer: Send + Sync {
     ///
     /// # Errors
     /// [`VisualError::InvalidPatch`] for a non-finite patch.
-    fn patch_novelty(&self, patch: &PatchAppearance) -> Result<Option<NoveltyScore>>;
+    fn patch_novelty(&self, patch: &PatchAppearance) -> Result<Option<NoveltyScore>> {
+        Ok(self
+            .patch_novelties(std::slice::from_ref(patch))?
+            .pop()
+            .flatten())
+    }
 
     /// Novelty of many patches (one frame), batched; the same results as
-    /// [`patch_novelty`](Self::patch_novelty) on each.
+    /// [`patch_novelty`](Self::patch_novelty) on each (which calls this on
+    /// a batch of one).
     ///
     /// # Errors
     /// [`VisualError::InvalidPatch`] naming the first non-finite patch.
@@ -255,14 +261,6 @@ impl NoveltyDetector {
 }
 
 impl NoveltyScorer for NoveltyDetector {
-    fn patch_novelty(&self, patch: &PatchAppearance) -> Result<Option<NoveltyScore>> {
-        Ok(self
-            .voter
-            .patch_novelties(std::slice::from_ref(patch))?
-            .pop()
-            .flatten())
-    }
-
     fn patch_novelties(&self, patches: &[PatchAppearance]) -> Result<Vec<Option<NoveltyScore>>> {
         self.voter.patch_novelties(patches)
     }
