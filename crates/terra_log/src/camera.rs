@@ -559,27 +559,7 @@ pub(crate) fn validate_cameras(dir: &Path, log: &crate::SensorLog) -> Result<()>
                     BELLY_DIR
                 };
                 let path = dir.join(folder).join(FRAMES_FILE);
-                for (k, w) in times.windows(2).enumerate() {
-                    if w[1] <= w[0] {
-                        return Err(LogError::invalid(
-                            &path,
-                            format!(
-                                "frame {}: time {} is not after frame {k}'s {}",
-                                k + 1,
-                                w[1],
-                                w[0]
-                            ),
-                        ));
-                    }
-                }
-                if let (Some(first), Some(last)) = (times.first(), times.last())
-                    && (*first < span.start || *last > span.end)
-                {
-                    return Err(LogError::invalid(
-                        &path,
-                        format!("frame times {first}..{last} leave the manifest's time_span"),
-                    ));
-                }
+                crate::validate::check_times(&path, &mpath, times, span, None)?;
             }
             None if listed => {
                 return Err(LogError::invalid(

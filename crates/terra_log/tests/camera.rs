@@ -153,7 +153,11 @@ fn camera_manifest_rules() -> Result<(), Box<dyn std::error::Error>> {
         Timestamp::from_secs_f64(1.0),
         Timestamp::from_secs_f64(1.0),
     ]);
-    assert!(write_sensor_log(dir.path(), &log).is_err());
+    let err = write_sensor_log(dir.path(), &log)
+        .err()
+        .ok_or("accepted repeated frame times")?;
+    assert!(err.path().ends_with("frames.npy"), "{err}");
+    assert!(err.to_string().contains("row 1: time stamp"), "{err}");
     // Not a unit quaternion.
     let mut log = log_with_cameras();
     log.manifest.cameras[0].body_from_camera.rotation_wxyz = [1.0, 1.0, 0.0, 0.0];
