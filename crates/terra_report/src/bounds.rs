@@ -25,16 +25,7 @@ pub struct EstimatorBounds {
 }
 
 fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.08).max(0.05);
-    (lo - pad, hi + pad)
+    crate::plot::padded_range(values, 0.08, 0.05, (-1.0, 1.0))
 }
 
 /// Figs. 4-12 to 4-15: per case (x, categorical), the lower bound

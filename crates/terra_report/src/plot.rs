@@ -248,17 +248,28 @@ pub struct ScatterPanel {
     pub groups: Vec<ScatterGroup>,
 }
 
-fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The range of the finite `values`, widened on each side by `fraction`
+/// of its width (at least `min_pad`); `if_empty` when none is finite.
+pub(crate) fn padded_range(
+    values: impl Iterator<Item = f64>,
+    fraction: f64,
+    min_pad: f64,
+    if_empty: (f64, f64),
+) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
         hi = hi.max(v);
     }
     if !lo.is_finite() {
-        return (0.0, 1.0);
+        return if_empty;
     }
-    let pad = ((hi - lo) * 0.05).max(1e-6);
+    let pad = ((hi - lo) * fraction).max(min_pad);
     (lo - pad, hi + pad)
+}
+
+fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    padded_range(values, 0.05, 1e-6, (0.0, 1.0))
 }
 
 /// Scatter panels side by side in one PNG.
