@@ -115,20 +115,17 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
 
     // Per-stream content.
     let file = |kind: StreamKind| dir.join(kind.file_name());
-    let t = |v: &[Timestamp], kind: StreamKind| {
+    let t = |v: Vec<Timestamp>, kind: StreamKind| {
         check_times(
             &file(kind),
             &mpath,
-            v,
+            &v,
             span,
             m.sensor(kind).and_then(|s| s.rate_hz),
         )
     };
     if let Some(s) = &log.torque {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::Torque,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::Torque)?;
         check_finite(
             &file(StreamKind::Torque),
             s.iter().map(|s| s.torque_nm),
@@ -136,10 +133,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         )?;
     }
     if let Some(s) = &log.wheel_encoders {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::WheelEncoders,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::WheelEncoders)?;
         // NaN marks an absent wheel (testbed); infinity is never valid.
         if let Some((k, _)) = s
             .iter()
@@ -153,10 +147,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         }
     }
     if let Some(s) = &log.sinkage_abs {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::SinkageAbs,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::SinkageAbs)?;
         // Absent measurements are `None`; a present one must be finite.
         check_finite(
             &file(StreamKind::SinkageAbs),
@@ -165,10 +156,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         )?;
     }
     if let Some(s) = &log.sinkage_rel {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::SinkageRel,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::SinkageRel)?;
         check_finite(
             &file(StreamKind::SinkageRel),
             s.iter().map(|s| s.sinkage_m),
@@ -176,7 +164,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         )?;
     }
     if let Some(s) = &log.tilt {
-        t(&s.iter().map(|s| s.t).collect::<Vec<_>>(), StreamKind::Tilt)?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::Tilt)?;
         check_finite(
             &file(StreamKind::Tilt),
             s.iter().flat_map(|s| [s.pitch_rad, s.roll_rad]),
@@ -184,10 +172,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         )?;
     }
     if let Some(s) = &log.odometry {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::Odometry,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::Odometry)?;
         check_finite(
             &file(StreamKind::Odometry),
             pose_values(s.iter().map(|s| &s.pose)),
@@ -195,10 +180,7 @@ pub(crate) fn validate_sensor_log_impl(dir: &Path, log: &SensorLog) -> Result<()
         )?;
     }
     if let Some(s) = &log.drawbar_pull {
-        t(
-            &s.iter().map(|s| s.t).collect::<Vec<_>>(),
-            StreamKind::DrawbarPull,
-        )?;
+        t(s.iter().map(|s| s.t).collect(), StreamKind::DrawbarPull)?;
         check_finite(
             &file(StreamKind::DrawbarPull),
             s.iter().map(|s| s.force_n),
