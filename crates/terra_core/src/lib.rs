@@ -16,6 +16,8 @@
 //!   ([`appearance::PatchAppearance`]), the 17-element feature layout.
 //! * [`learn`] — the `Fit` / `Predict` / `DecisionFunction` traits shared
 //!   by every learner.
+//! * [`prediction`] — a patch's class probabilities with *Unknown* last
+//!   ([`TerrainPrediction`]), from the classifier to the map.
 //!
 //! ## Example
 //! ```
@@ -33,7 +35,9 @@ pub mod class;
 pub mod frames;
 pub mod grid;
 pub mod learn;
+pub mod prediction;
 mod time;
 
 pub use class::{TerrainClass, TractionClass};
+pub use prediction::TerrainPrediction;
 pub use time::Timestamp;

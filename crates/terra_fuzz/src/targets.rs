@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use ndarray::{Array2, Array3};
-use terra_core::Timestamp;
 use terra_core::learn::Fit;
+use terra_core::{TerrainPrediction, Timestamp};
 use terra_learn::svm::{self, Kernel, SvmParams};
 use terra_log::{
     BELLY_CAMERA, CameraInfo, STEREO_CAMERA, StereoFrame, read_belly_frame, read_manifest,
@@ -383,7 +383,9 @@ fn map_targets(dir: &Path) -> Result<Vec<Target>, BoxError> {
                 patch: p,
                 topography: Some(PatchTopography::from_heights(p, &[h - 0.005, h + 0.005])?),
                 geometry: Some([0.05, 1e-4, 1e-4, 0.01]),
-                probabilities: Some(vec![0.1, 0.6, 0.1, 0.1, 0.05, 0.05]),
+                probabilities: Some(TerrainPrediction::new(vec![
+                    0.1, 0.6, 0.1, 0.1, 0.05, 0.05,
+                ])?),
             });
         }
     }

@@ -415,7 +415,7 @@ fn two_stage_probabilities_sum_to_one() {
     let novelty = detector.patch_novelties(&patches).unwrap();
     assert!(novelty[3].is_none(), "no geometry: cannot be scored");
     for (k, n) in known.iter().zip(&novelty) {
-        let p = two_stage_probabilities(k, n.as_ref());
+        let p = two_stage_probabilities(k, n.as_ref()).unwrap();
         assert_eq!(p.len(), k.labels.len() + 1);
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         assert!(p.iter().all(|&v| (0.0..=1.0).contains(&v)));
@@ -425,7 +425,7 @@ fn two_stage_probabilities_sum_to_one() {
             assert!((pc - post * (1.0 - p_novel)).abs() < 1e-12);
         }
     }
-    let unknown = two_stage_probabilities(&known[3], None);
+    let unknown = two_stage_probabilities(&known[3], None).unwrap();
     assert_eq!(unknown.last(), Some(&1.0));
     assert!(unknown[..known[3].labels.len()].iter().all(|&v| v == 0.0));
 }

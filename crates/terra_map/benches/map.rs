@@ -6,7 +6,7 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use terra_core::appearance::{PIXEL_DIM, PatchAppearance};
-use terra_core::{Timestamp, TractionClass, grid::PatchIndex};
+use terra_core::{TerrainPrediction, Timestamp, TractionClass, grid::PatchIndex};
 use terra_map::{
     AppearanceMemory, ClassLegend, FrameObservation, MemoryConfig, PatchTopography, TerrainMap,
     TrainingBuffer, TrainingBufferConfig, conservative_dpw,
@@ -38,7 +38,8 @@ fn frame_observations(offset: i32) -> Vec<FrameObservation> {
                     point_count: 300,
                 }),
                 geometry: Some([0.05, 1e-4, 1e-4, 0.02]),
-                probabilities: Some(vec![0.1, 0.6, 0.1, 0.05, 0.05, 0.1]),
+                // Invariant: a probability vector.
+                probabilities: TerrainPrediction::new(vec![0.1, 0.6, 0.1, 0.05, 0.05, 0.1]).ok(),
             }
         })
         .collect()

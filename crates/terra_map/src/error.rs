@@ -69,3 +69,9 @@ pub enum MapError {
 
 /// `Result` with [`MapError`].
 pub type Result<T, E = MapError> = std::result::Result<T, E>;
+
+impl From<terra_core::prediction::PredictionError> for MapError {
+    fn from(e: terra_core::prediction::PredictionError) -> Self {
+        MapError::InvalidProbabilities(e.to_string())
+    }
+}

@@ -25,9 +25,7 @@ use crate::{MapError, Result};
 /// least an 80% probability that the true value would be higher".
 pub const THESIS_CONFIDENCE: f64 = 0.8;
 
-/// How far the probabilities may sum away from 1 (rounding of upstream
-/// products such as eq. 5-1).
-pub const PROBABILITY_SUM_TOLERANCE: f64 = 1e-6;
+pub use terra_core::prediction::PROBABILITY_SUM_TOLERANCE;
 
 /// Slack for comparing a cumulative sum with the confidence, so that e.g.
 /// `0.5 + 0.25 + 0.05 = 0.8` in floating point (0.7999999999999999) counts
@@ -104,30 +102,8 @@ pub fn traction_letter(class: TractionClass) -> char {
 /// # Errors
 /// [`MapError::InvalidProbabilities`] naming the problem.
 pub fn validate_probabilities(p: &[f64]) -> Result<()> {
-    if p.is_empty() {
-        return Err(MapError::InvalidProbabilities(
-            "no probabilities given".into(),
-        ));
-    }
-    for (i, &v) in p.iter().enumerate() {
-        if !v.is_finite() {
-            return Err(MapError::InvalidProbabilities(format!(
-                "probability {i} is {v} (must be finite)"
-            )));
-        }
-        if v < 0.0 {
-            return Err(MapError::InvalidProbabilities(format!(
-                "probability {i} is {v} (must be >= 0)"
-            )));
-        }
-    }
-    let sum: f64 = p.iter().sum();
-    if (sum - 1.0).abs() > PROBABILITY_SUM_TOLERANCE {
-        return Err(MapError::InvalidProbabilities(format!(
-            "probabilities sum to {sum} (must sum to 1 within {PROBABILITY_SUM_TOLERANCE})"
-        )));
-    }
-    Ok(())
+    terra_core::prediction::check_probabilities(p)
+        .map_err(|e| MapError::InvalidProbabilities(e.to_string()))
 }
 
 /// The conservative DP/W of 5.2.2.5: the highest Table 5-3 lower end with

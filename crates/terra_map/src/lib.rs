@@ -27,13 +27,14 @@
 //! `terra_core::grid::PatchIndex` computed from the pose *estimate*;
 //! training rows and the map go out. Depends on `terra_core` only (plus
 //! `rand`/`rand_chacha` for the seeded buffer discard and `thiserror`); no
-//! I/O. Rendering and export of the map live in `terra_eval`.
+//! I/O. The map's pictures live in `terra_report`, its file format in
+//! `terra_run`.
 //!
 //! ## Example
 //! One patch seen by the cameras, then labelled by the wheel, then used for
 //! training; a classified patch ahead fused into the map:
 //! ```
-//! use terra_core::{appearance::PatchAppearance, grid::PatchIndex, Timestamp, TractionClass};
+//! use terra_core::{appearance::PatchAppearance, grid::PatchIndex, TerrainPrediction, Timestamp, TractionClass};
 //! use terra_map::{
 //!     AppearanceMemory, ClassLegend, FrameObservation, MemoryConfig, TerrainMap,
 //!     TrainingBuffer, TrainingBufferConfig,
@@ -67,11 +68,11 @@
 //!         patch: ahead,
 //!         topography: None,
 //!         geometry: None,
-//!         probabilities: Some(vec![0.50, 0.25, 0.06, 0.10, 0.04, 0.05]),
+//!         probabilities: Some(TerrainPrediction::new(vec![0.50, 0.25, 0.06, 0.10, 0.04, 0.05])?),
 //!     }],
 //! );
 //! assert_eq!(map.cell(ahead).and_then(|c| c.dpw()), Some(0.1));
-//! # Ok::<(), terra_map::MapError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
 

@@ -47,7 +47,7 @@ use std::collections::BTreeMap;
 use terra_core::appearance::{GEOMETRY_DIM, PatchAppearance};
 use terra_core::grid::PatchIndex;
 use terra_core::learn::argmax;
-use terra_core::{Timestamp, TractionClass};
+use terra_core::{TerrainPrediction, Timestamp, TractionClass};
 
 use crate::fusion::{
     ConservativeDpw, conservative_dpw, traction_letter, validate_confidence, validate_probabilities,
@@ -385,7 +385,7 @@ pub struct CellPrediction {
     /// frame's own classification; earlier for a re-classification).
     pub seen: Timestamp,
     /// `[P(class 0), …, P(Unknown)]` in legend order.
-    pub probabilities: Vec<f64>,
+    pub probabilities: TerrainPrediction,
     /// Their fusion.
     pub fused: Fused,
 }
@@ -440,7 +440,7 @@ pub struct FrameObservation {
     /// Its geometry features in this frame, if computed.
     pub geometry: Option<[f64; GEOMETRY_DIM]>,
     /// Class probabilities in legend order (*Unknown* last), if classified.
-    pub probabilities: Option<Vec<f64>>,
+    pub probabilities: Option<TerrainPrediction>,
 }
 
 impl FrameObservation {
@@ -450,7 +450,7 @@ impl FrameObservation {
     pub fn from_appearance(
         appearance: &PatchAppearance,
         topography: Option<PatchTopography>,
-        probabilities: Option<Vec<f64>>,
+        probabilities: Option<TerrainPrediction>,
     ) -> Self {
         FrameObservation {
             patch: appearance.patch,
@@ -470,7 +470,7 @@ pub struct Reclassification {
     /// Time of the stereo frame the view came from.
     pub seen: Timestamp,
     /// Class probabilities in legend order (*Unknown* last).
-    pub probabilities: Vec<f64>,
+    pub probabilities: TerrainPrediction,
 }
 
 /// Replace `slot` with `new` if `new` is at least as late by `(time,
@@ -594,7 +594,7 @@ impl MapLayers {
 ///
 /// # Example
 /// ```
-/// use terra_core::{grid::PatchIndex, Timestamp, TractionClass};
+/// use terra_core::{grid::PatchIndex, TerrainPrediction, Timestamp, TractionClass};
 /// use terra_map::map::{ClassLegend, DpwBounds, FrameObservation, PatchTopography, ProprioCell, TerrainMap};
 /// let mut map = TerrainMap::new(ClassLegend::traction(0.8)?);
 /// let p = PatchIndex { forward: 12, right: 2 };
@@ -602,7 +602,7 @@ impl MapLayers {
 ///     patch: p,
 ///     topography: Some(PatchTopography::from_heights(p, &[0.01, 0.03])?),
 ///     geometry: None,
-///     probabilities: Some(vec![0.50, 0.25, 0.06, 0.10, 0.04, 0.05]),
+///     probabilities: Some(TerrainPrediction::new(vec![0.50, 0.25, 0.06, 0.10, 0.04, 0.05])?),
 /// };
 /// let report = map.update_from_frame(Timestamp::from_secs_f64(5.0), &[obs]);
 /// assert!(report.rejected.is_empty());
@@ -613,7 +613,7 @@ impl MapLayers {
 /// let layers = map.layers()?;
 /// assert_eq!(layers.shape, [13, 3]);
 /// assert_eq!(layers.touched.iter().filter(|&&t| t == 1).count(), 1);
-/// # Ok::<(), terra_map::MapError>(())
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct TerrainMap {
@@ -718,7 +718,7 @@ impl TerrainMap {
         report
     }
 
-    fn check_probabilities(&self, patch: PatchIndex, p: &[f64]) -> Result<Fused> {
+    fn check_probabilities(&self, patch: PatchIndex, p: &TerrainPrediction) -> Result<Fused> {
         if p.len() != self.legend.probability_len() {
             return Err(MapError::ProbabilityLength {
                 patch,
@@ -936,7 +936,7 @@ mod tests {
             patch: p,
             topography: Some(PatchTopography::from_heights(p, h)?),
             geometry: Some([0.1, 0.0, 0.0, 0.02]),
-            probabilities: probs,
+            probabilities: probs.map(TerrainPrediction::new).transpose()?,
         })
     }
 
@@ -990,10 +990,11 @@ mod tests {
                 ],
             );
             let frame = [obs(p, &[0.0], Some(a.clone()))?];
+            let class_c = TerrainPrediction::new(c.clone())?;
             let redo = [p, q].map(|patch| Reclassification {
                 patch,
                 seen: Timestamp(1),
-                probabilities: c.clone(),
+                probabilities: class_c.clone(),
             });
             if frame_first {
                 map.update_from_frame(Timestamp(9), &frame);
@@ -1028,17 +1029,17 @@ mod tests {
                 Reclassification {
                     patch: q,
                     seen: Timestamp(1),
-                    probabilities: u.clone(),
+                    probabilities: TerrainPrediction::new(u.clone())?,
                 },
                 Reclassification {
                     patch: patch(7, 7),
                     seen: Timestamp(1),
-                    probabilities: u.clone(),
+                    probabilities: TerrainPrediction::new(u.clone())?,
                 },
                 Reclassification {
                     patch: q,
                     seen: Timestamp(1),
-                    probabilities: vec![0.5; 2],
+                    probabilities: TerrainPrediction::new(vec![0.5; 2])?,
                 },
             ],
         );
@@ -1120,12 +1121,14 @@ mod tests {
         }
         let bad = [
             bad_topo,
+            // A prediction over another legend.
             obs(p, &[0.0], Some(vec![0.5, 0.5]))?,
-            obs(p, &[0.0], Some(vec![0.5, 0.5, 0.5, 0.0, 0.0, 0.0]))?,
-            obs(p, &[0.0], Some(vec![f64::NAN, 0.0, 0.0, 0.0, 0.0, 1.0]))?,
         ];
         let r = map.update_from_frame(Timestamp(0), &bad);
-        assert_eq!(r.rejected.len(), 4);
+        assert_eq!(r.rejected.len(), 2);
+        // Vectors that are not probabilities never become an observation.
+        assert!(obs(p, &[0.0], Some(vec![0.5, 0.5, 0.5, 0.0, 0.0, 0.0])).is_err());
+        assert!(obs(p, &[0.0], Some(vec![f64::NAN, 0.0, 0.0, 0.0, 0.0, 1.0])).is_err());
         assert!(map.is_empty());
         assert!(PatchTopography::from_heights(p, &[]).is_err());
         assert!(PatchTopography::from_heights(p, &[f64::INFINITY]).is_err());

@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use terra_core::appearance::{PIXEL_DIM, PatchAppearance};
-use terra_core::{Timestamp, grid::PatchIndex};
+use terra_core::{TerrainPrediction, Timestamp, grid::PatchIndex};
 use terra_map::{
     AppearanceMemory, ClassLegend, DpwBounds, FrameObservation, MemoryConfig, PatchTopography,
     ProprioCell, TerrainMap, TrainingBuffer, TrainingBufferConfig,
@@ -45,7 +45,13 @@ fn observation() -> impl Strategy<Value = FrameObservation> {
                 point_count: n,
             }),
             geometry,
-            probabilities,
+            // Invalid vectors cannot become a prediction (terra_core tests
+            // the rules): the values are normalized, so predictions of every
+            // length (most not fitting the legend) reach the map.
+            probabilities: probabilities.and_then(|p| {
+                let sum: f64 = p.iter().map(|v| v.abs()).sum();
+                TerrainPrediction::new(p.iter().map(|v| v.abs() / sum).collect()).ok()
+            }),
         })
 }
 

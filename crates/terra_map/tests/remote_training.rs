@@ -5,7 +5,7 @@
 
 use proptest::prelude::*;
 use terra_core::appearance::{FULL_DIM, PIXEL_DIM, PatchAppearance};
-use terra_core::{Timestamp, TractionClass, grid::PatchIndex};
+use terra_core::{TerrainPrediction, Timestamp, TractionClass, grid::PatchIndex};
 use terra_map::{
     AppearanceMemory, ClassLegend, FrameObservation, MemoryConfig, PatchTopography, TerrainMap,
     TrainingBuffer, TrainingBufferConfig, conservative_dpw,
@@ -88,7 +88,9 @@ fn labels_recall_stored_views_and_fill_the_buffer() -> TestResult {
             Ok(FrameObservation::from_appearance(
                 v,
                 Some(topo),
-                Some(vec![0.1, 0.8, 0.05, 0.0, 0.0, 0.05]),
+                Some(TerrainPrediction::new(vec![
+                    0.1, 0.8, 0.05, 0.0, 0.0, 0.05,
+                ])?),
             ))
         })
         .collect::<Result<_, terra_map::MapError>>()?;

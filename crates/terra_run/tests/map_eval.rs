@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 
 use terra_core::frames::Pose;
-use terra_core::{TerrainClass, Timestamp, TractionClass, grid::PatchIndex};
+use terra_core::{TerrainClass, TerrainPrediction, Timestamp, TractionClass, grid::PatchIndex};
 use terra_log::PoseSample;
 use terra_map::{ClassLegend, DpwBounds, FrameObservation, ProprioCell, TerrainMap};
 use terra_run::map_eval::{
@@ -70,7 +70,7 @@ fn hand_map(shift: i32) -> Result<TerrainMap, Box<dyn std::error::Error>> {
                 patch: patch(f + shift, r),
                 topography: None,
                 geometry: None,
-                probabilities: Some(probs),
+                probabilities: Some(TerrainPrediction::new(probs)?),
             });
         }
     }
@@ -79,7 +79,7 @@ fn hand_map(shift: i32) -> Result<TerrainMap, Box<dyn std::error::Error>> {
         patch: patch(40 + shift, 0),
         topography: None,
         geometry: None,
-        probabilities: Some(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        probabilities: Some(TerrainPrediction::new(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0])?),
     });
     let report = map.update_from_frame(Timestamp::from_secs_f64(10.0), &obs);
     assert!(report.rejected.is_empty());

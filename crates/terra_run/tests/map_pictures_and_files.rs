@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use terra_core::{Timestamp, TractionClass, grid::PatchIndex};
+use terra_core::{TerrainPrediction, Timestamp, TractionClass, grid::PatchIndex};
 use terra_map::{
     ClassLegend, DpwBounds, FrameObservation, PatchTopography, ProprioCell, TerrainMap,
 };
@@ -42,7 +42,7 @@ fn sample_map() -> Result<TerrainMap, Box<dyn std::error::Error>> {
                 patch: p,
                 topography: Some(PatchTopography::from_heights(p, &[h - 0.005, h + 0.005])?),
                 geometry: Some([0.05, 1e-4, 1e-4, 0.01]),
-                probabilities: Some(probs),
+                probabilities: Some(TerrainPrediction::new(probs)?),
             });
         }
     }
@@ -154,7 +154,7 @@ fn empty_map_and_named_legend_render() -> TestResult {
             patch: p,
             topography: None,
             geometry: None,
-            probabilities: Some(vec![0.1, 0.6, 0.3, 0.0]),
+            probabilities: Some(TerrainPrediction::new(vec![0.1, 0.6, 0.3, 0.0])?),
         }],
     );
     let png = plan_view_png(&map.layers()?, &PlanViewOptions::default())?;

@@ -62,7 +62,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use terra_core::appearance::{FULL_DIM, PatchAppearance};
 use terra_core::grid::PatchIndex;
-use terra_core::{TerrainClass, Timestamp, TractionClass};
+use terra_core::{TerrainClass, TerrainPrediction, Timestamp, TractionClass};
 use terra_learn::svm::SvmModel;
 use terra_learn::visual::{
     ModeSet, NoveltyDetector, NoveltyParams, NoveltyScorer, VisualClassifier,
@@ -1439,13 +1439,9 @@ impl Learner {
     }
 
     /// `[P(class 0..k), P(Unknown)]` in legend order for each patch.
-    fn classify(&mut self, time: Timestamp, patches: &[PatchAppearance]) -> Vec<Vec<f64>> {
+    fn classify(&mut self, time: Timestamp, patches: &[PatchAppearance]) -> Vec<TerrainPrediction> {
         let k = self.class_labels.len();
-        let unknown = |_: &PatchAppearance| {
-            let mut p = vec![0.0; k + 1];
-            p[k] = 1.0;
-            p
-        };
+        let unknown = |_: &PatchAppearance| TerrainPrediction::unknown(k);
         // P(class | known) per patch, in legend order.
         let known: Vec<Option<Vec<f64>>> = match &self.known {
             KnownStage::Untrained => return patches.iter().map(unknown).collect(),
@@ -1491,15 +1487,19 @@ impl Learner {
         } else {
             vec![Some(0.0); patches.len()]
         };
-        known
-            .into_iter()
-            .zip(novel)
-            .zip(patches)
-            .map(|((pk, pn), a)| match (pk, pn) {
-                (Some(pk), Some(p_novel)) => terra_learn::visual::two_stage(&pk, p_novel),
+        let mut out = Vec::with_capacity(patches.len());
+        for ((pk, pn), a) in known.into_iter().zip(novel).zip(patches) {
+            out.push(match (pk, pn) {
+                (Some(pk), Some(p_novel)) => terra_learn::visual::two_stage(&pk, p_novel)
+                    .unwrap_or_else(|e| {
+                        self.report
+                            .note(time, format!("patch {:?} left Unknown: {e}", a.patch));
+                        unknown(a)
+                    }),
                 _ => unknown(a),
-            })
-            .collect()
+            });
+        }
+        out
     }
 
     /// Replay a whole event list, fetching frames from `frames`; calls

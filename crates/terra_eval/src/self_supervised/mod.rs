@@ -478,13 +478,14 @@ mod tests {
     #[test]
     fn thesis_tables_are_fractions() {
         for t in THESIS_TABLE_5_1.iter().chain(&THESIS_TABLE_5_2) {
+            let r = &t.rates;
             for v in [
-                t.mean_tp,
-                t.mean_fp,
-                t.std_tp,
-                t.std_fp,
-                t.mean_ratio,
-                t.std_ratio,
+                r.mean_tp,
+                r.mean_fp,
+                r.std_tp,
+                r.std_fp,
+                r.mean_ratio,
+                r.std_ratio,
             ] {
                 assert!(v.iter().all(|x| (0.0..=1.0).contains(x)), "{}", t.name);
                 assert!(v[1] <= v[0] && v[0] <= v[2], "{}", t.name);

@@ -93,10 +93,10 @@
 //! assert_eq!(known.best, 1);
 //! assert_eq!(known.modes_used, ModeSet::ALL);
 //! let novelty = detector.patch_novelty(&patch(1))?;
-//! let p = two_stage_probabilities(&known, novelty.as_ref());
+//! let p = two_stage_probabilities(&known, novelty.as_ref())?;
 //! assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
 //! assert!(detector.patch_novelty(&patch(3))?.is_some_and(|n| n.p_novel > 0.5));
-//! # Ok::<(), terra_learn::visual::VisualError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod baselines;
