@@ -258,8 +258,8 @@ fn slices<'a>(path: &Path, a: &'a Array2<f64>) -> Result<Vec<&'a [f64]>> {
         .collect()
 }
 
-/// Read an `(N, cols)` float64 stream and map rows; time stamps checked as
-/// in [`read_timed_array`].
+/// Read an `(N, cols)` float64 stream and map rows; its time stamps
+/// (column 0) must be finite and within ±10^9 s.
 pub fn rows<T>(path: &Path, cols: usize, f: impl Fn(&[f64]) -> T) -> Result<Vec<T>> {
     let a = read_timed_array(path, cols)?;
     Ok(slices(path, &a)?.into_iter().map(f).collect())
