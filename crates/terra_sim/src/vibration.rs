@@ -50,17 +50,25 @@ pub struct ExcitationParams {
     pub mode_damping: f32,
 }
 
-impl Default for ExcitationParams {
-    fn default() -> Self {
+impl From<&crate::scenario::VibrationClassSpec> for ExcitationParams {
+    /// A class's own values, before blending and scatter.
+    fn from(v: &crate::scenario::VibrationClassSpec) -> Self {
         ExcitationParams {
-            broadband_level: 1.0,
-            broadband_corner_hz: 3000.0,
-            impacts_per_m: 5.0,
-            impact_level: 1.0,
-            impact_duration_s: 0.0005,
-            grouser_level: 1.0,
-            mode_damping: 1.0,
+            broadband_level: v.broadband_level as f32,
+            broadband_corner_hz: v.broadband_corner_hz as f32,
+            impacts_per_m: v.impacts_per_m as f32,
+            impact_level: v.impact_level as f32,
+            impact_duration_s: v.impact_duration_s as f32,
+            grouser_level: v.grouser_level as f32,
+            mode_damping: v.mode_damping as f32,
         }
+    }
+}
+
+impl Default for ExcitationParams {
+    /// The scenario's default class ([`crate::scenario::VibrationClassSpec`]).
+    fn default() -> Self {
+        Self::from(&crate::scenario::VibrationClassSpec::default())
     }
 }
 
@@ -604,6 +612,24 @@ fn synthesize_batched(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_excitation_is_the_default_class_in_single_precision() {
+        let p = ExcitationParams::default();
+        assert_eq!(
+            [
+                p.broadband_level,
+                p.broadband_corner_hz,
+                p.impacts_per_m,
+                p.impact_duration_s
+            ],
+            [1.0f32, 3000.0, 5.0, 0.0005]
+        );
+        assert_eq!(
+            (p.impact_level, p.grouser_level, p.mode_damping),
+            (1.0, 1.0, 1.0)
+        );
+    }
 
     #[test]
     fn full_overlap_makes_class_excitation_identical() -> crate::Result<()> {

@@ -216,18 +216,7 @@ pub fn slip_state_measurements(
         stream: "behavior",
         purpose,
     })?;
-    if log.torque.is_none() {
-        return Err(MeasureError::MissingStream {
-            stream: "torque",
-            purpose,
-        });
-    }
-    if log.sinkage_abs.is_none() {
-        return Err(MeasureError::MissingStream {
-            stream: "sinkage_abs",
-            purpose,
-        });
-    }
+    need_torque_and_sinkage(log, purpose)?;
     let rover = &log.manifest.rover;
     let load_n = rover
         .static_wheel_load_n
@@ -358,6 +347,19 @@ impl TestbedCase {
     }
 }
 
+/// The torque and absolute sinkage streams every measurement reads.
+fn need_torque_and_sinkage(log: &SensorLog, purpose: &'static str) -> Result<()> {
+    for (stream, present) in [
+        ("torque", log.torque.is_some()),
+        ("sinkage_abs", log.sinkage_abs.is_some()),
+    ] {
+        if !present {
+            return Err(MeasureError::MissingStream { stream, purpose });
+        }
+    }
+    Ok(())
+}
+
 /// The testbed's terrain/load combinations at two slips each, with median
 /// steady-state torque, sinkage and drawbar pull (4.3.1), in run-table
 /// order of first appearance. A combination run at a single commanded slip
@@ -367,18 +369,7 @@ impl TestbedCase {
 /// [`MeasureError::MissingStream`] without `torque` or `sinkage_abs`.
 pub fn testbed_cases(log: &SensorLog) -> Result<Vec<TestbedCase>> {
     let purpose = "testbed measurement";
-    if log.torque.is_none() {
-        return Err(MeasureError::MissingStream {
-            stream: "torque",
-            purpose,
-        });
-    }
-    if log.sinkage_abs.is_none() {
-        return Err(MeasureError::MissingStream {
-            stream: "sinkage_abs",
-            purpose,
-        });
-    }
+    need_torque_and_sinkage(log, purpose)?;
     let runs = &log.manifest.runs;
     let mut keys: Vec<(TerrainClass, f64)> = Vec::new();
     for r in runs {
