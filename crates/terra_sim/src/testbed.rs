@@ -84,16 +84,7 @@ pub(crate) fn simulate(
     let dt = 1.0 / (rate * SUBSTEPS as f64);
     let travel_m = tb.bin_length_m - 2.0 * wheel.radius_m - 2.0 * BIN_MARGIN_M;
     let run_s = travel_m / tb.carriage_speed_m_per_s;
-    let mut srng = stream(seed, "testbed.sensors", 0);
-    let torque_bias = 0.02 * normal(&mut srng);
-    let force_bias = 0.3 * normal(&mut srng);
-
-    let mut torque = Vec::new();
-    let mut encoders = Vec::new();
-    let mut sink_abs = Vec::new();
-    let mut sink_rel = Vec::new();
-    let mut dp = Vec::new();
-    let mut wheel_state = Vec::new();
+    let mut rec = Recorder::new(tb, stream(seed, "testbed.sensors", 0));
     let mut runs = Vec::new();
     let mut run_truth = Vec::new();
     let mut behavior = Vec::new();
@@ -122,32 +113,18 @@ pub(crate) fn simulate(
         // Idle gap before the run: wheel resting, nothing turning.
         let gap_end = n as f64 / rate + GAP_S;
         while (n as f64) / rate < gap_end {
-            let t = Timestamp::from_secs_f64(n as f64 / rate);
-            push_sample(
-                &mut torque,
-                &mut encoders,
-                &mut sink_abs,
-                &mut sink_rel,
-                &mut dp,
-                &mut srng,
-                tb,
-                t,
+            rec.record(
                 angle,
-                0.0,
-                0.0,
-                0.0,
-                torque_bias,
-                force_bias,
+                WheelStateSample {
+                    t: Timestamp::from_secs_f64(n as f64 / rate),
+                    slip: 0.0,
+                    load_n: plan.load_n,
+                    sinkage_m: 0.0,
+                    drawbar_pull_n: 0.0,
+                    torque_nm: 0.0,
+                    class: Some(plan.class),
+                },
             );
-            wheel_state.push(WheelStateSample {
-                t,
-                slip: 0.0,
-                load_n: plan.load_n,
-                sinkage_m: 0.0,
-                drawbar_pull_n: 0.0,
-                torque_nm: 0.0,
-                class: Some(plan.class),
-            });
             n += 1;
         }
         let start_n = n;
@@ -169,32 +146,18 @@ pub(crate) fn simulate(
                 let omega = tb.carriage_speed_m_per_s / (wheel.radius_m * (1.0 - slip));
                 angle += omega * dt;
             }
-            let t = Timestamp::from_secs_f64(n as f64 / rate);
-            push_sample(
-                &mut torque,
-                &mut encoders,
-                &mut sink_abs,
-                &mut sink_rel,
-                &mut dp,
-                &mut srng,
-                tb,
-                t,
+            rec.record(
                 angle,
-                t_dyn,
-                z_dyn,
-                dp_dyn,
-                torque_bias,
-                force_bias,
+                WheelStateSample {
+                    t: Timestamp::from_secs_f64(n as f64 / rate),
+                    slip,
+                    load_n: plan.load_n,
+                    sinkage_m: z_dyn,
+                    drawbar_pull_n: dp_dyn,
+                    torque_nm: t_dyn,
+                    class: Some(plan.class),
+                },
             );
-            wheel_state.push(WheelStateSample {
-                t,
-                slip,
-                load_n: plan.load_n,
-                sinkage_m: z_dyn,
-                drawbar_pull_n: dp_dyn,
-                torque_nm: t_dyn,
-                class: Some(plan.class),
-            });
             if k * 2 >= samples_in_run {
                 slip_sum += slip;
                 dp_sum += dp_dyn;
@@ -230,6 +193,15 @@ pub(crate) fn simulate(
         });
         progress((p_index + 1) as f64 / total as f64);
     }
+    let Recorder {
+        torque,
+        encoders,
+        sink_abs,
+        sink_rel,
+        dp,
+        wheel_state,
+        ..
+    } = rec;
     let end = torque
         .last()
         .map_or(Timestamp::ZERO, |s: &TorqueSample| s.t);
@@ -342,45 +314,69 @@ pub(crate) fn simulate(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn push_sample(
-    torque: &mut Vec<TorqueSample>,
-    encoders: &mut Vec<EncoderSample>,
-    sink_abs: &mut Vec<AbsSinkageSample>,
-    sink_rel: &mut Vec<SinkageSample>,
-    dp: &mut Vec<DrawbarPullSample>,
-    rng: &mut crate::random::SimRng,
-    tb: &crate::scenario::TestbedSpec,
-    t: Timestamp,
-    angle_rad: f64,
-    torque_nm: f64,
-    sinkage_m: f64,
-    dp_n: f64,
+/// The testbed's sensor streams and the wheel's true state as they are
+/// recorded, sample by sample.
+struct Recorder<'a> {
+    tb: &'a crate::scenario::TestbedSpec,
+    rng: crate::random::SimRng,
     torque_bias: f64,
     force_bias: f64,
-) {
-    torque.push(TorqueSample {
-        t,
-        torque_nm: torque_reading(
-            torque_nm,
+    torque: Vec<TorqueSample>,
+    encoders: Vec<EncoderSample>,
+    sink_abs: Vec<AbsSinkageSample>,
+    sink_rel: Vec<SinkageSample>,
+    dp: Vec<DrawbarPullSample>,
+    wheel_state: Vec<WheelStateSample>,
+}
+
+impl<'a> Recorder<'a> {
+    /// Empty streams; the sensor biases are the first draws of `rng`.
+    fn new(tb: &'a crate::scenario::TestbedSpec, mut rng: crate::random::SimRng) -> Self {
+        let torque_bias = 0.02 * normal(&mut rng);
+        let force_bias = 0.3 * normal(&mut rng);
+        Recorder {
+            tb,
+            rng,
             torque_bias,
-            tb.torque_noise_nm * normal(rng),
-            tb.torque_range_nm,
-            12,
-        ),
-    });
-    encoders.push(EncoderSample {
-        t,
-        angle_rad: [f64::NAN, angle_rad, f64::NAN, f64::NAN],
-    });
-    let z = sinkage_m + tb.sinkage_noise_m * normal(rng);
-    sink_abs.push(AbsSinkageSample {
-        t,
-        sinkage_m: Some(z),
-    });
-    sink_rel.push(SinkageSample { t, sinkage_m: z });
-    dp.push(DrawbarPullSample {
-        t,
-        force_n: dp_n + force_bias + tb.force_noise_n * normal(rng),
-    });
+            force_bias,
+            torque: Vec::new(),
+            encoders: Vec::new(),
+            sink_abs: Vec::new(),
+            sink_rel: Vec::new(),
+            dp: Vec::new(),
+            wheel_state: Vec::new(),
+        }
+    }
+
+    /// One sample: what the sensors read of the true state `truth` (its
+    /// torque, sinkage and drawbar pull, with noise and biases) at wheel
+    /// angle `angle_rad`, and the true state itself.
+    fn record(&mut self, angle_rad: f64, truth: WheelStateSample) {
+        let (tb, rng, t) = (self.tb, &mut self.rng, truth.t);
+        self.torque.push(TorqueSample {
+            t,
+            torque_nm: torque_reading(
+                truth.torque_nm,
+                self.torque_bias,
+                tb.torque_noise_nm * normal(rng),
+                tb.torque_range_nm,
+                12,
+            ),
+        });
+        self.encoders.push(EncoderSample {
+            t,
+            angle_rad: [f64::NAN, angle_rad, f64::NAN, f64::NAN],
+        });
+        let z = truth.sinkage_m + tb.sinkage_noise_m * normal(rng);
+        self.sink_abs.push(AbsSinkageSample {
+            t,
+            sinkage_m: Some(z),
+        });
+        self.sink_rel.push(SinkageSample { t, sinkage_m: z });
+        self.dp.push(DrawbarPullSample {
+            t,
+            force_n: truth.drawbar_pull_n + self.force_bias + tb.force_noise_n * normal(rng),
+        });
+        self.wheel_state.push(truth);
+    }
 }
