@@ -255,12 +255,7 @@ pub(crate) fn train_multiclass(
         count[c] = grouped.len() - start[c];
     }
     let row = |g: usize| x.row(grouped[g]);
-    let mut pairs = Vec::new();
-    for i in 0..k {
-        for j in i + 1..k {
-            pairs.push((i, j));
-        }
-    }
+    let pairs = super::parts::class_pairs(k);
     use rayon::prelude::*;
     let solutions: Vec<Binary> = pairs
         .par_iter()

@@ -6,6 +6,14 @@ use ndarray::Array2;
 
 use super::params::{Kernel, SvmKind};
 
+/// The one-against-one class pairs `(i, j)`, `i < j`, of `k` classes in
+/// LIBSVM's order (pair index `p` counts them in this order).
+pub(crate) fn class_pairs(k: usize) -> Vec<(usize, usize)> {
+    (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .collect()
+}
+
 /// The parts of a fitted SVM, exactly as a LIBSVM model file holds them.
 ///
 /// Support vectors are grouped by class in [`labels`](Self::labels) order

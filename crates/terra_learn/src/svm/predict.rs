@@ -624,12 +624,7 @@ mod tests {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for k in [2usize, 3, 4, 6] {
-            let mut pairs = Vec::new();
-            for i in 0..k {
-                for j in i + 1..k {
-                    pairs.push((i, j));
-                }
-            }
+            let pairs = crate::svm::parts::class_pairs(k);
             let np = pairs.len();
             let a: Vec<f64> = (0..np).map(|_| rng.random_range(-4.0..-0.5)).collect();
             let b: Vec<f64> = (0..np).map(|_| rng.random_range(-0.5..0.5)).collect();

@@ -28,6 +28,7 @@ use super::error::{Result, SvmError};
 use super::model::SvmModel;
 use super::params::{Kernel, SvmKind, SvmParams};
 use super::parts::ModelParts;
+use super::parts::class_pairs;
 use crate::data::Dataset;
 
 /// Wide data (at least this many features) is trained on a precomputed
@@ -204,13 +205,7 @@ fn platt_dense(
     params: &SvmParams,
 ) -> Vec<(f64, f64)> {
     let n = x.ncols();
-    let mut pairs = Vec::new();
-    for i in 0..class_order.len() {
-        for j in i + 1..class_order.len() {
-            pairs.push((i, j));
-        }
-    }
-    pairs
+    class_pairs(class_order.len())
         .par_iter()
         .enumerate()
         .map(|(p, &(i, j))| {
@@ -227,14 +222,7 @@ fn platt_dense(
             let l = rows.len();
             let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
             rng.set_stream(p as u64);
-            let mut perm: Vec<usize> = (0..l).collect();
-            for a in 0..l {
-                let b = rng.random_range(a..l);
-                perm.swap(a, b);
-            }
-            let folds: Vec<(usize, usize)> = (0..PROBABILITY_FOLDS)
-                .map(|f| (f * l / PROBABILITY_FOLDS, (f + 1) * l / PROBABILITY_FOLDS))
-                .collect();
+            let (perm, folds) = probability_folds(l, &mut rng);
             let (cp, cn) = (weighted_c[i], weighted_c[j]);
             let fold_values: Vec<Vec<f64>> = folds
                 .par_iter()
@@ -368,13 +356,7 @@ fn platt_parameters(
                 .fold(param.c, |c, (_, w)| c * w)
         })
         .collect();
-    let mut pairs = Vec::new();
-    for i in 0..class_order.len() {
-        for j in i + 1..class_order.len() {
-            pairs.push((i, j));
-        }
-    }
-    pairs
+    class_pairs(class_order.len())
         .par_iter()
         .enumerate()
         .map(|(p, &(i, j))| {
@@ -404,6 +386,21 @@ fn platt_parameters(
         .collect()
 }
 
+/// The seeded shuffle of `l` rows and its [`PROBABILITY_FOLDS`] contiguous
+/// `(begin, end)` folds of the shuffled order (LIBSVM's
+/// `svm_binary_svc_probability` fold layout).
+fn probability_folds(l: usize, rng: &mut ChaCha8Rng) -> (Vec<usize>, Vec<(usize, usize)>) {
+    let mut perm: Vec<usize> = (0..l).collect();
+    for i in 0..l {
+        let j = rng.random_range(i..l);
+        perm.swap(i, j);
+    }
+    let folds = (0..PROBABILITY_FOLDS)
+        .map(|f| (f * l / PROBABILITY_FOLDS, (f + 1) * l / PROBABILITY_FOLDS))
+        .collect();
+    (perm, folds)
+}
+
 /// LIBSVM's `svm_binary_svc_probability` with our own seeded shuffle.
 fn binary_probability(
     x: &[Vec<SvmNode>],
@@ -414,14 +411,7 @@ fn binary_probability(
     rng: &mut ChaCha8Rng,
 ) -> (f64, f64) {
     let l = y.len();
-    let mut perm: Vec<usize> = (0..l).collect();
-    for i in 0..l {
-        let j = rng.random_range(i..l);
-        perm.swap(i, j);
-    }
-    let folds: Vec<(usize, usize)> = (0..PROBABILITY_FOLDS)
-        .map(|f| (f * l / PROBABILITY_FOLDS, (f + 1) * l / PROBABILITY_FOLDS))
-        .collect();
+    let (perm, folds) = probability_folds(l, rng);
     let fold_values: Vec<Vec<f64>> = folds
         .par_iter()
         .map(|&(begin, end)| {
