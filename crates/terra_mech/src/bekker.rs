@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{MechError, Result, check_finite};
+use crate::error::{MechError, Result, check_finite, check_param};
 use crate::geometry::WheelGeometry;
 use crate::params::BekkerParams;
 use crate::quadrature::for_each_node;
@@ -273,22 +273,18 @@ pub fn forces_at_angles(
 }
 
 pub(crate) fn check_angles(theta1: f64, theta2: f64) -> Result<()> {
-    check_finite("theta1_rad", theta1)?;
-    check_finite("theta2_rad", theta2)?;
-    if !(0.0..=std::f64::consts::FRAC_PI_2).contains(&theta1) {
-        return Err(MechError::InvalidParameter {
-            name: "theta1_rad",
-            value: theta1,
-            expected: "a front contact angle in [0, pi/2] (Table 4-3)",
-        });
-    }
-    if !(-theta1..=0.0).contains(&theta2) {
-        return Err(MechError::InvalidParameter {
-            name: "theta2_rad",
-            value: theta2,
-            expected: "a rear contact angle in [-theta1, 0] (Tables 4-3, 4-4)",
-        });
-    }
+    check_param(
+        "theta1_rad",
+        theta1,
+        |x| (0.0..=std::f64::consts::FRAC_PI_2).contains(&x),
+        "a front contact angle in [0, pi/2] (Table 4-3)",
+    )?;
+    check_param(
+        "theta2_rad",
+        theta2,
+        |x| (-theta1..=0.0).contains(&x),
+        "a rear contact angle in [-theta1, 0] (Tables 4-3, 4-4)",
+    )?;
     Ok(())
 }
 

@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bekker::{ContactIntegrals, StressModel, check_slip};
 use crate::cras::AbsoluteSinkageMeasurement;
-use crate::error::{MechError, Result, check_finite};
+use crate::error::{MechError, Result, check_finite, check_param};
 use crate::geometry::WheelGeometry;
 use crate::params::{BekkerBox, BekkerParams, TABLE_4_2_BOX};
 
@@ -677,14 +677,12 @@ fn check_config(c: &BoundsConfig) -> Result<()> {
             expected: "at least 10 random starts (MIN_STARTS, as in the thesis)",
         });
     }
-    check_finite("feasibility_tolerance", c.feasibility_tolerance)?;
-    if c.feasibility_tolerance <= 0.0 {
-        return Err(MechError::InvalidParameter {
-            name: "feasibility_tolerance",
-            value: c.feasibility_tolerance,
-            expected: "a positive scaled residual, e.g. 1e-7",
-        });
-    }
+    check_param(
+        "feasibility_tolerance",
+        c.feasibility_tolerance,
+        |x| x > 0.0,
+        "a positive scaled residual, e.g. 1e-7",
+    )?;
     c.param_box.lower.validate()?;
     c.param_box.upper.validate()?;
     Ok(())

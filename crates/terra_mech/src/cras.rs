@@ -26,7 +26,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{MechError, Result, check_finite};
+use crate::error::{MechError, Result, check_finite, check_param};
 use crate::geometry::WheelGeometry;
 
 /// A single-slip measurement with absolute sinkage (4.2.2): what CRAS and
@@ -120,14 +120,12 @@ pub fn cras_bounds_general(
     theta1_rad: f64,
     theta2_rad: f64,
 ) -> Result<DpwInterval> {
-    let q = check_finite("T/(rW)", torque_per_radius_load)?;
-    if q < 0.0 {
-        return Err(MechError::InvalidParameter {
-            name: "T/(rW)",
-            value: q,
-            expected: "a non-negative torque ratio (driving wheel)",
-        });
-    }
+    let q = check_param(
+        "T/(rW)",
+        torque_per_radius_load,
+        |x| x >= 0.0,
+        "a non-negative torque ratio (driving wheel)",
+    )?;
     check_finite("theta1_rad", theta1_rad)?;
     check_finite("theta2_rad", theta2_rad)?;
     if !(0.0..std::f64::consts::FRAC_PI_2).contains(&theta1_rad)

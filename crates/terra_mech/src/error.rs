@@ -81,6 +81,27 @@ pub enum MechError {
 /// `Result` with [`MechError`] as the default error.
 pub type Result<T, E = MechError> = std::result::Result<T, E>;
 
+/// `value` if it is finite and `valid` holds for it: `Err(NonFinite)` when
+/// it is not finite, `Err(InvalidParameter)` naming `expected` when
+/// `valid` fails.
+pub(crate) fn check_param(
+    name: &'static str,
+    value: f64,
+    valid: impl FnOnce(f64) -> bool,
+    expected: &'static str,
+) -> Result<f64> {
+    check_finite(name, value)?;
+    if valid(value) {
+        Ok(value)
+    } else {
+        Err(MechError::InvalidParameter {
+            name,
+            value,
+            expected,
+        })
+    }
+}
+
 /// Return `Err(NonFinite)` unless `value` is finite.
 pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() {

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{MechError, Result, check_finite};
+use crate::error::{MechError, Result, check_finite, check_param};
 
 /// A rigid wheel: rim radius, width and grousers.
 ///
@@ -47,30 +47,24 @@ impl WheelGeometry {
     /// [`MechError::InvalidParameter`] or [`MechError::NonFinite`] naming
     /// the bad field.
     pub fn validate(&self) -> Result<()> {
-        check_finite("radius_m", self.radius_m)?;
-        check_finite("width_m", self.width_m)?;
-        check_finite("grouser_height_m", self.grouser_height_m)?;
-        if self.radius_m <= 0.0 {
-            return Err(MechError::InvalidParameter {
-                name: "radius_m",
-                value: self.radius_m,
-                expected: "a positive wheel radius in metres",
-            });
-        }
-        if self.width_m <= 0.0 {
-            return Err(MechError::InvalidParameter {
-                name: "width_m",
-                value: self.width_m,
-                expected: "a positive wheel width in metres",
-            });
-        }
-        if self.grouser_height_m < 0.0 || self.grouser_height_m >= self.radius_m {
-            return Err(MechError::InvalidParameter {
-                name: "grouser_height_m",
-                value: self.grouser_height_m,
-                expected: "a grouser height in [0, radius_m)",
-            });
-        }
+        let radius_m = check_param(
+            "radius_m",
+            self.radius_m,
+            |x| x > 0.0,
+            "a positive wheel radius in metres",
+        )?;
+        check_param(
+            "width_m",
+            self.width_m,
+            |x| x > 0.0,
+            "a positive wheel width in metres",
+        )?;
+        check_param(
+            "grouser_height_m",
+            self.grouser_height_m,
+            |x| (0.0..radius_m).contains(&x),
+            "a grouser height in [0, radius_m)",
+        )?;
         Ok(())
     }
 

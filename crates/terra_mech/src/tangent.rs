@@ -64,6 +64,29 @@ fn add(acc: &mut ContactIntegrals, w: f64, p: Point) {
 
 /// Add the derivative of `w * F(p)` for every integrand F, along `d`.
 #[inline]
+/// What every node adds alike in both panels: its value, and its tangents
+/// along the sinkage exponent `n` and the shear modulus `K`.
+fn add_value_and_soil_tangents(
+    acc: &mut ContactIntegrals,
+    tan: &mut IntegralTangents,
+    w: f64,
+    p: Point,
+    ln_defl: f64,
+    de_dk: f64,
+) {
+    add(acc, w, p);
+    let along_n = Dir {
+        s: p.s * ln_defl,
+        ..Dir::default()
+    };
+    add_tangent(&mut tan.n, w, p, along_n);
+    let along_k = Dir {
+        e: de_dk,
+        ..Dir::default()
+    };
+    add_tangent(&mut tan.shear_modulus, w, p, along_k);
+}
+
 fn add_tangent(acc: &mut ContactIntegrals, w: f64, p: Point, d: Dir) {
     let Point { s, e, c, sn } = p;
     acc.s_cos += d.w * s * c + w * (d.s * c + s * d.c);
@@ -135,25 +158,7 @@ impl StressModel {
                 let arg = theta1 - (theta1 - theta_m) * u;
                 let (p, ln_defl, ds_dcos, de_dj, de_dk, dj_dth) = node(theta, arg);
                 let w = h_rear * wu;
-                add(&mut acc, w, p);
-                add_tangent(
-                    &mut tan.n,
-                    w,
-                    p,
-                    Dir {
-                        s: p.s * ln_defl,
-                        ..Dir::default()
-                    },
-                );
-                add_tangent(
-                    &mut tan.shear_modulus,
-                    w,
-                    p,
-                    Dir {
-                        e: de_dk,
-                        ..Dir::default()
-                    },
-                );
+                add_value_and_soil_tangents(&mut acc, &mut tan, w, p, ln_defl, de_dk);
                 // theta_m: dtheta = u, dh = +1, d(theta*) = u.
                 let dth = u;
                 add_tangent(
@@ -191,25 +196,7 @@ impl StressModel {
                 let theta = theta_m + h_front * u;
                 let (p, ln_defl, ds_dcos, de_dj, de_dk, dj_dth) = node(theta, theta);
                 let w = h_front * wu;
-                add(&mut acc, w, p);
-                add_tangent(
-                    &mut tan.n,
-                    w,
-                    p,
-                    Dir {
-                        s: p.s * ln_defl,
-                        ..Dir::default()
-                    },
-                );
-                add_tangent(
-                    &mut tan.shear_modulus,
-                    w,
-                    p,
-                    Dir {
-                        e: de_dk,
-                        ..Dir::default()
-                    },
-                );
+                add_value_and_soil_tangents(&mut acc, &mut tan, w, p, ln_defl, de_dk);
                 // theta_m: dtheta = 1 - u, dh = -1, theta* = theta.
                 let dth = 1.0 - u;
                 add_tangent(

@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::bekker::{RearAngleRule, StressModel, check_load_and_slip, solve_equilibrium};
-use crate::error::{MechError, Result, check_finite};
+use crate::error::{Result, check_param};
 use crate::geometry::WheelGeometry;
 use crate::params::BekkerParams;
 use crate::state::{ContactKind, WheelState, WheelTerrainModel};
@@ -134,22 +134,18 @@ impl SoilContact {
 
     fn validate(&self) -> Result<()> {
         self.bekker.validate()?;
-        check_finite("slip_sinkage_coefficient", self.slip_sinkage_coefficient)?;
-        if self.slip_sinkage_coefficient < 0.0 {
-            return Err(MechError::InvalidParameter {
-                name: "slip_sinkage_coefficient",
-                value: self.slip_sinkage_coefficient,
-                expected: "a coefficient >= 0 (1 = Lyasko, 0 = off)",
-            });
-        }
-        check_finite("grouser_shear_efficiency", self.grouser_shear_efficiency)?;
-        if !(0.0..=1.0).contains(&self.grouser_shear_efficiency) {
-            return Err(MechError::InvalidParameter {
-                name: "grouser_shear_efficiency",
-                value: self.grouser_shear_efficiency,
-                expected: "a fraction in [0, 1]",
-            });
-        }
+        check_param(
+            "slip_sinkage_coefficient",
+            self.slip_sinkage_coefficient,
+            |x| x >= 0.0,
+            "a coefficient >= 0 (1 = Lyasko, 0 = off)",
+        )?;
+        check_param(
+            "grouser_shear_efficiency",
+            self.grouser_shear_efficiency,
+            |x| (0.0..=1.0).contains(&x),
+            "a fraction in [0, 1]",
+        )?;
         Ok(())
     }
 
@@ -176,32 +172,21 @@ impl RockContact {
                 self.rolling_resistance_coefficient,
             ),
         ] {
-            check_finite(name, v)?;
-            if v < 0.0 {
-                return Err(MechError::InvalidParameter {
-                    name,
-                    value: v,
-                    expected: "a coefficient >= 0",
-                });
-            }
+            check_param(name, v, |x| x >= 0.0, "a coefficient >= 0")?;
         }
-        check_finite("slip_saturation", self.slip_saturation)?;
-        if self.slip_saturation <= 0.0 {
-            return Err(MechError::InvalidParameter {
-                name: "slip_saturation",
-                value: self.slip_saturation,
-                expected: "a positive slip (e.g. 0.05)",
-            });
-        }
+        check_param(
+            "slip_saturation",
+            self.slip_saturation,
+            |x| x > 0.0,
+            "a positive slip (e.g. 0.05)",
+        )?;
         if let Some(s) = self.stick_slip {
-            check_finite("static_friction_ratio", s.static_friction_ratio)?;
-            if s.static_friction_ratio < 1.0 {
-                return Err(MechError::InvalidParameter {
-                    name: "static_friction_ratio",
-                    value: s.static_friction_ratio,
-                    expected: "mu_static / mu_kinetic >= 1",
-                });
-            }
+            check_param(
+                "static_friction_ratio",
+                s.static_friction_ratio,
+                |x| x >= 1.0,
+                "mu_static / mu_kinetic >= 1",
+            )?;
         }
         Ok(())
     }
