@@ -314,6 +314,71 @@ impl CdrWriter {
     }
 }
 
+/// A value with a CDR wire form: how a message field of this type is
+/// decoded and encoded (the message types of `msgs` list their fields once
+/// and are read and written field by field through this).
+pub trait CdrField<'a>: Sized {
+    /// Decode one value.
+    ///
+    /// # Errors
+    /// [`CdrError`] when the payload is short or malformed.
+    fn read_cdr(r: &mut CdrReader<'a>) -> Result<Self, CdrError>;
+    /// Encode one value.
+    fn write_cdr(&self, w: &mut CdrWriter);
+}
+
+/// [`CdrField`] impls that forward to one reader and one writer method.
+macro_rules! cdr_field_via {
+    ($($ty:ty => $read:ident, $write:ident;)*) => {
+        $(impl<'a> CdrField<'a> for $ty {
+            fn read_cdr(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
+                r.$read()
+            }
+            fn write_cdr(&self, w: &mut CdrWriter) {
+                w.$write(self);
+            }
+        })*
+    };
+}
+
+cdr_field_via! {
+    String => string, string;
+    Vec<f64> => f64_seq, f64_seq;
+    Vec<String> => string_seq, string_seq;
+    &'a [u8] => bytes, bytes;
+}
+
+/// [`CdrField`] impls of the primitives (passed by value to the writer).
+macro_rules! cdr_field_primitive {
+    ($($ty:ty => $method:ident;)*) => {
+        $(impl<'a> CdrField<'a> for $ty {
+            fn read_cdr(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
+                r.$method()
+            }
+            fn write_cdr(&self, w: &mut CdrWriter) {
+                w.$method(*self);
+            }
+        })*
+    };
+}
+
+cdr_field_primitive! {
+    u8 => u8;
+    bool => bool;
+    u32 => u32;
+    i32 => i32;
+    f64 => f64;
+}
+
+impl<'a, const N: usize> CdrField<'a> for [f64; N] {
+    fn read_cdr(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
+        r.f64_array()
+    }
+    fn write_cdr(&self, w: &mut CdrWriter) {
+        w.f64_array(self);
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

@@ -8,7 +8,48 @@
 //! `foxglove_msgs`; the schema texts below are written from those
 //! definitions and checked by the official Python decoder in the tests.
 
-use crate::cdr::{CdrError, CdrReader, CdrWriter};
+use crate::cdr::{CdrError, CdrField, CdrReader, CdrWriter};
+
+/// A message (or nested) struct whose fields, in wire order, are each a
+/// [`CdrField`]: the struct as written, plus its `read` (decode the fields
+/// in order) and `write` (encode them in order), so a message's layout is
+/// listed once.
+macro_rules! cdr_struct {
+    ($(#[$meta:meta])* pub struct $name:ident<$lt:lifetime> {
+        $($(#[$fmeta:meta])* pub $field:ident: $ty:ty,)*
+    }) => {
+        $(#[$meta])*
+        pub struct $name<$lt> {
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+        impl<$lt> $name<$lt> {
+            cdr_struct!(@methods $lt, $($field)*);
+        }
+    };
+    ($(#[$meta:meta])* pub struct $name:ident {
+        $($(#[$fmeta:meta])* pub $field:ident: $ty:ty,)*
+    }) => {
+        $(#[$meta])*
+        pub struct $name {
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+        impl $name {
+            cdr_struct!(@methods '_, $($field)*);
+        }
+    };
+    (@methods $lt:lifetime, $($field:ident)*) => {
+        /// Decode.
+        pub fn read(r: &mut CdrReader<$lt>) -> Result<Self, CdrError> {
+            Ok(Self {
+                $($field: CdrField::read_cdr(r)?,)*
+            })
+        }
+        /// Encode.
+        pub fn write(&self, w: &mut CdrWriter) {
+            $(CdrField::write_cdr(&self.$field, w);)*
+        }
+    };
+}
 
 /// `builtin_interfaces/Time` as integer nanoseconds.
 pub fn read_time(r: &mut CdrReader<'_>) -> Result<i64, CdrError> {
@@ -47,6 +88,15 @@ impl Header {
     pub fn write(&self, w: &mut CdrWriter) {
         write_time(w, self.stamp_ns);
         w.string(&self.frame_id);
+    }
+}
+
+impl<'a> CdrField<'a> for Header {
+    fn read_cdr(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
+        Header::read(r)
+    }
+    fn write_cdr(&self, w: &mut CdrWriter) {
+        self.write(w);
     }
 }
 
@@ -316,69 +366,37 @@ impl MsgType {
     }
 }
 
-/// `sensor_msgs/Image`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Image<'a> {
-    /// Header.
-    pub header: Header,
-    /// Rows.
-    pub height: u32,
-    /// Columns.
-    pub width: u32,
-    /// Pixel encoding (`rgb8`, `bgr8`, `mono8`, `32FC1`, `16UC1`, ...).
-    pub encoding: String,
-    /// Byte order of multi-byte pixels.
-    pub is_bigendian: u8,
-    /// Bytes per row.
-    pub step: u32,
-    /// Pixels.
-    pub data: &'a [u8],
-}
-
-impl<'a> Image<'a> {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
-        Ok(Image {
-            header: Header::read(r)?,
-            height: r.u32()?,
-            width: r.u32()?,
-            encoding: r.string()?,
-            is_bigendian: r.u8()?,
-            step: r.u32()?,
-            data: r.bytes()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.u32(self.height);
-        w.u32(self.width);
-        w.string(&self.encoding);
-        w.u8(self.is_bigendian);
-        w.u32(self.step);
-        w.bytes(self.data);
+cdr_struct! {
+    /// `sensor_msgs/Image`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Image<'a> {
+        /// Header.
+        pub header: Header,
+        /// Rows.
+        pub height: u32,
+        /// Columns.
+        pub width: u32,
+        /// Pixel encoding (`rgb8`, `bgr8`, `mono8`, `32FC1`, `16UC1`, ...).
+        pub encoding: String,
+        /// Byte order of multi-byte pixels.
+        pub is_bigendian: u8,
+        /// Bytes per row.
+        pub step: u32,
+        /// Pixels.
+        pub data: &'a [u8],
     }
 }
 
-/// `sensor_msgs/CompressedImage`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CompressedImage<'a> {
-    /// Header.
-    pub header: Header,
-    /// `png`, `jpeg`, or `rgb8; png compressed` style (image_transport).
-    pub format: String,
-    /// The compressed image.
-    pub data: &'a [u8],
-}
-
-impl<'a> CompressedImage<'a> {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
-        Ok(CompressedImage {
-            header: Header::read(r)?,
-            format: r.string()?,
-            data: r.bytes()?,
-        })
+cdr_struct! {
+    /// `sensor_msgs/CompressedImage`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct CompressedImage<'a> {
+        /// Header.
+        pub header: Header,
+        /// `png`, `jpeg`, or `rgb8; png compressed` style (image_transport).
+        pub format: String,
+        /// The compressed image.
+        pub data: &'a [u8],
     }
 }
 
@@ -442,141 +460,78 @@ impl CameraInfo {
     }
 }
 
-/// `sensor_msgs/JointState`.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct JointState {
-    /// Header.
-    pub header: Header,
-    /// Joint names.
-    pub name: Vec<String>,
-    /// Positions, rad for revolute joints (may be empty).
-    pub position: Vec<f64>,
-    /// Velocities, rad/s (may be empty).
-    pub velocity: Vec<f64>,
-    /// Efforts, N m for revolute joints (may be empty).
-    pub effort: Vec<f64>,
-}
-
-impl JointState {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(JointState {
-            header: Header::read(r)?,
-            name: r.string_seq()?,
-            position: r.f64_seq()?,
-            velocity: r.f64_seq()?,
-            effort: r.f64_seq()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.string_seq(&self.name);
-        w.f64_seq(&self.position);
-        w.f64_seq(&self.velocity);
-        w.f64_seq(&self.effort);
+cdr_struct! {
+    /// `sensor_msgs/JointState`.
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct JointState {
+        /// Header.
+        pub header: Header,
+        /// Joint names.
+        pub name: Vec<String>,
+        /// Positions, rad for revolute joints (may be empty).
+        pub position: Vec<f64>,
+        /// Velocities, rad/s (may be empty).
+        pub velocity: Vec<f64>,
+        /// Efforts, N m for revolute joints (may be empty).
+        pub effort: Vec<f64>,
     }
 }
 
-/// `sensor_msgs/Imu`.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Imu {
-    /// Header.
-    pub header: Header,
-    /// Orientation quaternion `[x, y, z, w]`.
-    pub orientation_xyzw: [f64; 4],
-    /// Row-major; `[0] = -1` means no orientation estimate.
-    pub orientation_covariance: [f64; 9],
-    /// rad/s.
-    pub angular_velocity: [f64; 3],
-    /// Row-major; `[0] = -1` means no estimate.
-    pub angular_velocity_covariance: [f64; 9],
-    /// m/s².
-    pub linear_acceleration: [f64; 3],
-    /// Row-major; `[0] = -1` means no estimate.
-    pub linear_acceleration_covariance: [f64; 9],
-}
-
-impl Imu {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Imu {
-            header: Header::read(r)?,
-            orientation_xyzw: r.f64_array()?,
-            orientation_covariance: r.f64_array()?,
-            angular_velocity: r.f64_array()?,
-            angular_velocity_covariance: r.f64_array()?,
-            linear_acceleration: r.f64_array()?,
-            linear_acceleration_covariance: r.f64_array()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.f64_array(&self.orientation_xyzw);
-        w.f64_array(&self.orientation_covariance);
-        w.f64_array(&self.angular_velocity);
-        w.f64_array(&self.angular_velocity_covariance);
-        w.f64_array(&self.linear_acceleration);
-        w.f64_array(&self.linear_acceleration_covariance);
+cdr_struct! {
+    /// `sensor_msgs/Imu`.
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct Imu {
+        /// Header.
+        pub header: Header,
+        /// Orientation quaternion `[x, y, z, w]`.
+        pub orientation_xyzw: [f64; 4],
+        /// Row-major; `[0] = -1` means no orientation estimate.
+        pub orientation_covariance: [f64; 9],
+        /// rad/s.
+        pub angular_velocity: [f64; 3],
+        /// Row-major; `[0] = -1` means no estimate.
+        pub angular_velocity_covariance: [f64; 9],
+        /// m/s².
+        pub linear_acceleration: [f64; 3],
+        /// Row-major; `[0] = -1` means no estimate.
+        pub linear_acceleration_covariance: [f64; 9],
     }
 }
 
-/// `nav_msgs/Odometry` (covariances and twist kept as read).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Odometry {
-    /// Header (`frame_id`: the odometry frame).
-    pub header: Header,
-    /// The body frame.
-    pub child_frame_id: String,
-    /// Position, m.
-    pub position: [f64; 3],
-    /// Orientation `[x, y, z, w]`.
-    pub orientation_xyzw: [f64; 4],
-    /// Pose covariance, row-major 6x6.
-    pub pose_covariance: [f64; 36],
-    /// Twist `[vx, vy, vz, wx, wy, wz]` in the child frame.
-    pub twist: [f64; 6],
-    /// Twist covariance, row-major 6x6.
-    pub twist_covariance: [f64; 36],
-}
-
-impl Odometry {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Odometry {
-            header: Header::read(r)?,
-            child_frame_id: r.string()?,
-            position: r.f64_array()?,
-            orientation_xyzw: r.f64_array()?,
-            pose_covariance: r.f64_array()?,
-            twist: r.f64_array()?,
-            twist_covariance: r.f64_array()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.string(&self.child_frame_id);
-        w.f64_array(&self.position);
-        w.f64_array(&self.orientation_xyzw);
-        w.f64_array(&self.pose_covariance);
-        w.f64_array(&self.twist);
-        w.f64_array(&self.twist_covariance);
+cdr_struct! {
+    /// `nav_msgs/Odometry` (covariances and twist kept as read).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Odometry {
+        /// Header (`frame_id`: the odometry frame).
+        pub header: Header,
+        /// The body frame.
+        pub child_frame_id: String,
+        /// Position, m.
+        pub position: [f64; 3],
+        /// Orientation `[x, y, z, w]`.
+        pub orientation_xyzw: [f64; 4],
+        /// Pose covariance, row-major 6x6.
+        pub pose_covariance: [f64; 36],
+        /// Twist `[vx, vy, vz, wx, wy, wz]` in the child frame.
+        pub twist: [f64; 6],
+        /// Twist covariance, row-major 6x6.
+        pub twist_covariance: [f64; 36],
     }
 }
 
-/// `geometry_msgs/TransformStamped`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TransformStamped {
-    /// Header (`frame_id`: the parent frame).
-    pub header: Header,
-    /// The child frame.
-    pub child_frame_id: String,
-    /// Translation, m.
-    pub translation: [f64; 3],
-    /// Rotation `[x, y, z, w]`.
-    pub rotation_xyzw: [f64; 4],
+cdr_struct! {
+    /// `geometry_msgs/TransformStamped`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct TransformStamped {
+        /// Header (`frame_id`: the parent frame).
+        pub header: Header,
+        /// The child frame.
+        pub child_frame_id: String,
+        /// Translation, m.
+        pub translation: [f64; 3],
+        /// Rotation `[x, y, z, w]`.
+        pub rotation_xyzw: [f64; 4],
+    }
 }
 
 /// `tf2_msgs/TFMessage`.
@@ -592,12 +547,7 @@ impl TfMessage {
         let n = r.seq_len(8 + 4 + 4 + 56)?;
         let mut transforms = Vec::with_capacity(n);
         for _ in 0..n {
-            transforms.push(TransformStamped {
-                header: Header::read(r)?,
-                child_frame_id: r.string()?,
-                translation: r.f64_array()?,
-                rotation_xyzw: r.f64_array()?,
-            });
+            transforms.push(TransformStamped::read(r)?);
         }
         Ok(TfMessage { transforms })
     }
@@ -605,25 +555,24 @@ impl TfMessage {
     pub fn write(&self, w: &mut CdrWriter) {
         w.seq_len(self.transforms.len());
         for t in &self.transforms {
-            t.header.write(w);
-            w.string(&t.child_frame_id);
-            w.f64_array(&t.translation);
-            w.f64_array(&t.rotation_xyzw);
+            t.write(w);
         }
     }
 }
 
-/// `sensor_msgs/PointField`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PointField {
-    /// Field name (`x`, `y`, `z`, `rgb`, ...).
-    pub name: String,
-    /// Byte offset in the point.
-    pub offset: u32,
-    /// Data type code (7 = FLOAT32, 8 = FLOAT64).
-    pub datatype: u8,
-    /// Elements.
-    pub count: u32,
+cdr_struct! {
+    /// `sensor_msgs/PointField`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct PointField {
+        /// Field name (`x`, `y`, `z`, `rgb`, ...).
+        pub name: String,
+        /// Byte offset in the point.
+        pub offset: u32,
+        /// Data type code (7 = FLOAT32, 8 = FLOAT64).
+        pub datatype: u8,
+        /// Elements.
+        pub count: u32,
+    }
 }
 
 /// `PointField.FLOAT32`.
@@ -663,12 +612,7 @@ impl<'a> PointCloud2<'a> {
         let n = r.seq_len(4 + 1 + 4 + 1 + 4)?;
         let mut fields = Vec::with_capacity(n);
         for _ in 0..n {
-            fields.push(PointField {
-                name: r.string()?,
-                offset: r.u32()?,
-                datatype: r.u8()?,
-                count: r.u32()?,
-            });
+            fields.push(PointField::read(r)?);
         }
         Ok(PointCloud2 {
             header,
@@ -689,10 +633,7 @@ impl<'a> PointCloud2<'a> {
         w.u32(self.width);
         w.seq_len(self.fields.len());
         for f in &self.fields {
-            w.string(&f.name);
-            w.u32(f.offset);
-            w.u8(f.datatype);
-            w.u32(f.count);
+            f.write(w);
         }
         w.bool(self.is_bigendian);
         w.u32(self.point_step);
@@ -702,51 +643,25 @@ impl<'a> PointCloud2<'a> {
     }
 }
 
-/// `audio_common_msgs/AudioDataStamped`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AudioDataStamped<'a> {
-    /// Header: the time of the first sample.
-    pub header: Header,
-    /// Raw audio (terralearn: 16-bit little-endian mono PCM).
-    pub data: &'a [u8],
-}
-
-impl<'a> AudioDataStamped<'a> {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'a>) -> Result<Self, CdrError> {
-        Ok(AudioDataStamped {
-            header: Header::read(r)?,
-            data: r.bytes()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.bytes(self.data);
+cdr_struct! {
+    /// `audio_common_msgs/AudioDataStamped`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct AudioDataStamped<'a> {
+        /// Header: the time of the first sample.
+        pub header: Header,
+        /// Raw audio (terralearn: 16-bit little-endian mono PCM).
+        pub data: &'a [u8],
     }
 }
 
-/// `geometry_msgs/Vector3Stamped`.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Vector3Stamped {
-    /// Header.
-    pub header: Header,
-    /// The vector.
-    pub vector: [f64; 3],
-}
-
-impl Vector3Stamped {
-    /// Decode.
-    pub fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Vector3Stamped {
-            header: Header::read(r)?,
-            vector: r.f64_array()?,
-        })
-    }
-    /// Encode.
-    pub fn write(&self, w: &mut CdrWriter) {
-        self.header.write(w);
-        w.f64_array(&self.vector);
+cdr_struct! {
+    /// `geometry_msgs/Vector3Stamped`.
+    #[derive(Debug, Clone, PartialEq, Default)]
+    pub struct Vector3Stamped {
+        /// Header.
+        pub header: Header,
+        /// The vector.
+        pub vector: [f64; 3],
     }
 }
 
