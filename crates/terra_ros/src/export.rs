@@ -213,6 +213,21 @@ impl<W: Write + Seek> BagWriter<W> {
         Ok(())
     }
 
+    /// [`write`](Self::write) the message `encode_fields` writes into a
+    /// fresh [`CdrWriter`].
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub fn write_with(
+        &mut self,
+        topic: &str,
+        ty: MsgType,
+        t_ns: i64,
+        encode_fields: impl FnOnce(&mut CdrWriter),
+    ) -> Result<(), RosError> {
+        self.write(topic, ty, t_ns, &encode(encode_fields))
+    }
+
     /// An MCAP metadata record.
     ///
     /// # Errors
@@ -450,12 +465,7 @@ pub fn write_log_messages<W: Write + Seek>(
                 }
                 if !transforms.is_empty() {
                     let msg = TfMessage { transforms };
-                    bag.write(
-                        tp::TF_STATIC,
-                        MsgType::TfMessage,
-                        t_ns,
-                        &encode(|w| msg.write(w)),
-                    )?;
+                    bag.write_with(tp::TF_STATIC, MsgType::TfMessage, t_ns, |w| msg.write(w))?;
                 }
             }
             Event::Odometry(k) => {
@@ -473,22 +483,14 @@ pub fn write_log_messages<W: Write + Seek>(
                     twist: [0.0; 6],
                     twist_covariance: [0.0; 36],
                 };
-                bag.write(
-                    tp::ODOMETRY,
-                    MsgType::Odometry,
-                    t_ns,
-                    &encode(|w| odo.write(w)),
-                )?;
+                bag.write_with(tp::ODOMETRY, MsgType::Odometry, t_ns, |w| odo.write(w))?;
                 let angles = Vector3Stamped {
                     header: header(t, tp::BASE_FRAME),
                     vector: [s.pose.roll_rad, s.pose.pitch_rad, s.pose.yaw_rad],
                 };
-                bag.write(
-                    tp::ODOMETRY_ANGLES,
-                    MsgType::Vector3Stamped,
-                    t_ns,
-                    &encode(|w| angles.write(w)),
-                )?;
+                bag.write_with(tp::ODOMETRY_ANGLES, MsgType::Vector3Stamped, t_ns, |w| {
+                    angles.write(w)
+                })?;
                 let tf = TfMessage {
                     transforms: vec![TransformStamped {
                         header: header(t, tp::ODOM_FRAME),
@@ -497,7 +499,7 @@ pub fn write_log_messages<W: Write + Seek>(
                         rotation_xyzw: q,
                     }],
                 };
-                bag.write(tp::TF, MsgType::TfMessage, t_ns, &encode(|w| tf.write(w)))?;
+                bag.write_with(tp::TF, MsgType::TfMessage, t_ns, |w| tf.write(w))?;
             }
             Event::Encoders(k) => {
                 let Some(s) = log.wheel_encoders.as_ref().and_then(|v| v.get(k)) else {
@@ -509,12 +511,9 @@ pub fn write_log_messages<W: Write + Seek>(
                     position: s.angle_rad.to_vec(),
                     ..JointState::default()
                 };
-                bag.write(
-                    tp::WHEEL_ENCODERS,
-                    MsgType::JointState,
-                    t_ns,
-                    &encode(|w| js.write(w)),
-                )?;
+                bag.write_with(tp::WHEEL_ENCODERS, MsgType::JointState, t_ns, |w| {
+                    js.write(w)
+                })?;
             }
             Event::Torque(k) => {
                 let Some(s) = log.torque.as_ref().and_then(|v| v.get(k)) else {
@@ -526,12 +525,7 @@ pub fn write_log_messages<W: Write + Seek>(
                     effort: vec![s.torque_nm],
                     ..JointState::default()
                 };
-                bag.write(
-                    tp::TORQUE,
-                    MsgType::JointState,
-                    t_ns,
-                    &encode(|w| js.write(w)),
-                )?;
+                bag.write_with(tp::TORQUE, MsgType::JointState, t_ns, |w| js.write(w))?;
             }
             Event::Tilt(k) => {
                 let Some(s) = log.tilt.as_ref().and_then(|v| v.get(k)) else {
@@ -541,58 +535,37 @@ pub fn write_log_messages<W: Write + Seek>(
                     header: header(t, tp::BASE_FRAME),
                     vector: [s.roll_rad, s.pitch_rad, 0.0],
                 };
-                bag.write(
-                    tp::TILT,
-                    MsgType::Vector3Stamped,
-                    t_ns,
-                    &encode(|w| tilt.write(w)),
-                )?;
+                bag.write_with(tp::TILT, MsgType::Vector3Stamped, t_ns, |w| tilt.write(w))?;
             }
             Event::SinkageRel(k) => {
                 let Some(s) = log.sinkage_rel.as_ref().and_then(|v| v.get(k)) else {
                     continue;
                 };
-                bag.write(
-                    tp::SINKAGE_REL,
-                    MsgType::Float64,
-                    t_ns,
-                    &encode(|w| w.f64(s.sinkage_m)),
-                )?;
+                bag.write_with(tp::SINKAGE_REL, MsgType::Float64, t_ns, |w| {
+                    w.f64(s.sinkage_m)
+                })?;
             }
             Event::SinkageAbs(k) => {
                 let Some(s) = log.sinkage_abs.as_ref().and_then(|v| v.get(k)) else {
                     continue;
                 };
                 let v = s.sinkage_m.unwrap_or(f64::NAN);
-                bag.write(
-                    tp::SINKAGE_ABS,
-                    MsgType::Float64,
-                    t_ns,
-                    &encode(|w| w.f64(v)),
-                )?;
+                bag.write_with(tp::SINKAGE_ABS, MsgType::Float64, t_ns, |w| w.f64(v))?;
             }
             Event::Drawbar(k) => {
                 let Some(s) = log.drawbar_pull.as_ref().and_then(|v| v.get(k)) else {
                     continue;
                 };
-                bag.write(
-                    tp::DRAWBAR_PULL,
-                    MsgType::Float64,
-                    t_ns,
-                    &encode(|w| w.f64(s.force_n)),
-                )?;
+                bag.write_with(tp::DRAWBAR_PULL, MsgType::Float64, t_ns, |w| {
+                    w.f64(s.force_n)
+                })?;
             }
             Event::Behavior(k) => {
                 let Some(b) = log.behavior.as_ref().and_then(|v| v.get(k)) else {
                     continue;
                 };
                 let text = crate::behavior_json(b);
-                bag.write(
-                    tp::BEHAVIOR,
-                    MsgType::String,
-                    t_ns,
-                    &encode(|w| w.string(&text)),
-                )?;
+                bag.write_with(tp::BEHAVIOR, MsgType::String, t_ns, |w| w.string(&text))?;
             }
             Event::Vibration(_) => {
                 let Some(reader) = vib.as_mut() else { continue };
@@ -605,12 +578,9 @@ pub fn write_log_messages<W: Write + Seek>(
                     header: header(t, tp::BASE_FRAME),
                     data: &bytes,
                 };
-                bag.write(
-                    tp::VIBRATION,
-                    MsgType::AudioDataStamped,
-                    t_ns,
-                    &encode(|w| msg.write(w)),
-                )?;
+                bag.write_with(tp::VIBRATION, MsgType::AudioDataStamped, t_ns, |w| {
+                    msg.write(w)
+                })?;
             }
             Event::Stereo(k) => {
                 let Some(cam) = stereo else { continue };
@@ -623,19 +593,11 @@ pub fn write_log_messages<W: Write + Seek>(
                     w,
                     header(t, tp::STEREO_FRAME),
                 );
-                bag.write(
-                    tp::STEREO_LEFT,
-                    MsgType::Image,
-                    t_ns,
-                    &encode(|wr| img.write(wr)),
-                )?;
+                bag.write_with(tp::STEREO_LEFT, MsgType::Image, t_ns, |wr| img.write(wr))?;
                 let info = camera_info(cam, t, tp::STEREO_FRAME, None);
-                bag.write(
-                    tp::STEREO_LEFT_INFO,
-                    MsgType::CameraInfo,
-                    t_ns,
-                    &encode(|wr| info.write(wr)),
-                )?;
+                bag.write_with(tp::STEREO_LEFT_INFO, MsgType::CameraInfo, t_ns, |wr| {
+                    info.write(wr)
+                })?;
                 if let Some(right) = &frame.right_rgb {
                     let right = right.as_standard_layout();
                     let img = rgb_image(
@@ -644,19 +606,11 @@ pub fn write_log_messages<W: Write + Seek>(
                         w,
                         header(t, tp::STEREO_FRAME),
                     );
-                    bag.write(
-                        tp::STEREO_RIGHT,
-                        MsgType::Image,
-                        t_ns,
-                        &encode(|wr| img.write(wr)),
-                    )?;
+                    bag.write_with(tp::STEREO_RIGHT, MsgType::Image, t_ns, |wr| img.write(wr))?;
                     let info = camera_info(cam, t, tp::STEREO_FRAME, cam.stereo_baseline_m);
-                    bag.write(
-                        tp::STEREO_RIGHT_INFO,
-                        MsgType::CameraInfo,
-                        t_ns,
-                        &encode(|wr| info.write(wr)),
-                    )?;
+                    bag.write_with(tp::STEREO_RIGHT_INFO, MsgType::CameraInfo, t_ns, |wr| {
+                        info.write(wr)
+                    })?;
                 }
                 if let Some(points) = &frame.points_in_camera_m {
                     let data = cloud_bytes(points);
@@ -677,12 +631,9 @@ pub fn write_log_messages<W: Write + Seek>(
                         data: &data,
                         is_dense: false,
                     };
-                    bag.write(
-                        tp::STEREO_POINTS,
-                        MsgType::PointCloud2,
-                        t_ns,
-                        &encode(|wr| cloud.write(wr)),
-                    )?;
+                    bag.write_with(tp::STEREO_POINTS, MsgType::PointCloud2, t_ns, |wr| {
+                        cloud.write(wr)
+                    })?;
                 }
             }
             Event::Belly(k) => {
@@ -696,14 +647,11 @@ pub fn write_log_messages<W: Write + Seek>(
                     w,
                     header(t, tp::BELLY_FRAME),
                 );
-                bag.write(tp::BELLY, MsgType::Image, t_ns, &encode(|wr| img.write(wr)))?;
+                bag.write_with(tp::BELLY, MsgType::Image, t_ns, |wr| img.write(wr))?;
                 let info = camera_info(cam, t, tp::BELLY_FRAME, None);
-                bag.write(
-                    tp::BELLY_INFO,
-                    MsgType::CameraInfo,
-                    t_ns,
-                    &encode(|wr| info.write(wr)),
-                )?;
+                bag.write_with(tp::BELLY_INFO, MsgType::CameraInfo, t_ns, |wr| {
+                    info.write(wr)
+                })?;
             }
         }
     }
