@@ -42,7 +42,7 @@ use terra_learn::visual::{
 use crate::error::{EvalError, Result};
 use crate::visual_data::{
     CLASSES, DataSet, DataSetConfig, DataSetSpec, FrameRecord, class_index, class_legend,
-    simulate_data_set, thesis_data_sets, tint_true_classes,
+    pure_frame_patches, simulate_data_set, thesis_data_sets, tint_true_classes,
 };
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::plot::image_panels;
@@ -394,7 +394,7 @@ fn pool_per_patch(patches: &[&PatchAppearance], max: usize) -> Array2<f64> {
 /// Share of pure patches (and of their pixels) of class `c` in labelled frames.
 fn class_shares(frames: &[&FrameRecord], c: usize) -> (Option<f64>, Option<f64>) {
     let (mut px, mut px_c, mut n, mut n_c) = (0usize, 0usize, 0usize, 0usize);
-    for (p, k, _) in pure(frames) {
+    for (p, k, _) in pure_frame_patches(frames) {
         px += p.pixel_count();
         n += 1;
         if k == c {
@@ -409,19 +409,6 @@ fn class_shares(frames: &[&FrameRecord], c: usize) -> (Option<f64>, Option<f64>)
 }
 
 /// Pure patches (with class index) of labelled frames, and where they came from.
-fn pure<'a>(frames: &[&'a FrameRecord]) -> Vec<(&'a PatchAppearance, usize, (usize, usize))> {
-    let mut v = Vec::new();
-    for (fi, f) in frames.iter().enumerate() {
-        let Some(truth) = &f.truth else { continue };
-        for (pi, (p, t)) in f.sensor.patches.iter().zip(truth).enumerate() {
-            if let Some(c) = t.scored_class().and_then(class_index) {
-                v.push((p, c, (fi, pi)));
-            }
-        }
-    }
-    v
-}
-
 type Scorers = Vec<std::result::Result<Box<dyn NoveltyScorer>, String>>;
 
 fn train_detectors(config: &NoveltyConfig, known: &Array2<f64>, world: &Array2<f64>) -> Scorers {
@@ -540,13 +527,13 @@ fn run_case(
 ) -> Option<NoveltyCase> {
     let nc = class_index(novel)?;
     let name = &data.spec.name;
-    let known_patches: Vec<&PatchAppearance> = pure(known_frames)
+    let known_patches: Vec<&PatchAppearance> = pure_frame_patches(known_frames)
         .into_iter()
         .filter(|(_, c, _)| *c != nc)
         .map(|(p, _, _)| p)
         .collect();
     let known = pool(&known_patches, config.pool_rows);
-    let tests = pure(test_frames);
+    let tests = pure_frame_patches(test_frames);
     let test_patches: Vec<PatchAppearance> = tests.iter().map(|(p, _, _)| (*p).clone()).collect();
     let is_novel: Vec<bool> = tests.iter().map(|(_, c, _)| *c == nc).collect();
     let n_novel = is_novel.iter().filter(|&&b| b).count();
@@ -727,7 +714,7 @@ pub fn run(config: &NoveltyConfig, out: &mut OutputDir) -> Result<NoveltyReport>
             .balanced_world_check
             .then(|| pool_per_patch(&world_patches, config.pool_rows));
         let mut test_per_class = vec![0; CLASSES.len()];
-        for (_, c, _) in pure(test_frames) {
+        for (_, c, _) in pure_frame_patches(test_frames) {
             test_per_class[c] += 1;
         }
         for (ni, &novel) in config.novel_classes.iter().enumerate() {

@@ -39,7 +39,7 @@ use terra_learn::visual::{
 use crate::error::{EvalError, Result};
 use crate::visual_data::{
     CLASSES, DataSet, DataSetConfig, DataSetSpec, DataSetSummary, FrameRecord, class_legend,
-    simulate_data_set, thesis_data_sets, tint_true_classes,
+    pure_frame_patches, simulate_data_set, split_train_test, thesis_data_sets, tint_true_classes,
 };
 use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::plot::image_panels;
@@ -242,20 +242,13 @@ pub struct VisualClassifierReport {
 fn pure_patches<'a>(
     frames: &[&'a FrameRecord],
 ) -> (Vec<&'a PatchAppearance>, Vec<usize>, Vec<(usize, usize)>) {
-    let mut patches = Vec::new();
-    let mut classes = Vec::new();
-    let mut origin = Vec::new();
-    for (fi, f) in frames.iter().enumerate() {
-        let Some(truth) = &f.truth else { continue };
-        for (pi, (p, t)) in f.sensor.patches.iter().zip(truth).enumerate() {
-            if let Some(c) = t.scored_class().and_then(crate::visual_data::class_index) {
-                patches.push(p);
-                classes.push(c);
-                origin.push((fi, pi));
-            }
-        }
+    let mut out = (Vec::new(), Vec::new(), Vec::new());
+    for (p, c, origin) in pure_frame_patches(frames) {
+        out.0.push(p);
+        out.1.push(c);
+        out.2.push(origin);
     }
-    (patches, classes, origin)
+    out
 }
 
 fn per_class_counts(classes: &[usize]) -> Vec<usize> {
@@ -466,14 +459,12 @@ fn evaluate(
 ) -> Evaluated {
     let name = data.spec.name.as_str();
     let labelled: Vec<&FrameRecord> = data.labelled().collect();
-    let n_train = config.train_frames.min(labelled.len().saturating_sub(1));
-    if n_train < config.train_frames {
-        warnings.push(format!(
-            "{name}: {} labelled frames: {n_train} train",
-            labelled.len()
-        ));
-    }
-    let (train, test) = labelled.split_at(n_train);
+    let (train, test) = split_train_test(
+        &labelled,
+        config.train_frames,
+        |n| format!("{name}: {} labelled frames: {n} train", labelled.len()),
+        warnings,
+    );
     let (train_p, train_c, _) = pure_patches(train);
     let (test_p, test_c, test_origin) = pure_patches(test);
     let cv_accuracy = tune_c(config, train, name, warnings);

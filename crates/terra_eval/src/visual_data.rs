@@ -30,6 +30,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use terra_core::TerrainClass;
 use terra_core::Timestamp;
+use terra_core::appearance::PatchAppearance;
 use terra_sim::scenario::{BehaviorKind, FeatureShape, FeatureSpec};
 use terra_sim::{LightingSpec, RangeSource, Scenario};
 
@@ -337,6 +338,55 @@ impl FrameRecord {
     pub fn is_labelled(&self) -> bool {
         self.truth.is_some()
     }
+}
+
+/// A scored patch: the patch, the index of its true class in [`CLASSES`],
+/// and where it came from, `(frame position, patch index)`.
+pub type PurePatch<'a> = (&'a PatchAppearance, usize, (usize, usize));
+
+/// The scored patches of a run of frames, each given as its patches and,
+/// when hand-labelled, their truth: every patch whose true majority is one
+/// of [`CLASSES`] and covers enough of it (not mixed), frame by frame.
+/// Unlabelled frames add nothing but keep their position.
+pub fn pure_patches<'a, I>(frames: I) -> Vec<PurePatch<'a>>
+where
+    I: IntoIterator<Item = (&'a [PatchAppearance], Option<&'a [PatchMajority]>)>,
+{
+    let mut v = Vec::new();
+    for (fi, (patches, truth)) in frames.into_iter().enumerate() {
+        let Some(truth) = truth else { continue };
+        for (pi, (p, t)) in patches.iter().zip(truth).enumerate() {
+            if let Some(c) = t.scored_class().and_then(class_index) {
+                v.push((p, c, (fi, pi)));
+            }
+        }
+    }
+    v
+}
+
+/// The first `train_frames` hand-labelled frames train and the rest test,
+/// with at least one frame kept to test; when fewer than `train_frames`
+/// train, `warning(trained)` is added to `warnings`.
+pub fn split_train_test<'s, T>(
+    labelled: &'s [T],
+    train_frames: usize,
+    warning: impl FnOnce(usize) -> String,
+    warnings: &mut Vec<String>,
+) -> (&'s [T], &'s [T]) {
+    let n_train = train_frames.min(labelled.len().saturating_sub(1));
+    if n_train < train_frames {
+        warnings.push(warning(n_train));
+    }
+    labelled.split_at(n_train)
+}
+
+/// [`pure_patches`] of simulated frames.
+pub fn pure_frame_patches<'a>(frames: &[&'a FrameRecord]) -> Vec<PurePatch<'a>> {
+    pure_patches(
+        frames
+            .iter()
+            .map(|f| (f.sensor.patches.as_slice(), f.truth.as_deref())),
+    )
 }
 
 /// Counts describing one data set (written to JSON).

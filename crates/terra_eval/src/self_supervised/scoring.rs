@@ -41,17 +41,14 @@ pub(super) struct TestSet {
 }
 
 pub(super) fn pure_patches(frames: &[Rendered]) -> TestSet {
-    let mut patches = Vec::new();
-    let mut truth = Vec::new();
-    for f in frames {
-        let Some(t) = &f.truth else { continue };
-        for (p, pt) in f.patches.iter().zip(t) {
-            if let Some(c) = pt.scored_class().and_then(class_index) {
-                patches.push(p.clone());
-                truth.push(c);
-            }
-        }
-    }
+    let (patches, truth) = crate::visual_data::pure_patches(
+        frames
+            .iter()
+            .map(|f| (f.patches.as_slice(), f.truth.as_deref())),
+    )
+    .into_iter()
+    .map(|(p, c, _)| (p.clone(), c))
+    .unzip();
     TestSet { patches, truth }
 }
 
@@ -188,14 +185,17 @@ pub(super) fn evaluate(
         .map_err(|e| EvalError::Config(format!("remote memory: {e}")))?;
     let (labelled, frames_stored, frames_excluded) =
         render_stereo(t, config, &mut memory, warnings)?;
-    let n_train = config.train_frames.min(labelled.len().saturating_sub(1));
-    if n_train < config.train_frames {
-        warnings.push(format!(
-            "{name}: {} hand-labelled frames: {n_train} train the manual classifiers",
-            labelled.len()
-        ));
-    }
-    let (train_frames, test_frames) = labelled.split_at(n_train);
+    let (train_frames, test_frames) = crate::visual_data::split_train_test(
+        &labelled,
+        config.train_frames,
+        |n| {
+            format!(
+                "{name}: {} hand-labelled frames: {n} train the manual classifiers",
+                labelled.len()
+            )
+        },
+        warnings,
+    );
     let train = pure_patches(train_frames);
     let test = pure_patches(test_frames);
     if test.patches.is_empty() {
