@@ -1,7 +1,7 @@
 //! `terralearn experiment` end to end on tiny data sets.
 
 mod common;
-use common::{BIN, TestResult};
+use common::{BIN, TestResult, failure_stderr};
 
 use std::process::Command;
 
@@ -59,8 +59,7 @@ fn experiment_reports_bad_settings() -> TestResult {
         ])
         .arg(tmp.path())
         .output()?;
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = failure_stderr(&out);
     assert!(
         stderr.starts_with("error: experiment torque-clustering"),
         "{stderr}"

@@ -70,8 +70,7 @@ fn torque_features_and_bad_input() -> Result<(), Box<dyn std::error::Error>> {
         &out,
         &["--states".as_ref(), states.as_os_str()],
     )?;
-    assert!(!output.status.success());
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = common::failure_stderr(&output);
     assert!(
         stderr.contains("t_start_s") && stderr.contains("states.csv"),
         "{stderr}"

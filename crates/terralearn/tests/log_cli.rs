@@ -1,7 +1,7 @@
 //! `terralearn log info` on a small log written through terra_log's writer.
 
 mod common;
-use common::{BIN, TestResult, success_stdout};
+use common::{BIN, TestResult, assert_fails_with, failure_stderr, success_stdout};
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -101,16 +101,14 @@ fn info_without_truth() -> TestResult {
 fn bad_logs_fail_with_the_file_named() -> TestResult {
     let tmp = tempfile::tempdir()?;
     let out = log_info(&tmp.path().join("nope"), false)?;
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("nope"));
+    assert_fails_with(&out, "nope");
 
     small_log(tmp.path())?;
     let torque = tmp.path().join("torque.npy");
     let bytes = std::fs::read(&torque)?;
     std::fs::write(&torque, &bytes[..bytes.len() / 2])?;
     let out = log_info(tmp.path(), false)?;
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = failure_stderr(&out);
     assert!(
         stderr.contains("torque.npy") && stderr.contains("truncated"),
         "{stderr}"

@@ -8,6 +8,9 @@ use std::process::{Command, Output};
 
 use ndarray::{Array1, Array2};
 
+mod common;
+use common::{assert_fails_with, failure_stderr};
+
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../terra_learn/tests/fixtures")
@@ -238,8 +241,7 @@ fn bad_inputs_give_clear_errors() {
         bad.to_str().unwrap(),
         dir.path().join("m").to_str().unwrap(),
     ]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = failure_stderr(&out);
     assert!(err.contains("line 2") && err.contains("oops"), "{err}");
 
     let data = fixture("iris_rbf_prob.data");
@@ -251,8 +253,7 @@ fn bad_inputs_give_clear_errors() {
         data.to_str().unwrap(),
         dir.path().join("m").to_str().unwrap(),
     ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("C must be"));
+    assert_fails_with(&out, "C must be");
 
     let one_class = dir.path().join("one.data");
     fs::write(&one_class, "1 1:0.5\n1 1:0.7\n").unwrap();
@@ -262,8 +263,7 @@ fn bad_inputs_give_clear_errors() {
         one_class.to_str().unwrap(),
         dir.path().join("m").to_str().unwrap(),
     ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("only class 1"));
+    assert_fails_with(&out, "only class 1");
 
     let broken = dir.path().join("broken.model");
     fs::write(&broken, "svm_type c_svc\nkernel_type rbf\ngamma 1\nnr_class 2\ntotal_sv 3\nrho 0\nlabel 1 -1\nnr_sv 2 1\nSV\n1 1:1\n").unwrap();
@@ -274,10 +274,8 @@ fn bad_inputs_give_clear_errors() {
         broken.to_str().unwrap(),
         dir.path().join("o").to_str().unwrap(),
     ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("total_sv"));
+    assert_fails_with(&out, "total_sv");
 
     let out = terralearn(&["svm", "train", "-x", "1", data.to_str().unwrap()]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown option -x"));
+    assert_fails_with(&out, "unknown option -x");
 }

@@ -2,7 +2,7 @@
 //! frames, then view a frame; bad frame index and camera-less logs are errors.
 
 mod common;
-use common::{BIN, TestResult, builtin_toml, success_stdout};
+use common::{BIN, TestResult, assert_fails_with, builtin_toml, failure_stderr, success_stdout};
 
 use std::process::Command;
 
@@ -69,8 +69,7 @@ fn view_writes_a_two_panel_png_and_json() -> TestResult {
         .arg(tmp.path().join("log-true"))
         .args(["--frame", "999"])
         .output()?;
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("out of range"));
+    assert_fails_with(&out, "out of range");
     Ok(())
 }
 
@@ -82,8 +81,7 @@ fn view_of_a_log_without_cameras_says_what_to_do() -> TestResult {
         .arg("view")
         .arg(tmp.path().join("log-false"))
         .output()?;
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = failure_stderr(&out);
     assert!(
         err.contains("no stereo frames") && err.contains("enabled = true"),
         "{err}"

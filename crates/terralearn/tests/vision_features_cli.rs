@@ -1,7 +1,7 @@
 //! `terralearn features color|texture|geometry` on PNG and `.npy` files.
 
 mod common;
-use common::TestResult;
+use common::{TestResult, assert_fails_with};
 
 use ndarray::{Array1, Array2, Array3};
 use ndarray_npy::{read_npy, write_npy};
@@ -53,8 +53,7 @@ fn sixteen_bit_png_is_scaled_and_grayscale_is_refused_for_color() -> TestResult 
     let gray = dir.path().join("gray.png");
     image::GrayImage::from_pixel(8, 8, image::Luma([100])).save(&gray)?;
     let o = run("color", &gray, &out, &[])?;
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("grayscale"));
+    assert_fails_with(&o, "grayscale");
     // Texture accepts a grayscale PNG as the gray image of eq. 3-1: constant -> zero texture.
     let tex = dir.path().join("t.npy");
     let o = run("texture", &gray, &tex, &[])?;
@@ -83,14 +82,12 @@ fn texture_of_npy_ramp_and_bad_npy_values() -> TestResult {
     bad[[3, 5, 1]] = f32::NAN;
     write_npy(&input, &bad)?;
     let o = run("texture", &input, &out, &[])?;
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("row 3, column 5"));
+    assert_fails_with(&o, "row 3, column 5");
 
     let two_channels = Array3::<f32>::zeros((4, 4, 2));
     write_npy(&input, &two_channels)?;
     let o = run("color", &input, &out, &[])?;
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("x 3"));
+    assert_fails_with(&o, "x 3");
     Ok(())
 }
 
@@ -116,8 +113,7 @@ fn geometry_of_points_and_per_patch_table() -> TestResult {
     // Too few points: a clear error.
     write_npy(&input, &Array2::<f64>::zeros((2, 3)))?;
     let o = run("geometry", &input, &out, &[])?;
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("at least 3 points"));
+    assert_fails_with(&o, "at least 3 points");
 
     // Per patch: 3 points in patch (0, 0), 1 in patch (2, 0), a NaN point dropped.
     let pts = Array2::from_shape_vec(

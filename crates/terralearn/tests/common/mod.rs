@@ -31,6 +31,23 @@ pub fn success_stdout(out: &Output) -> Result<String, Box<dyn std::error::Error>
     Ok(String::from_utf8(out.stdout.clone())?)
 }
 
+/// Stderr of a command that must have failed; the failure message shows
+/// its stdout.
+pub fn failure_stderr(out: &Output) -> String {
+    assert!(
+        !out.status.success(),
+        "the command succeeded; stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A command that must have failed with `needle` in its stderr.
+pub fn assert_fails_with(out: &Output, needle: &str) {
+    let err = failure_stderr(out);
+    assert!(err.contains(needle), "stderr lacks {needle:?}: {err}");
+}
+
 /// `terralearn features KIND --in INPUT [EXTRA...] --out OUT`.
 pub fn features(
     kind: &str,
