@@ -509,14 +509,7 @@ fn evaluate(
             ..VisualClassifierParams::thesis()
         };
         fit(&params, &train_p, &train_c, name, &mut quiet)
-            .map(|m| {
-                m.labels()
-                    .iter()
-                    .filter_map(|&l| usize::try_from(l).ok())
-                    .filter_map(|l| CLASSES.get(l))
-                    .map(|c| c.name().to_string())
-                    .collect()
-            })
+            .map(|m| crate::visual_data::trained_class_names(&m))
             .unwrap_or_default()
     };
     if test_p.is_empty() {

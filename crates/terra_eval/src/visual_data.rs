@@ -380,6 +380,18 @@ pub fn split_train_test<'s, T>(
     labelled.split_at(n_train)
 }
 
+/// The names of the classes a visual classifier was trained on (its
+/// labels are indices into [`CLASSES`]).
+pub fn trained_class_names(model: &terra_learn::visual::VisualClassifier) -> Vec<String> {
+    model
+        .labels()
+        .iter()
+        .filter_map(|&l| usize::try_from(l).ok())
+        .filter_map(|l| CLASSES.get(l))
+        .map(|c| c.name().to_string())
+        .collect()
+}
+
 /// [`pure_patches`] of simulated frames.
 pub fn pure_frame_patches<'a>(frames: &[&'a FrameRecord]) -> Vec<PurePatch<'a>> {
     pure_patches(

@@ -86,19 +86,19 @@ fn written_log_reads_back_with_all_streams_at_their_rates() -> TestResult {
     let dir = tempfile::tempdir()?;
     sim.write(dir.path())?;
     let log = terra_log::read_sensor_log(dir.path())?;
-    for kind in [
-        StreamKind::Vibration,
-        StreamKind::Torque,
-        StreamKind::WheelEncoders,
-        StreamKind::Behavior,
-        StreamKind::SinkageAbs,
-        StreamKind::SinkageRel,
-        StreamKind::Tilt,
-        StreamKind::Odometry,
-    ] {
-        assert!(log.has_stream(kind), "missing {kind}");
+    // Every stream of the rover, and none of the testbed's force sensor or
+    // of the format-2 channels of imported robots.
+    for kind in StreamKind::ALL {
+        let expected = !matches!(
+            kind,
+            StreamKind::DrawbarPull
+                | StreamKind::VibrationChannels
+                | StreamKind::WheelTorque
+                | StreamKind::WheelSpeed
+                | StreamKind::TerrainLabels
+        );
+        assert_eq!(log.has_stream(kind), expected, "stream {kind}");
     }
-    assert!(!log.has_stream(StreamKind::DrawbarPull));
     let duration = log.manifest.time_span.duration_s();
     let torque = log.torque.as_ref().map_or(0, Vec::len) as f64;
     assert!(

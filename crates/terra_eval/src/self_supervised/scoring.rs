@@ -97,14 +97,7 @@ pub(super) fn score(
     truth: &[usize],
 ) -> ClassifierScore {
     let classes_trained = model
-        .map(|m| {
-            m.labels()
-                .iter()
-                .filter_map(|&l| usize::try_from(l).ok())
-                .filter_map(|l| CLASSES.get(l))
-                .map(|c| c.name().to_string())
-                .collect()
-        })
+        .map(crate::visual_data::trained_class_names)
         .unwrap_or_default();
     let (best, end, per_class_auc) = match d {
         Some(d) if !truth.is_empty() => {
