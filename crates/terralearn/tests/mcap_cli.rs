@@ -21,6 +21,23 @@ fn terralearn(args: &[&str]) -> String {
     text
 }
 
+/// `terralearn simulate` of 1 m of the built-in `mars` scenario with
+/// cameras, with `extra` options, into `out`.
+fn simulate_mars(extra: &[&str], out: &str) -> String {
+    let mut args = vec![
+        "simulate",
+        "--scenario",
+        "mars",
+        "--distance-m",
+        "1",
+        "--cameras",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out]);
+    terralearn(&args)
+}
+
 fn files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
@@ -34,17 +51,7 @@ fn files(dir: &Path) -> Vec<String> {
 fn simulate_export_import_run_gives_the_same_map() {
     let dir = tempfile::tempdir().unwrap();
     let p = |s: &str| dir.path().join(s).to_string_lossy().into_owned();
-    terralearn(&[
-        "simulate",
-        "--scenario",
-        "mars",
-        "--distance-m",
-        "1",
-        "--cameras",
-        "--quiet",
-        "--out",
-        &p("a"),
-    ]);
+    simulate_mars(&[], &p("a"));
     let export = terralearn(&[
         "log",
         "export",
@@ -110,21 +117,10 @@ fn simulate_export_import_run_gives_the_same_map() {
         );
     }
     // simulate --format mcap writes the same bag as simulate + log export.
-    terralearn(&[
-        "simulate",
-        "--scenario",
-        "mars",
-        "--distance-m",
-        "1",
-        "--cameras",
-        "--quiet",
-        "--format",
-        "mcap",
-        "--compression",
-        "lz4",
-        "--out",
+    simulate_mars(
+        &["--format", "mcap", "--compression", "lz4"],
         &p("direct.mcap"),
-    ]);
+    );
     assert_eq!(
         std::fs::read(p("direct.mcap")).unwrap(),
         std::fs::read(p("a.mcap")).unwrap()
