@@ -49,6 +49,7 @@ use crate::error::{EvalError, Result};
 use crate::vibration::RocXY;
 use terra_report::output::OutputDir;
 use terra_report::plot::{Axes, RocSeries, Series, confusion_matrix, draw_class_roc, line_chart};
+use terra_report::table::ThesisTable;
 
 /// Experiment name (CLI and default output folder).
 pub const NAME: &str = "borealtc";
@@ -854,22 +855,27 @@ pub fn markdown(r: &BorealTcReport) -> String {
         r.config.folds,
         r.config.inner_folds
     );
-    let _ = writeln!(
-        s,
-        "| terrain | runs | windows | time in windows (s) |\n|---|---:|---:|---:|"
-    );
+    let mut terrains = ThesisTable::new(&["terrain", "runs", "windows", "time in windows (s)"]);
+    terrains.align_right(1..4);
     for t in &r.terrains {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {:.0} |",
-            t.terrain, t.runs, t.windows, t.windowed_s
-        );
+        terrains.row([
+            t.terrain.clone(),
+            t.runs.to_string(),
+            t.windows.to_string(),
+            format!("{:.0}", t.windowed_s),
+        ]);
     }
+    s.push_str(&terrains.markdown());
     let _ = writeln!(s, "\n## Channel sets\n");
-    let _ = writeln!(
-        s,
-        "| channels | features (per nfft rule) | accuracy, mean of folds [95 % CI] (%) | pooled (%) | balanced (%) | (nfft[, eq = equal blocks], C, gamma) chosen per fold |\n|---|---:|---:|---:|---:|---|"
-    );
+    let mut sets = ThesisTable::new(&[
+        "channels",
+        "features (per nfft rule)",
+        "accuracy, mean of folds [95 % CI] (%)",
+        "pooled (%)",
+        "balanced (%)",
+        "(nfft[, eq = equal blocks], C, gamma) chosen per fold",
+    ]);
+    sets.align_right(1..5);
     for set in &r.sets {
         let chosen: Vec<String> = set
             .chosen
@@ -889,17 +895,16 @@ pub fn markdown(r: &BorealTcReport) -> String {
             .iter()
             .map(usize::to_string)
             .collect();
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {:.1} | {:.1} | {} |",
-            set.set.name,
+        sets.row([
+            set.set.name.clone(),
             dims.join(" / "),
             ci_text(Some(set.mean_accuracy)),
-            100.0 * set.pooled_accuracy,
-            100.0 * set.balanced_accuracy,
-            chosen.join(" ")
-        );
+            format!("{:.1}", 100.0 * set.pooled_accuracy),
+            format!("{:.1}", 100.0 * set.balanced_accuracy),
+            chosen.join(" "),
+        ]);
     }
+    s.push_str(&sets.markdown());
     let _ = writeln!(
         s,
         "\nLeaving the least confident windows unclassified (2.1.4; thesis: 50 % classified at 92 % on its vibration data):"
@@ -919,42 +924,42 @@ pub fn markdown(r: &BorealTcReport) -> String {
         s,
         "\n## Per-class %TP (pooled; mean of folds [95 % CI]) and one-vs-rest ROC area of P(class)\n"
     );
-    let mut header = String::from("| terrain | windows |");
-    let mut rule = String::from("|---|---:|");
+    let mut header = vec!["terrain".to_owned(), "windows".to_owned()];
     for set in &r.sets {
-        let _ = write!(header, " {} %TP | {} AUC |", set.set.name, set.set.name);
-        rule.push_str("---:|---:|");
+        header.push(format!("{} %TP", set.set.name));
+        header.push(format!("{} AUC", set.set.name));
     }
-    let _ = writeln!(s, "{header}\n{rule}");
+    let mut per_class = ThesisTable::new(&header);
+    per_class.align_right(1..header.len());
     for (c, class) in r.classes.iter().enumerate() {
         let n = r.sets.first().map_or(0, |x| x.per_class[c].n);
-        let _ = write!(s, "| {class} | {n} |");
+        let mut cells = vec![class.clone(), n.to_string()];
         for set in &r.sets {
             let pc = &set.per_class[c];
-            let _ = write!(
-                s,
-                " {:.1} ({}) | {} |",
+            cells.push(format!(
+                "{:.1} ({})",
                 100.0 * pc.tp_rate,
-                ci_text(pc.tp_rate_ci),
-                pc.auc.map_or_else(|| "-".to_owned(), |a| format!("{a:.3}"))
-            );
+                ci_text(pc.tp_rate_ci)
+            ));
+            cells.push(pc.auc.map_or_else(|| "-".to_owned(), |a| format!("{a:.3}")));
         }
-        let _ = writeln!(s);
+        per_class.row(cells);
     }
+    s.push_str(&per_class.markdown());
     let _ = writeln!(
         s,
         "\n## Published results on BorealTC (different protocol)\n"
     );
-    let _ = writeln!(s, "| model | accuracy (%) | source |\n|---|---:|---|");
+    let mut published = ThesisTable::new(&["model", "accuracy (%)", "source"]);
+    published.align_right([1]);
     for p in &r.published {
-        let _ = writeln!(
-            s,
-            "| {} | {:.2} | {} |",
-            p.model,
-            100.0 * p.accuracy,
-            p.source
-        );
+        published.row([
+            p.model.to_string(),
+            format!("{:.2}", 100.0 * p.accuracy),
+            p.source.to_string(),
+        ]);
     }
+    s.push_str(&published.markdown());
     let _ = writeln!(s, "\n{}\n", r.published_protocol);
     if !r.warnings.is_empty() {
         let _ = writeln!(s, "## Warnings\n");

@@ -44,6 +44,7 @@ use terra_report::output::{OutputDir, pct, pct_opt};
 use terra_report::pca::Pca;
 use terra_report::plot::{Axes, ScatterPanel, Series, line_chart, scatter_panels};
 use terra_report::progress::bar;
+use terra_report::table::ThesisTable;
 use terra_run::RunError;
 use terra_truth::label as truth;
 
@@ -1098,94 +1099,93 @@ pub fn markdown(r: &VibrationReport) -> String {
         s,
         "| segments dropped (boundary / no features) | — | {dropped} / {unusable} |\n"
     );
-    let mut header = "| result | thesis |".to_string();
-    let mut rule = "|---|---|".to_string();
-    for run in &r.runs {
-        let _ = write!(
-            header,
-            " ours, {} (C={}, γ={:e}) |",
-            run.name, run.c, run.gamma
-        );
-        rule.push_str("---|");
-    }
-    let _ = writeln!(s, "{header}\n{rule}");
-    let row = |s: &mut String, name: &str, thesis: String, f: &dyn Fn(&ClassifierRun) -> String| {
-        let _ = write!(s, "| {name} | {thesis} |");
-        for run in &r.runs {
-            let _ = write!(s, " {} |", f(run));
-        }
-        s.push('\n');
-    };
     let by_class =
         |run: &ClassifierRun, name: &str| run.per_class.iter().find(|c| c.class == name).cloned();
-    row(
-        &mut s,
-        "confidence with 50 % classified",
-        pct(r.thesis.confidence_at_half_classified),
-        &|run| pct_opt(run.confidence_at_half_classified),
-    );
-    row(
-        &mut s,
-        "classified at ≥ 92 % confidence",
-        "50 %".into(),
-        &|run| pct_opt(run.classified_at_92pct_confidence),
-    );
-    row(&mut s, "accuracy, all classified", "—".into(), &|run| {
-        pct(run.accuracy_all_classified)
-    });
-    row(&mut s, "rock: %TP at %FP ≤ 1 %", "> 50 %".into(), &|run| {
-        pct_opt(by_class(run, "rock").map(|c| c.tp_at_fp_1pct))
-    });
-    row(
-        &mut s,
-        "beach grass: %TP at %FP ≤ 3 %",
-        "≈ 50 %".into(),
-        &|run| pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_fp_3pct)),
-    );
-    row(
-        &mut s,
-        "sand: %TP at %FP ≤ 5 %",
-        "≈ 50 %".into(),
-        &|run| pct_opt(by_class(run, "sand").map(|c| c.tp_at_fp_5pct)),
-    );
-    row(
-        &mut s,
-        "rock: %TP, nothing unclassified",
-        pct(r.thesis.tp_at_end_rock_grass[0]),
-        &|run| pct_opt(by_class(run, "rock").map(|c| c.tp_at_end)),
-    );
-    row(
-        &mut s,
-        "beach grass: %TP, nothing unclassified",
-        pct(r.thesis.tp_at_end_rock_grass[1]),
-        &|run| pct_opt(by_class(run, "beach_grass").map(|c| c.tp_at_end)),
-    );
-    row(
-        &mut s,
-        "sand: %TP, nothing unclassified",
-        "—".into(),
-        &|run| pct_opt(by_class(run, "sand").map(|c| c.tp_at_end)),
-    );
-    row(
-        &mut s,
-        "5.1.2.2: patches labelled by agreement (agreed / observed)",
-        "—".into(),
-        &|run| format!("{} / {}", run.patch_labels.agreed, run.patch_labels.patches),
-    );
-    row(
-        &mut s,
-        "5.1.2.2: accuracy of segments on agreed patches",
-        "—".into(),
-        &|run| pct_opt(run.patch_labels.accuracy_on_agreed),
-    );
-    for class in &r.classes {
-        row(
-            &mut s,
-            &format!("{class}: AUC, one-vs-rest on P(class)"),
+    type Cell<'r> = Box<dyn Fn(&ClassifierRun) -> String + 'r>;
+    let tp_at = |class: &'static str, f: fn(&ClassRoc) -> f64| -> Cell<'_> {
+        Box::new(move |run| pct_opt(by_class(run, class).map(|c| f(&c))))
+    };
+    let mut rows: Vec<(String, String, Cell<'_>)> = vec![
+        (
+            "confidence with 50 % classified".into(),
+            pct(r.thesis.confidence_at_half_classified),
+            Box::new(|run| pct_opt(run.confidence_at_half_classified)),
+        ),
+        (
+            "classified at ≥ 92 % confidence".into(),
+            "50 %".into(),
+            Box::new(|run| pct_opt(run.classified_at_92pct_confidence)),
+        ),
+        (
+            "accuracy, all classified".into(),
             "—".into(),
-            &|run| by_class(run, class).map_or("—".into(), |c| format!("{:.3}", c.auc)),
+            Box::new(|run| pct(run.accuracy_all_classified)),
+        ),
+        (
+            "rock: %TP at %FP ≤ 1 %".into(),
+            "> 50 %".into(),
+            tp_at("rock", |c| c.tp_at_fp_1pct),
+        ),
+        (
+            "beach grass: %TP at %FP ≤ 3 %".into(),
+            "≈ 50 %".into(),
+            tp_at("beach_grass", |c| c.tp_at_fp_3pct),
+        ),
+        (
+            "sand: %TP at %FP ≤ 5 %".into(),
+            "≈ 50 %".into(),
+            tp_at("sand", |c| c.tp_at_fp_5pct),
+        ),
+        (
+            "rock: %TP, nothing unclassified".into(),
+            pct(r.thesis.tp_at_end_rock_grass[0]),
+            tp_at("rock", |c| c.tp_at_end),
+        ),
+        (
+            "beach grass: %TP, nothing unclassified".into(),
+            pct(r.thesis.tp_at_end_rock_grass[1]),
+            tp_at("beach_grass", |c| c.tp_at_end),
+        ),
+        (
+            "sand: %TP, nothing unclassified".into(),
+            "—".into(),
+            tp_at("sand", |c| c.tp_at_end),
+        ),
+        (
+            "5.1.2.2: patches labelled by agreement (agreed / observed)".into(),
+            "—".into(),
+            Box::new(|run| format!("{} / {}", run.patch_labels.agreed, run.patch_labels.patches)),
+        ),
+        (
+            "5.1.2.2: accuracy of segments on agreed patches".into(),
+            "—".into(),
+            Box::new(|run| pct_opt(run.patch_labels.accuracy_on_agreed)),
+        ),
+    ];
+    for class in &r.classes {
+        rows.push((
+            format!("{class}: AUC, one-vs-rest on P(class)"),
+            "—".into(),
+            Box::new(move |run| {
+                by_class(run, class).map_or("—".into(), |c| format!("{:.3}", c.auc))
+            }),
+        ));
+    }
+    let mut header = vec!["result".to_string(), "thesis".to_string()];
+    header.extend(
+        r.runs
+            .iter()
+            .map(|run| format!("ours, {} (C={}, γ={:e})", run.name, run.c, run.gamma)),
+    );
+    let mut table = ThesisTable::new(&header);
+    for (name, thesis, ours) in &rows {
+        table.row(
+            [name.clone(), thesis.clone()]
+                .into_iter()
+                .chain(r.runs.iter().map(ours)),
         );
     }
+    s.push_str(&table.markdown());
     if let Some(t) = &r.tuning {
         let _ = writeln!(
             s,
@@ -1203,24 +1203,13 @@ pub fn markdown(r: &VibrationReport) -> String {
         );
     }
     if let Some(p) = &r.pca {
+        let pcts = |v: &[f64]| v.iter().map(|x| pct(*x)).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             s,
             "\nFig. 2-5 PCA: the first four components explain {} of the feature variance; the class explains {} of each component's variance, the traverse (data set) {}.",
-            p.explained
-                .iter()
-                .map(|v| pct(*v))
-                .collect::<Vec<_>>()
-                .join(", "),
-            p.class_eta2
-                .iter()
-                .map(|v| pct(*v))
-                .collect::<Vec<_>>()
-                .join(", "),
-            p.traverse_eta2
-                .iter()
-                .map(|v| pct(*v))
-                .collect::<Vec<_>>()
-                .join(", ")
+            pcts(&p.explained),
+            pcts(&p.class_eta2),
+            pcts(&p.traverse_eta2)
         );
     }
     let failed: Vec<&String> = r

@@ -12,6 +12,7 @@ use crate::stats::{MeanStd, ci_text};
 pub struct ThesisTable {
     header: Vec<String>,
     rows: Vec<Vec<String>>,
+    right_aligned: Vec<usize>,
 }
 
 impl ThesisTable {
@@ -20,7 +21,15 @@ impl ThesisTable {
         ThesisTable {
             header: header.iter().map(|s| s.as_ref().to_string()).collect(),
             rows: Vec::new(),
+            right_aligned: Vec::new(),
         }
+    }
+
+    /// Right-align these columns (`---:` in the rule under the header), as
+    /// for columns of numbers.
+    pub fn align_right(&mut self, columns: impl IntoIterator<Item = usize>) -> &mut Self {
+        self.right_aligned.extend(columns);
+        self
     }
 
     /// Append a body row (shorter rows are padded with empty cells when
@@ -49,7 +58,13 @@ impl ThesisTable {
         let cols = self.header.len();
         let mut s = line(&self.header, cols);
         s.push('|');
-        s.push_str(&"---|".repeat(cols));
+        for k in 0..cols {
+            s.push_str(if self.right_aligned.contains(&k) {
+                "---:|"
+            } else {
+                "---|"
+            });
+        }
         s.push('\n');
         for r in &self.rows {
             s.push_str(&line(r, cols));
@@ -246,6 +261,16 @@ mod tests {
             "| | thesis | ours |\n|---|---|---|\n| Mean | 95.1 % [93.1 – 97.1] | — |\n| short | | |\n"
         );
         assert_eq!(t.len(), 2);
+    }
+
+    #[test]
+    fn right_aligned_columns() {
+        let mut t = ThesisTable::new(&["terrain", "runs", "source"]);
+        t.align_right([1]).row(["sand", "12", "BorealTC"]);
+        assert_eq!(
+            t.markdown(),
+            "| terrain | runs | source |\n|---|---:|---|\n| sand | 12 | BorealTC |\n"
+        );
     }
 
     #[test]
