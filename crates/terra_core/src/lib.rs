@@ -18,6 +18,8 @@
 //!   by every learner.
 //! * [`prediction`] — a patch's class probabilities with *Unknown* last
 //!   ([`TerrainPrediction`]), from the classifier to the map.
+//! * [`splitmix`] — SplitMix64, for numbers reproduced bit for bit outside
+//!   Rust (benchmark data of the Python reference scripts, derived seeds).
 //!
 //! ## Example
 //! ```
@@ -36,6 +38,7 @@ pub mod frames;
 pub mod grid;
 pub mod learn;
 pub mod prediction;
+pub mod splitmix;
 mod time;
 
 pub use class::{TerrainClass, TractionClass};

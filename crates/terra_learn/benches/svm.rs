@@ -15,6 +15,7 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::time::Duration;
+use terra_core::splitmix::SplitMix64; // mirrored in benches/reference/*.py
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ndarray::{Array2, s};
@@ -22,31 +23,9 @@ use terra_core::learn::Fit;
 use terra_learn::Dataset;
 use terra_learn::svm::{Kernel, SvmParams, libsvm_rs_decision_values, to_libsvm_rs};
 
-/// SplitMix64, mirrored in libsvm_bench.py so both sides see the same data.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
-    }
-    /// Box–Muller (one value per pair of uniforms).
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
-
 /// (a) "known" terrain (+1) vs "world" (-1): the world is 20 % known-like
 /// pixels and 80 % broader appearance; features roughly in [0, 1].
-fn novelty_rows(rng: &mut SplitMix, n: usize, known: bool) -> Array2<f64> {
+fn novelty_rows(rng: &mut SplitMix64, n: usize, known: bool) -> Array2<f64> {
     let mut x = Array2::zeros((n, 17));
     for i in 0..n {
         let like_known = known || rng.uniform() < 0.2;
@@ -62,7 +41,7 @@ fn novelty_rows(rng: &mut SplitMix, n: usize, known: bool) -> Array2<f64> {
 }
 
 fn novelty_data() -> (Dataset, Array2<f64>) {
-    let mut rng = SplitMix(1);
+    let mut rng = SplitMix64::new(1);
     let known = novelty_rows(&mut rng, 400, true);
     let world = novelty_rows(&mut rng, 2000, false);
     let x = ndarray::concatenate![ndarray::Axis(0), known, world];
@@ -75,7 +54,7 @@ fn novelty_data() -> (Dataset, Array2<f64>) {
 }
 
 /// (b) three terrain classes in a 4-D colour space, overlapping.
-fn color_rows(rng: &mut SplitMix, n: usize, class: usize) -> Array2<f64> {
+fn color_rows(rng: &mut SplitMix64, n: usize, class: usize) -> Array2<f64> {
     const MEANS: [[f64; 4]; 3] = [
         [0.2, 0.3, 0.5, 0.1],
         [0.5, 0.4, 0.3, 0.3],
@@ -91,7 +70,7 @@ fn color_rows(rng: &mut SplitMix, n: usize, class: usize) -> Array2<f64> {
 }
 
 fn color_data() -> (Dataset, Array2<f64>) {
-    let mut rng = SplitMix(2);
+    let mut rng = SplitMix64::new(2);
     let parts: Vec<Array2<f64>> = (0..3).map(|c| color_rows(&mut rng, 400, c)).collect();
     let x = ndarray::concatenate![ndarray::Axis(0), parts[0], parts[1], parts[2]];
     let y: Vec<i32> = (0..1200).map(|i: i32| i / 400 + 1).collect();
@@ -102,7 +81,7 @@ fn color_data() -> (Dataset, Array2<f64>) {
 
 /// (c) 558 features of scale ~5, class means differing on the first 60.
 fn wide_data() -> Dataset {
-    let mut rng = SplitMix(3);
+    let mut rng = SplitMix64::new(3);
     let counts = [1289usize, 209, 95];
     let n: usize = counts.iter().sum();
     let mut x = Array2::zeros((n, 558));

@@ -14,6 +14,7 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::time::Duration;
+use terra_core::splitmix::SplitMix64; // mirrored in benches/reference/*.py
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ndarray::Array2;
@@ -27,29 +28,8 @@ const SEGMENT_LEN: usize = 44_100;
 const POOL: usize = 64;
 const SEGMENTS: usize = 1593;
 
-/// SplitMix64 + Box-Muller, mirrored in `reference/welch_bench.py`.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
-
 /// AR(1) noise `x[n] = a x[n-1] + e[n]`: `a` sets the spectral tilt.
-fn segment(rng: &mut SplitMix, a: f64) -> Vec<f64> {
+fn segment(rng: &mut SplitMix64, a: f64) -> Vec<f64> {
     let mut x = vec![0.0; SEGMENT_LEN];
     let mut prev = 0.0;
     for v in &mut x {
@@ -60,7 +40,7 @@ fn segment(rng: &mut SplitMix, a: f64) -> Vec<f64> {
 }
 
 fn pool() -> Vec<Vec<f64>> {
-    let mut rng = SplitMix(2009);
+    let mut rng = SplitMix64::new(2009);
     (0..POOL)
         .map(|i| segment(&mut rng, 0.3 + 0.6 * (i % 8) as f64 / 8.0))
         .collect()
@@ -93,7 +73,7 @@ fn end_to_end(c: &mut Criterion) {
     let extractor = VibrationFeatures::new(VibrationFeatureConfig::default()).unwrap();
     // Three overlapping "terrains": AR coefficients around 0.5, 0.6, 0.7
     // with per-segment jitter and gain scatter, 400 / 120 / 80 segments.
-    let mut rng = SplitMix(7);
+    let mut rng = SplitMix64::new(7);
     let counts = [400usize, 120, 80];
     let mut rows = Vec::new();
     let mut labels = Vec::new();

@@ -295,12 +295,7 @@ fn subsample(
 
 /// A per-(frame, patch) seed: SplitMix64 over the seed, time and patch index.
 fn patch_seed(seed: u64, time: Timestamp, patch: PatchIndex) -> u64 {
-    fn splitmix64(x: u64) -> u64 {
-        let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+    use terra_core::splitmix::mix as splitmix64;
     let cell = u64::from(patch.forward as u32) | (u64::from(patch.right as u32) << 32);
     splitmix64(splitmix64(splitmix64(seed) ^ time.as_nanos() as u64) ^ cell)
 }

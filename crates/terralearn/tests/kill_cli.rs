@@ -18,20 +18,6 @@ use common::{BIN, TestResult, builtin_toml};
 /// Kills per command.
 const KILLS: usize = 10;
 
-/// splitmix64: the kill moments, from a fixed seed.
-struct Moments(u64);
-
-impl Moments {
-    fn next_fraction(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Run `args` to completion; its wall time.
 fn complete(args: &[&str]) -> Result<Duration, Box<dyn std::error::Error>> {
     let t0 = Instant::now();
@@ -77,10 +63,11 @@ fn kill_and_rerun(
     seed: u64,
     check_killed: &dyn Fn(&Path) -> TestResult,
 ) -> Result<usize, Box<dyn std::error::Error>> {
-    let mut moments = Moments(seed);
+    // The kill moments: SplitMix64 from a fixed seed.
+    let mut moments = terra_core::splitmix::SplitMix64::new(seed);
     let mut killed = 0;
     for _ in 0..KILLS {
-        let after = duration.mul_f64(0.05 + 0.9 * moments.next_fraction());
+        let after = duration.mul_f64(0.05 + 0.9 * moments.uniform());
         if kill_after(args, after)? {
             killed += 1;
         }
