@@ -354,21 +354,18 @@ impl LearnerConfig {
                 return bad(format!("{name} = {v} must be finite and positive"));
             }
         }
-        if !(self.reorder_window_s.is_finite() && self.reorder_window_s >= 0.0) {
-            return bad(format!(
-                "reorder_window_s = {} must be finite and not negative",
-                self.reorder_window_s
-            ));
-        }
+        let non_negative = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                bad(format!("{name} = {v} must be finite and not negative"))
+            }
+        };
+        non_negative("reorder_window_s", self.reorder_window_s)?;
         if self.range_every == 0 {
             return bad("range_every must be at least 1 (1: every stereo pair)".into());
         }
-        if !(self.retrain_min_change.is_finite() && self.retrain_min_change >= 0.0) {
-            return bad(format!(
-                "retrain_min_change = {} must be finite and not negative",
-                self.retrain_min_change
-            ));
-        }
+        non_negative("retrain_min_change", self.retrain_min_change)?;
         if self.reclassify_pixels_per_patch == 0 {
             return bad("reclassify_pixels_per_patch must be at least 1".into());
         }

@@ -240,22 +240,20 @@ pub(super) fn evaluate(
         warnings,
     );
     // Manual training.
-    let manual = fit_patches(
-        &params(config, ModeSet::ALL),
-        &train.patches,
-        &train.truth,
-        MIN_ROWS_PER_CLASS,
-        &format!("{name}: manual training"),
-        warnings,
-    );
-    let manual_color = fit_patches(
-        &params(config, ModeSet::COLOR_ONLY),
-        &train.patches,
-        &train.truth,
-        MIN_ROWS_PER_CLASS,
-        &format!("{name}: manual training (color only)"),
-        warnings,
-    );
+    let mut manual_on = |modes: ModeSet, what: &str| {
+        let what = format!("{name}: manual training{what}");
+        let p = params(config, modes);
+        fit_patches(
+            &p,
+            &train.patches,
+            &train.truth,
+            MIN_ROWS_PER_CLASS,
+            &what,
+            warnings,
+        )
+    };
+    let manual = manual_on(ModeSet::ALL, "");
+    let manual_color = manual_on(ModeSet::COLOR_ONLY, " (color only)");
     let models = [
         local_model.as_ref(),
         manual.as_ref(),

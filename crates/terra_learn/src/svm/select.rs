@@ -36,7 +36,18 @@ pub fn stratified_folds(labels: &[i32], k: usize, seed: u64) -> Result<Vec<usize
             labels.len()
         )));
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    Ok(deal_stratified(
+        labels,
+        k,
+        &mut ChaCha8Rng::seed_from_u64(seed),
+    ))
+}
+
+/// The fold of each item, dealt stratified by label: each label's items
+/// (labels in order of first appearance, items in order) are shuffled with
+/// `rng` and dealt round-robin to `k` folds, the deal continuing across
+/// labels so fold sizes differ by at most one.
+fn deal_stratified(labels: &[i32], k: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
     let mut classes: Vec<i32> = Vec::new();
     for &l in labels {
         if !classes.contains(&l) {
@@ -44,18 +55,16 @@ pub fn stratified_folds(labels: &[i32], k: usize, seed: u64) -> Result<Vec<usize
         }
     }
     let mut fold = vec![0; labels.len()];
-    // Deal each class's shuffled members round-robin, continuing the deal
-    // across classes so fold sizes differ by at most one.
     let mut next = 0;
     for c in classes {
         let mut members: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == c).collect();
-        members.shuffle(&mut rng);
+        members.shuffle(rng);
         for i in members {
             fold[i] = next % k;
             next += 1;
         }
     }
-    Ok(fold)
+    fold
 }
 
 /// Fold index of each sample such that **no group is split** (e.g. all
@@ -98,27 +107,10 @@ pub fn grouped_folds(groups: &[usize], labels: &[i32], k: usize, seed: u64) -> R
             order.len()
         )));
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut classes: Vec<i32> = Vec::new();
-    for &(_, l) in &order {
-        if !classes.contains(&l) {
-            classes.push(l);
-        }
-    }
-    let mut fold_of_group = std::collections::HashMap::new();
-    let mut next = 0;
-    for c in classes {
-        let mut members: Vec<usize> = order
-            .iter()
-            .filter(|(_, l)| *l == c)
-            .map(|(g, _)| *g)
-            .collect();
-        members.shuffle(&mut rng);
-        for g in members {
-            fold_of_group.insert(g, next % k);
-            next += 1;
-        }
-    }
+    let group_labels: Vec<i32> = order.iter().map(|&(_, l)| l).collect();
+    let dealt = deal_stratified(&group_labels, k, &mut ChaCha8Rng::seed_from_u64(seed));
+    let fold_of_group: std::collections::HashMap<usize, usize> =
+        order.iter().map(|&(g, _)| g).zip(dealt).collect();
     Ok(groups.iter().map(|g| fold_of_group[g]).collect())
 }
 
