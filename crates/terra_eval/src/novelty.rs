@@ -844,11 +844,7 @@ fn draw_roc(path: &std::path::Path, novel: TerrainClass, curves: &[&PooledRoc]) 
                 .iter()
                 .position(|d| *d == r.detector)
                 .map_or(5, |i| i + 3),
-            points: r
-                .points
-                .iter()
-                .map(|p| (100.0 * p.0, 100.0 * p.1))
-                .collect(),
+            points: terra_report::plot::percent(&r.points),
             is_secondary: false,
         })
         .collect();

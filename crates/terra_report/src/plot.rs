@@ -327,6 +327,11 @@ pub fn scatter_panels(path: &Path, title: &str, panels: &[ScatterPanel]) -> Resu
     Ok(())
 }
 
+/// `(x, y)` fractions as percentages, for rate charts whose axes read in %.
+pub fn percent(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    points.iter().map(|p| (100.0 * p.0, 100.0 * p.1)).collect()
+}
+
 /// One class's ROC curve (Fig. 3-5, Figs. 5-8 to 5-10).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RocSeries {
@@ -359,11 +364,7 @@ pub fn draw_class_roc(
         .map(|s| Series {
             name: s.class.clone(),
             color: classes.iter().position(|c| *c == s.class).unwrap_or(5),
-            points: s
-                .points
-                .iter()
-                .map(|p| (100.0 * p.0, 100.0 * p.1))
-                .collect(),
+            points: percent(&s.points),
             is_secondary: false,
         })
         .collect();

@@ -588,6 +588,14 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
+    /// The largest `|a - b|` over two equally shaped arrays.
+    fn max_abs_difference(a: &ndarray::Array2<f64>, b: &ndarray::Array2<f64>) -> f64 {
+        a.iter()
+            .zip(b.iter())
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    }
+
     #[test]
     fn gram_path_reproduces_the_sparse_path() -> Result<()> {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -614,24 +622,18 @@ mod tests {
                 gram.parts().n_sv_per_class,
                 "{kernel:?}"
             );
-            let a = sparse.decision_values(data.features())?;
-            let b = gram.decision_values(data.features())?;
-            let worst = a
-                .iter()
-                .zip(b.iter())
-                .map(|(p, q)| (p - q).abs())
-                .fold(0.0, f64::max);
+            let worst = max_abs_difference(
+                &sparse.decision_values(data.features())?,
+                &gram.decision_values(data.features())?,
+            );
             assert!(
                 worst < 1e-6,
                 "{kernel:?}: decision values differ by {worst}"
             );
-            let pa = sparse.predict_probabilities(data.features())?;
-            let pb = gram.predict_probabilities(data.features())?;
-            let worst = pa
-                .iter()
-                .zip(pb.iter())
-                .map(|(p, q)| (p - q).abs())
-                .fold(0.0, f64::max);
+            let worst = max_abs_difference(
+                &sparse.predict_probabilities(data.features())?,
+                &gram.predict_probabilities(data.features())?,
+            );
             assert!(worst < 1e-6, "{kernel:?}: probabilities differ by {worst}");
         }
         let one = SvmParams::one_class(Kernel::Rbf { gamma: 0.05 }).nu(0.2);
