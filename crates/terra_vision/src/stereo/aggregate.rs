@@ -65,28 +65,10 @@ pub(crate) fn aggregate(sweep: &Sweep<'_>, down: &mut [u16], up: &mut [u16]) {
     );
 }
 
-/// One sweep with the best code path for this CPU.
-fn run_sweep(sweep: &Sweep<'_>, downward: bool, out: &mut [u16]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above), the only
-            // requirement of `sweep_avx2`; the function itself is safe code.
-            #[allow(unsafe_code)]
-            unsafe {
-                sweep_avx2(sweep, downward, out);
-            }
-            return;
-        }
-    }
-    sweep_impl(sweep, downward, out);
-}
-
-/// [`sweep_impl`] compiled with AVX2 (16 `u16` lanes per instruction).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sweep_avx2(sweep: &Sweep<'_>, downward: bool, out: &mut [u16]) {
-    sweep_impl(sweep, downward, out);
+with_x86_features! {
+    /// One sweep with the best code path for this CPU (AVX2: 16 `u16`
+    /// lanes per instruction).
+    fn run_sweep(sweep: &Sweep<'_>, downward: bool, out: &mut [u16]) => sweep_impl, "avx2"
 }
 
 /// A padded row of path costs: `[MAX, L(0), …, L(D−1), MAX]` per pixel.

@@ -27,46 +27,18 @@ fn census(image: &GrayImage, window: CensusWindow) -> Vec<u64> {
     out
 }
 
-#[allow(clippy::too_many_arguments)]
-fn census_row_dispatch(
-    px: &[u8],
-    w: usize,
-    h: usize,
-    y: usize,
-    rx: usize,
-    ry: usize,
-    padded: &mut [u8],
-    sig: &mut [u64],
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above), the only
-            // requirement of `census_row_avx2`; the function is safe code.
-            #[allow(unsafe_code)]
-            unsafe {
-                census_row_avx2(px, w, h, y, rx, ry, padded, sig);
-            }
-            return;
-        }
-    }
-    census_row(px, w, h, y, rx, ry, padded, sig);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn census_row_avx2(
-    px: &[u8],
-    w: usize,
-    h: usize,
-    y: usize,
-    rx: usize,
-    ry: usize,
-    padded: &mut [u8],
-    sig: &mut [u64],
-) {
-    census_row(px, w, h, y, rx, ry, padded, sig);
+with_x86_features! {
+    #[allow(clippy::too_many_arguments)]
+    fn census_row_dispatch(
+        px: &[u8],
+        w: usize,
+        h: usize,
+        y: usize,
+        rx: usize,
+        ry: usize,
+        padded: &mut [u8],
+        sig: &mut [u64],
+    ) => census_row, "avx2"
 }
 
 /// Census signatures of row `y`.
@@ -124,28 +96,8 @@ pub(crate) fn cost_volume(
         });
 }
 
-fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("popcnt")
-        {
-            // SAFETY: the CPU supports AVX2 and POPCNT (checked just above),
-            // the only requirement of `cost_row_avx2`; the function is safe code.
-            #[allow(unsafe_code)]
-            unsafe {
-                cost_row_avx2(l_row, r_row, dn, vol_row);
-            }
-            return;
-        }
-    }
-    cost_row(l_row, r_row, dn, vol_row);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,popcnt")]
-fn cost_row_avx2(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) {
-    cost_row(l_row, r_row, dn, vol_row);
+with_x86_features! {
+    fn cost_row_dispatch(l_row: &[u64], r_row: &[u64], dn: usize, vol_row: &mut [u8]) => cost_row, "avx2", "popcnt"
 }
 
 /// One row of the cost volume.

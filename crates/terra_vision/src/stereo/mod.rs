@@ -49,6 +49,38 @@
 //! # Ok::<(), terra_vision::VisionError>(())
 //! ```
 
+/// `fn $name(args)` that runs `$inner(args)` built for the listed x86
+/// features when the CPU has them all (checked at run time), and the
+/// baseline build of `$inner` otherwise. `$inner` is `#[inline(always)]`,
+/// so each build vectorizes it for its own instruction set; the results
+/// are the same integers either way.
+macro_rules! with_x86_features {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $inner:ident, $($feature:tt),+) => {
+        $(#[$meta])*
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                $(#[target_feature(enable = $feature)])+
+                $(#[$meta])*
+                fn fast($($arg: $ty),*) {
+                    $inner($($arg),*)
+                }
+                if $(std::arch::is_x86_feature_detected!($feature))&&+ {
+                    // SAFETY: the CPU has every feature `fast` is built for
+                    // (checked just above), its only requirement; `fast`
+                    // itself is safe code.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        fast($($arg),*);
+                    }
+                    return;
+                }
+            }
+            $inner($($arg),*)
+        }
+    };
+}
+
 mod aggregate;
 mod cost;
 pub mod eval;

@@ -41,40 +41,15 @@ pub(crate) fn disparity_rows(rule: &RowRule, down: &[u16], up: &[u16], out: &mut
         );
 }
 
-fn row_dispatch(
-    rule: &RowRule,
-    down: &[u16],
-    up: &[u16],
-    sum: &mut [u16],
-    right: &mut [u32],
-    out: &mut [f32],
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above), the only
-            // requirement of `row_avx2`; the function itself is safe code.
-            #[allow(unsafe_code)]
-            unsafe {
-                row_avx2(rule, down, up, sum, right, out);
-            }
-            return;
-        }
-    }
-    row_impl(rule, down, up, sum, right, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn row_avx2(
-    rule: &RowRule,
-    down: &[u16],
-    up: &[u16],
-    sum: &mut [u16],
-    right: &mut [u32],
-    out: &mut [f32],
-) {
-    row_impl(rule, down, up, sum, right, out);
+with_x86_features! {
+    fn row_dispatch(
+        rule: &RowRule,
+        down: &[u16],
+        up: &[u16],
+        sum: &mut [u16],
+        right: &mut [u32],
+        out: &mut [f32],
+    ) => row_impl, "avx2"
 }
 
 /// Cost and disparity in one `u32`: the minimum is the lowest cost, then
